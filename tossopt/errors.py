@@ -1,0 +1,44 @@
+"""The errors tossopt raises. Every one of them is a :class:`TossoptError`."""
+
+from __future__ import annotations
+
+
+class TossoptError(Exception):
+    """Base class of every error tossopt raises on purpose."""
+
+
+class InvalidRequest(TossoptError, ValueError):
+    """The request itself is malformed: NaN, a wrong shape, an angle out of range, an unknown name."""
+
+
+class UnknownRobot(InvalidRequest):
+    """No robot or limits profile of that name ships with tossopt."""
+
+
+class InfeasibleThrow(TossoptError):
+    """No throw within the robot's limits reaches the request.
+
+    Attributes:
+        reason: which limit binds, in words.
+        max_distance: the farthest horizontal distance [m] from the base the robot can
+            throw at this heading and height with the requested approach angle, if known.
+        feasible_angles: a ``(low, high)`` range of approach angles [rad] that would
+            work at this target, or ``None`` if none was found.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        reason: str = "",
+        max_distance: float | None = None,
+        feasible_angles: tuple[float, float] | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.max_distance = max_distance
+        self.feasible_angles = feasible_angles
+
+
+class PlanCheckFailed(TossoptError):
+    """A solved plan failed an independent check; it is never returned to the caller."""

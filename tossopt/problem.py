@@ -1,0 +1,216 @@
+"""The IPOPT problem over the release state of a straight joint-space throw stroke.
+
+Unknowns (the vector ``x``)::
+
+    q_pre (7)    the pre-throw configuration, where the arm rests before the throw [rad]
+    q_post (7)   the end of the stroke, where it rests again [rad]
+    lam          λ, the release fraction: q_rel = q_pre + λ (q_post − q_pre)
+    tau          τ, the throw time [s]: release joint velocity dq_rel = (q_post − q_pre)/τ
+    flight       the flight time from release to target [s]
+    acc, jerk    the path acceleration and jerk the ramps may use [1/s², 1/s³]
+    peak         the largest joint speed over its limit (squared), minimised for the gentlest throw
+    reach        the target's horizontal distance [m] (a variable only in the reach problem)
+
+Constraints: the ballistic path from the release state passes through the target; the
+approach angle lies in ``[low, high]``; every joint's release speed, the path acceleration and
+jerk times its share of the stroke are within the joint limits; the ramp from rest and the stop
+after release fit inside the stroke, whose ends lie inside the joint ranges, so the whole motion
+does; the ball leaves through the open side of the grasp; the ball stays above the base plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .ballistics import GRAVITY
+from .kinematics import FrameKinematics
+from .robot import Limits
+
+N = 7
+IDX_PRE = slice(0, 7)
+IDX_POST = slice(7, 14)
+IDX_LAM, IDX_TAU, IDX_FLIGHT, IDX_ACC, IDX_JERK, IDX_PEAK, IDX_REACH = range(14, 21)
+N_X = 21
+
+SEED_PRE = np.array([0.0, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
+SEED_POST = np.array([0.0, 0.0, 0.0, 0.4, 0.0, -0.4, 0.0])
+
+
+@dataclass(frozen=True)
+class ProblemSettings:
+    """Tunable margins of the throw problem.
+
+    Attributes:
+        position_margin: kept from each end of every joint range [rad].
+        clean_release_angle: the ball's motion relative to the gripper at release must stay within
+            this angle [rad] of the plane between the finger pads, and not point into the palm by
+            more than it.
+        min_height: lowest allowed ball-centre height above the base plane [m] at the stroke's
+            checkpoints.
+        min_flight_time: [s]. path_margin: spare path share in each ramp.
+    """
+
+    position_margin: float = 0.02
+    clean_release_angle: float = np.radians(30.0)
+    min_height: float = 0.15
+    min_flight_time: float = 0.05
+    path_margin: float = 0.005
+    max_throw_time: float = 20.0
+
+
+@dataclass
+class ThrowProblem:
+    """One IPOPT problem (CasADi ``nlpsol``) and its bounds, for one robot, limits and stroke kind.
+
+    Parameters of a solve: ``target`` (3,) [m], or for the reach problem ``(heading, height)``;
+    and ``tan_low``, ``tan_high``: tangents of the approach-angle bounds.
+    """
+
+    kinematics: FrameKinematics
+    limits: Limits
+    stroke: str = "free"
+    reach: bool = False
+    settings: ProblemSettings = field(default_factory=ProblemSettings)
+
+    def __post_init__(self) -> None:
+        if self.stroke not in ("free", "seed"):
+            raise ValueError(f"stroke must be 'free' or 'seed', got {self.stroke!r}")
+        self._build()
+
+    # -- construction -------------------------------------------------------------------------
+    def _build(self) -> None:
+        kin, lim, st = self.kinematics, self.limits, self.settings
+        x = ca.SX.sym("x", N_X)
+        p = ca.SX.sym("p", 5)  # target xyz (or heading, height, unused), tan_low, tan_high
+        q_pre, q_post = x[IDX_PRE], x[IDX_POST]
+        lam, tau, flight = x[IDX_LAM], x[IDX_TAU], x[IDX_FLIGHT]
+        acc, jerk, peak = x[IDX_ACC], x[IDX_JERK], x[IDX_PEAK]
+        u = q_post - q_pre
+        q_rel = q_pre + lam * u
+        dq_rel = u / tau
+        if self.reach:
+            heading, height = p[0], p[1]
+            target = ca.vertcat(x[IDX_REACH] * ca.cos(heading), x[IDX_REACH] * ca.sin(heading), height)
+        else:
+            target = p[0:3]
+        tan_low, tan_high = p[3], p[4]
+
+        pos = kin.position(q_rel)
+        vel = kin.jacobian(q_rel) @ dq_rel
+        gvec = ca.DM([0.0, 0.0, -GRAVITY])
+        groups: list[tuple[str, ca.SX, float | np.ndarray, float | np.ndarray]] = []
+
+        def add(name: str, expr: ca.SX, lo: float | np.ndarray, hi: float | np.ndarray) -> None:
+            groups.append((name, expr, lo, hi))
+
+        add("landing", pos + vel * flight + 0.5 * gvec * flight**2 - target, 0.0, 0.0)
+        horizontal = ca.sqrt(vel[0] ** 2 + vel[1] ** 2 + 1e-12)
+        vz_land = vel[2] - GRAVITY * flight
+        add("approach_low", vz_land - tan_low * horizontal, 0.0, ca.inf)
+        add("approach_high", vz_land - tan_high * horizontal, -ca.inf, 0.0)
+        # Release speed of every joint within its limit: |u_i| <= v_i τ (linear), and the peak ratio.
+        add("velocity", ca.vertcat(u - lim.velocity * tau, -u - lim.velocity * tau), -ca.inf, 0.0)
+        add("peak", (u / (tau * lim.velocity)) ** 2 - peak, -ca.inf, 0.0)
+        add("acceleration", ca.vertcat(acc * u, -acc * u) - np.tile(lim.acceleration, 2), -ca.inf, 0.0)
+        add("jerk", ca.vertcat(jerk * u, -jerk * u) - np.tile(lim.jerk, 2), -ca.inf, 0.0)
+        speed = 1 / tau
+        ramp = speed**2 / (2 * acc) + speed * acc / (2 * jerk)
+        add("ramp", ramp - lam, -ca.inf, -st.path_margin)
+        add("stop", ramp - (1 - lam), -ca.inf, -st.path_margin)
+        # Clean release: motion of the ball relative to the gripper, in the gripper frame.
+        rot = kin.rotation(q_rel)
+        rel_acc = gvec - kin.centripetal(q_rel, dq_rel)
+        sin_a = float(np.sin(st.clean_release_angle))
+        for name, vec in (("release_velocity", vel), ("release_acceleration", rel_acc)):
+            local = rot.T @ vec
+            norm = ca.sqrt(ca.sumsqr(vec) + 1e-9)
+            add(f"clean_{name}_fingers", local[0] ** 2 - (sin_a * norm) ** 2, -ca.inf, 0.0)
+            add(f"clean_{name}_palm", local[1] + sin_a * norm, 0.0, ca.inf)
+        checkpoints = ca.vertcat(*[kin.position(q_pre + s * u)[2] for s in (0.0, 0.5 * lam, 0.5 + 0.5 * lam, 1.0)],
+                                 pos[2])
+        add("height", checkpoints, st.min_height, ca.inf)
+        if self.stroke == "seed":
+            add("seed_heading", q_pre[0] - q_post[0], 0.0, 0.0)
+
+        ratios = (u / (tau * lim.velocity)) ** 2
+        if self.reach:
+            objective = -x[IDX_REACH] + 1e-3 * peak
+        else:
+            objective = peak + 0.1 * ca.sum1(ratios) / N + 1e-3 * ca.sumsqr(u)
+        g = ca.vertcat(*[expr for _, expr, _, _ in groups])
+        self._nlp = {"x": x, "p": p, "f": objective, "g": g}
+        self.constraint_groups: list[tuple[str, slice]] = []
+        lbg, ubg, start = [], [], 0
+        for name, expr, lo, hi in groups:
+            n = expr.numel()
+            self.constraint_groups.append((name, slice(start, start + n)))
+            lbg.append(np.broadcast_to(np.asarray(lo, float), (n,)))
+            ubg.append(np.broadcast_to(np.asarray(hi, float), (n,)))
+            start += n
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.lbx, self.ubx = self._variable_bounds()
+        base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
+                "ipopt.max_iter": 400, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
+                "ipopt.acceptable_iter": 0}
+        self.solver = ca.nlpsol("throw", "ipopt", self._nlp, base)
+        warm = dict(base, **{"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
+                             "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-6,
+                             "ipopt.warm_start_slack_bound_push": 1e-9})
+        self.warm_solver = ca.nlpsol("throw_warm", "ipopt", self._nlp, warm)
+        self.release_state = ca.Function("release_state", [x], [q_rel, dq_rel, pos, vel])
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lim, st = self.limits, self.settings
+        lo_q = lim.position_lower + st.position_margin
+        hi_q = lim.position_upper - st.position_margin
+        lbx = np.full(N_X, -np.inf)
+        ubx = np.full(N_X, np.inf)
+        lbx[IDX_PRE], ubx[IDX_PRE] = lo_q, hi_q
+        lbx[IDX_POST], ubx[IDX_POST] = lo_q, hi_q
+        lbx[IDX_LAM], ubx[IDX_LAM] = 0.02, 0.98
+        lbx[IDX_TAU], ubx[IDX_TAU] = 1e-3, st.max_throw_time
+        lbx[IDX_FLIGHT], ubx[IDX_FLIGHT] = st.min_flight_time, 10.0
+        lbx[IDX_ACC], ubx[IDX_ACC] = 1e-3, 1e6
+        lbx[IDX_JERK], ubx[IDX_JERK] = 1e-2, 1e8
+        lbx[IDX_PEAK], ubx[IDX_PEAK] = 0.0, 1.0
+        lbx[IDX_REACH], ubx[IDX_REACH] = (0.2, 50.0) if self.reach else (0.0, 0.0)
+        if self.stroke == "seed":
+            for idx, nominal in ((IDX_PRE, SEED_PRE), (IDX_POST, SEED_POST)):
+                lbx[idx][1:] = nominal[1:]
+                ubx[idx][1:] = nominal[1:]
+        return lbx, ubx
+
+    # -- solving ------------------------------------------------------------------------------
+    def solve(
+        self,
+        x0: np.ndarray,
+        params: np.ndarray,
+        *,
+        exact_angle: bool,
+        warm: dict[str, np.ndarray] | None = None,
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
+        """Solve from ``x0``; returns (x, multipliers, success, status, iterations)."""
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if exact_angle:
+            sl = dict(self.constraint_groups)["approach_low"]
+            lbg[sl], ubg[sl] = 0.0, 0.0
+            sl = dict(self.constraint_groups)["approach_high"]
+            lbg[sl], ubg[sl] = -np.inf, np.inf
+        x0 = np.clip(x0, self.lbx, self.ubx)
+        args = {"x0": x0, "p": params, "lbx": self.lbx, "ubx": self.ubx, "lbg": lbg, "ubg": ubg}
+        solver = self.solver
+        if warm is not None:
+            args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
+            solver = self.warm_solver
+        out = solver(**args)
+        stats = solver.stats()
+        mult = {"lam_x": np.array(out["lam_x"]).ravel(), "lam_g": np.array(out["lam_g"]).ravel()}
+        return (np.array(out["x"]).ravel(), mult, bool(stats["success"]), str(stats["return_status"]),
+                int(stats.get("iter_count", -1)))
+
+    def constraint_values(self, x: np.ndarray, params: np.ndarray) -> np.ndarray:
+        f = ca.Function("g", [self._nlp["x"], self._nlp["p"]], [self._nlp["g"]])
+        return np.array(f(x, params)).ravel()

@@ -1,0 +1,211 @@
+"""Robot: a Pinocchio model of an iiwa with its gripper, its limits and its object frame."""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import UnknownRobot
+
+ROBOT_NAMES = ("iiwa7", "iiwa14")
+LIMIT_PROFILES = ("datasheet", "seed")
+
+
+def robots_dir() -> Path:
+    """The folder holding the URDF files and ``limits.json``.
+
+    Installed, it is the package ``tossopt.robots`` (built from the top-level ``robots/``);
+    in a source checkout it is ``robots/`` beside the package.
+    """
+    try:
+        installed = resources.files("tossopt.robots")
+        path = Path(str(installed))
+        if (path / "limits.json").is_file():
+            return path
+    except ModuleNotFoundError:
+        pass
+    return Path(__file__).resolve().parent.parent / "robots"
+
+
+@functools.lru_cache(maxsize=1)
+def _facts() -> dict[str, Any]:
+    return json.loads((robots_dir() / "limits.json").read_text())
+
+
+def _readonly(values: Any) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint limits of the arm (7 values each, SI units).
+
+    Attributes:
+        position_lower, position_upper: joint range [rad].
+        velocity: speed limit [rad/s]. acceleration: [rad/s^2]. jerk: [rad/s^3].
+        effort: torque limit [N*m].
+        name: the profile's name (``"datasheet"`` or ``"seed"``); note: its source.
+    """
+
+    position_lower: np.ndarray
+    position_upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    effort: np.ndarray
+    name: str = "datasheet"
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        for key in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "effort"):
+            value = _readonly(getattr(self, key))
+            if value.shape != (7,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"limit {key} must be 7 finite numbers, got {value}")
+            object.__setattr__(self, key, value)
+        if np.any(self.position_lower >= self.position_upper):
+            raise ValueError("position_lower must lie below position_upper")
+        for key in ("velocity", "acceleration", "jerk", "effort"):
+            if np.any(getattr(self, key) <= 0):
+                raise ValueError(f"limit {key} must be positive")
+
+    @classmethod
+    def load(cls, robot: str, profile: str) -> Limits:
+        """Read a profile from ``robots/limits.json``."""
+        data = _facts()["robots"][robot]["limits"][profile]
+        return cls(
+            position_lower=data["position_lower"],
+            position_upper=data["position_upper"],
+            velocity=data["velocity"],
+            acceleration=data["acceleration"],
+            jerk=data["jerk"],
+            effort=data["effort"],
+            name=profile,
+            note=data.get("note", ""),
+        )
+
+
+@dataclass(frozen=True)
+class Ball:
+    """The thrown object: a sphere of ``radius`` [m] and ``mass`` [kg]."""
+
+    radius: float = 0.04
+    mass: float = 0.028
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """An iiwa arm with its gripper, ready for planning.
+
+    Attributes:
+        name: ``"iiwa7"`` or ``"iiwa14"``.
+        model: the 7-DOF ``pinocchio.Model`` used for planning: the arm with its fingers
+            locked closed on the ball, the ball's mass added at the object frame.
+        full_model: the model with the two finger joints (for playback and simulation).
+        object_frame: name of the frame at the grasped ball's centre.
+        limits: the arm's joint limits.
+        ball: the thrown object.
+        urdf_path: the URDF the models were built from.
+        gripper: gripper facts from ``limits.json`` (finger joint names, force, speed).
+    """
+
+    name: str
+    model: pin.Model
+    full_model: pin.Model
+    object_frame: str
+    limits: Limits
+    ball: Ball
+    urdf_path: Path
+    gripper: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def object_frame_id(self) -> int:
+        return int(self.model.getFrameId(self.object_frame))
+
+    @property
+    def nq(self) -> int:
+        return int(self.model.nq)
+
+    def object_placement(self, q: np.ndarray) -> pin.SE3:
+        """World placement of the object frame at configuration ``q`` (7,) [rad]."""
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, np.asarray(q, dtype=float))
+        return data.oMf[self.object_frame_id].copy()
+
+    def object_state(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ball-centre position [m] and velocity [m/s] in the world frame, numerically."""
+        data = self.model.createData()
+        q = np.asarray(q, dtype=float)
+        pin.computeJointJacobians(self.model, data, q)
+        pin.framesForwardKinematics(self.model, data, q)
+        jac = pin.getFrameJacobian(
+            self.model, data, self.object_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return data.oMf[self.object_frame_id].translation.copy(), jac[:3] @ np.asarray(dq)
+
+    def torques(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Inverse-dynamics joint torques [N*m] (Pinocchio RNEA), rows of samples allowed."""
+        data = self.model.createData()
+        q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
+        out = np.empty_like(q)
+        for k in range(q.shape[0]):
+            out[k] = pin.rnea(self.model, data, q[k], dq[k], ddq[k])
+        return out
+
+
+def _check_name(value: str, allowed: tuple[str, ...], what: str) -> None:
+    if not isinstance(value, str) or value not in allowed:
+        raise UnknownRobot(
+            f"unknown {what} {value!r}: choose one of {', '.join(repr(a) for a in allowed)}"
+        )
+
+
+@functools.lru_cache(maxsize=8)
+def load_robot(name: str = "iiwa7", limits: str = "datasheet") -> Robot:
+    """Load an iiwa with its WSG 50-like gripper.
+
+    Args:
+        name: ``"iiwa7"`` (KUKA LBR iiwa 7 R800, the seed's arm) or ``"iiwa14"``.
+        limits: ``"datasheet"`` (real limits) or ``"seed"`` (relaxed, not physical).
+
+    Raises:
+        UnknownRobot: for any other name.
+    """
+    _check_name(name, ROBOT_NAMES, "robot")
+    _check_name(limits, LIMIT_PROFILES, "limits profile")
+    facts = _facts()
+    entry = facts["robots"][name]
+    urdf = robots_dir() / entry["urdf"]
+    full = pin.buildModelFromUrdf(str(urdf))
+    ball = Ball(**facts["ball"])
+    gripper = facts["gripper"]
+    finger_ids = [full.getJointId(j) for j in gripper["finger_joints"]]
+    closed = pin.neutral(full)
+    for jid in finger_ids:
+        closed[full.joints[jid].idx_q] = ball.radius
+    model = pin.buildReducedModel(full, finger_ids, closed)
+    frame = model.frames[model.getFrameId(entry["object_frame"])]
+    # The ball rides on link 7 until release: add its inertia at the object frame.
+    model.appendBodyToJoint(
+        frame.parentJoint,
+        pin.Inertia.FromSphere(ball.mass, ball.radius),
+        frame.placement,
+    )
+    return Robot(
+        name=name,
+        model=model,
+        full_model=full,
+        object_frame=entry["object_frame"],
+        limits=Limits.load(name, limits),
+        ball=ball,
+        urdf_path=urdf,
+        gripper=dict(gripper),
+    )
