@@ -34,6 +34,7 @@ IDX_PRE = slice(0, 7)
 IDX_POST = slice(7, 14)
 IDX_LAM, IDX_TAU, IDX_FLIGHT, IDX_ACC, IDX_JERK, IDX_PEAK, IDX_REACH = range(14, 21)
 N_X = 21
+N_P = 9
 
 SEED_PRE = np.array([0.0, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
 SEED_POST = np.array([0.0, 0.0, 0.0, 0.4, 0.0, -0.4, 0.0])
@@ -65,14 +66,15 @@ class ProblemSettings:
 class ThrowProblem:
     """One IPOPT problem (CasADi ``nlpsol``) and its bounds, for one robot, limits and stroke kind.
 
-    Parameters of a solve: ``target`` (3,) [m], or for the reach problem ``(heading, height)``;
-    and ``tan_low``, ``tan_high``: tangents of the approach-angle bounds.
+    The parameters of a solve (see :func:`parameters`) give the target, the approach-angle
+    bounds and the objective. With the reach variable fixed at zero the target is the given
+    point; freed, the target moves out along a heading and the objective can maximise its
+    distance (the reach problem) or push the approach angle to either end (its range).
     """
 
     kinematics: FrameKinematics
     limits: Limits
     stroke: str = "free"
-    reach: bool = False
     settings: ProblemSettings = field(default_factory=ProblemSettings)
 
     def __post_init__(self) -> None:
@@ -84,19 +86,18 @@ class ThrowProblem:
     def _build(self) -> None:
         kin, lim, st = self.kinematics, self.limits, self.settings
         x = ca.SX.sym("x", N_X)
-        p = ca.SX.sym("p", 5)  # target xyz (or heading, height, unused), tan_low, tan_high
+        # p: target xyz [m], heading of the reach direction [rad], tan_low, tan_high, and the
+        # objective weights (gentle, reach, slope).
+        p = ca.SX.sym("p", N_P)
         q_pre, q_post = x[IDX_PRE], x[IDX_POST]
         lam, tau, flight = x[IDX_LAM], x[IDX_TAU], x[IDX_FLIGHT]
         acc, jerk, peak = x[IDX_ACC], x[IDX_JERK], x[IDX_PEAK]
         u = q_post - q_pre
         q_rel = q_pre + lam * u
         dq_rel = u / tau
-        if self.reach:
-            heading, height = p[0], p[1]
-            target = ca.vertcat(x[IDX_REACH] * ca.cos(heading), x[IDX_REACH] * ca.sin(heading), height)
-        else:
-            target = p[0:3]
-        tan_low, tan_high = p[3], p[4]
+        reach = x[IDX_REACH]
+        target = p[0:3] + ca.vertcat(reach * ca.cos(p[3]), reach * ca.sin(p[3]), 0.0)
+        tan_low, tan_high = p[4], p[5]
 
         pos = kin.position(q_rel)
         vel = kin.jacobian(q_rel) @ dq_rel
@@ -136,10 +137,8 @@ class ThrowProblem:
             add("seed_heading", q_pre[0] - q_post[0], 0.0, 0.0)
 
         ratios = (u / (tau * lim.velocity)) ** 2
-        if self.reach:
-            objective = -x[IDX_REACH] + 1e-3 * peak
-        else:
-            objective = peak + 0.1 * ca.sum1(ratios) / N + 1e-3 * ca.sumsqr(u)
+        gentle = peak + 0.1 * ca.sum1(ratios) / N + 1e-3 * ca.sumsqr(u)
+        objective = p[6] * gentle - p[7] * reach + p[8] * vz_land / horizontal + 1e-4 * peak
         g = ca.vertcat(*[expr for _, expr, _, _ in groups])
         self._nlp = {"x": x, "p": p, "f": objective, "g": g}
         self.constraint_groups: list[tuple[str, slice]] = []
@@ -176,7 +175,7 @@ class ThrowProblem:
         lbx[IDX_ACC], ubx[IDX_ACC] = 1e-3, 1e6
         lbx[IDX_JERK], ubx[IDX_JERK] = 1e-2, 1e8
         lbx[IDX_PEAK], ubx[IDX_PEAK] = 0.0, 1.0
-        lbx[IDX_REACH], ubx[IDX_REACH] = (0.2, 50.0) if self.reach else (0.0, 0.0)
+        lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 0.0
         if self.stroke == "seed":
             for idx, nominal in ((IDX_PRE, SEED_PRE), (IDX_POST, SEED_POST)):
                 lbx[idx][1:] = nominal[1:]
@@ -191,16 +190,21 @@ class ThrowProblem:
         *,
         exact_angle: bool,
         warm: dict[str, np.ndarray] | None = None,
+        free_reach: bool = False,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
         """Solve from ``x0``; returns (x, multipliers, success, status, iterations)."""
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        lbx, ubx = self.lbx, self.ubx
+        if free_reach:
+            lbx, ubx = lbx.copy(), ubx.copy()
+            lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 50.0
         if exact_angle:
             sl = dict(self.constraint_groups)["approach_low"]
             lbg[sl], ubg[sl] = 0.0, 0.0
             sl = dict(self.constraint_groups)["approach_high"]
             lbg[sl], ubg[sl] = -np.inf, np.inf
-        x0 = np.clip(x0, self.lbx, self.ubx)
-        args = {"x0": x0, "p": params, "lbx": self.lbx, "ubx": self.ubx, "lbg": lbg, "ubg": ubg}
+        x0 = np.clip(x0, lbx, ubx)
+        args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
@@ -214,3 +218,28 @@ class ThrowProblem:
     def constraint_values(self, x: np.ndarray, params: np.ndarray) -> np.ndarray:
         f = ca.Function("g", [self._nlp["x"], self._nlp["p"]], [self._nlp["g"]])
         return np.array(f(x, params)).ravel()
+
+
+def parameters(
+    target: np.ndarray,
+    tan_low: float,
+    tan_high: float,
+    *,
+    heading: float = 0.0,
+    objective: str = "gentle",
+) -> np.ndarray:
+    """The parameter vector of a solve.
+
+    Args:
+        target: (3,) the target [m]; for the reach problem the point the reach is measured from
+            along ``heading`` (the base axis at the target height).
+        tan_low, tan_high: tangents of the approach-angle bounds.
+        heading: direction of the reach variable [rad].
+        objective: ``"gentle"`` (lowest joint speeds relative to limits), ``"reach"`` (farthest
+            target), ``"steepest"`` or ``"shallowest"`` (approach-angle range).
+    """
+    weights = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
+               "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
+    if objective not in weights:
+        raise ValueError(f"objective must be one of {sorted(weights)}, got {objective!r}")
+    return np.r_[np.asarray(target, float), heading, tan_low, tan_high, weights[objective]]

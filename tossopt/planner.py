@@ -1,0 +1,454 @@
+"""plan(): a checked throw to a target at an approach angle, within the robot's limits.
+
+The one-call tier is :func:`plan`. The lower tier is :class:`Planner`, which owns the IPOPT
+problem (:class:`tossopt.problem.ThrowProblem`) for one robot, limits profile and stroke kind,
+and also answers how far the robot can throw (:meth:`Planner.max_reach`) and which approach
+angles work at a target (:meth:`Planner.approach_range`).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import problem as pr
+from .ballistics import GRAVITY
+from .errors import InfeasibleThrow, PlanCheckFailed
+from .kinematics import frame_kinematics
+from .robot import Robot, load_robot
+from .trajectory import ThrowTrajectory
+from .validation import AngleRequest, check_stroke, check_target, parse_approach_angle
+from .verify import PlanChecks, verify_plan
+
+STROKES = ("free", "seed")
+
+
+def _readonly(values: Any) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Release:
+    """The state at the release instant.
+
+    Attributes:
+        q: (7,) joint positions [rad]. dq: (7,) joint velocities [rad/s].
+        position: (3,) ball centre in the world frame [m]. velocity: (3,) [m/s].
+        time: [s] from the start of the trajectory.
+        fraction: λ, the release point's share of the stroke.
+        throw_time: τ [s], with ``dq = (q_post − q_pre)/τ``.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    time: float
+    fraction: float
+    throw_time: float
+
+    def __post_init__(self) -> None:
+        for key, n in (("q", 7), ("dq", 7), ("position", 3), ("velocity", 3)):
+            value = _readonly(getattr(self, key))
+            if value.shape != (n,):
+                raise ValueError(f"Release.{key} must have shape ({n},), got {value.shape}")
+            object.__setattr__(self, key, value)
+
+    @property
+    def speed(self) -> float:
+        """Ball speed at release [m/s]."""
+        return float(np.linalg.norm(self.velocity))
+
+
+@dataclass(frozen=True)
+class SolverReport:
+    """How the plan was found: IPOPT status, iterations, starts tried and timings [s]."""
+
+    status: str
+    iterations: int
+    starts_tried: int
+    warm_started: bool
+    solve_time: float
+    total_time: float
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A throw that passed every check.
+
+    Attributes:
+        target: (3,) [m]. release: the release state. flight_time: [s] from release to target.
+        approach_angle: achieved angle at the target [rad], negative = descending.
+        requested_angle: the request, as an :class:`AngleRequest`.
+        landing: (3,) predicted crossing of the target height, descending [m].
+        trajectory: the joint motion (``.at(t)``, ``.duration``).
+        robot: the robot (model, limits) the plan was made with.
+        stroke: ``"free"`` or ``"seed"``.
+        checks: the independent checks' residuals. solver: how it was solved.
+        solution: the optimiser's variable vector, and ``multipliers`` for warm starts.
+    """
+
+    target: np.ndarray
+    release: Release
+    flight_time: float
+    approach_angle: float
+    requested_angle: AngleRequest
+    landing: np.ndarray
+    trajectory: ThrowTrajectory
+    robot: Robot
+    stroke: str
+    checks: PlanChecks
+    solver: SolverReport
+    solution: np.ndarray
+    multipliers: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def heading(self) -> float:
+        """Heading of the target from the robot base [rad]."""
+        return math.atan2(self.target[1], self.target[0])
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready summary (SI units) that :meth:`load` can replay."""
+        return {
+            "robot": self.robot.name,
+            "limits": self.robot.limits.name,
+            "stroke": self.stroke,
+            "target": self.target.tolist(),
+            "approach_angle_request": list(self.requested_angle.bounds),
+            "approach_angle": self.approach_angle,
+            "flight_time": self.flight_time,
+            "landing": self.landing.tolist(),
+            "release": {
+                "q": self.release.q.tolist(), "dq": self.release.dq.tolist(),
+                "position": self.release.position.tolist(), "velocity": self.release.velocity.tolist(),
+                "time": self.release.time, "fraction": self.release.fraction,
+                "throw_time": self.release.throw_time,
+            },
+            "q_pre": self.trajectory.q_pre.tolist(),
+            "q_post": self.trajectory.q_post.tolist(),
+            "duration": self.trajectory.duration,
+            "checks": self.checks.to_dict(),
+            "solver": {"status": self.solver.status, "iterations": self.solver.iterations,
+                       "starts_tried": self.solver.starts_tried, "warm_started": self.solver.warm_started,
+                       "solve_time": self.solver.solve_time, "total_time": self.solver.total_time},
+            "solution": self.solution.tolist(),
+        }
+
+    def save(self, path: str | Path) -> None:
+        """Write the plan as JSON, so that a case can be replayed with :meth:`load`."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2))
+
+    @staticmethod
+    def load(path: str | Path) -> Plan:
+        """Replay a saved plan: solve the same request again, warm-started from its solution."""
+        data = json.loads(Path(path).read_text())
+        planner = get_planner(data["robot"], data["limits"], data["stroke"])
+        low, high = data["approach_angle_request"]
+        request: float | tuple[float, float] = low if low == high else (low, high)
+        return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+# Start strokes for the free problem, in a frame turned to the target's heading:
+# (A1 offset from the heading, q_pre, q_post). Tried in order; the seed's own comes first.
+_STARTS: tuple[tuple[float, tuple[float, ...], tuple[float, ...]], ...] = (
+    (math.pi, (0, 0, 0, 1.9, 0, -1.9, 0), (0, 0, 0, 0.4, 0, -0.4, 0)),
+    (-math.pi / 2, (-0.9, 1.0, 0, 0.5, 0, 0.3, math.pi / 2), (0.9, 1.0, 0, 0.5, 0, 0.3, math.pi / 2)),
+    (0.0, (0, -0.6, 0, 1.0, 0, -1.0, 0), (0, 0.9, 0, -0.5, 0, 0.5, 0)),
+    (math.pi / 2, (0.9, 1.0, 0, 0.5, 0, 0.3, -math.pi / 2), (-0.9, 1.0, 0, 0.5, 0, 0.3, -math.pi / 2)),
+    (math.pi, (0, 0.3, 0, 1.5, 0, -1.5, 0), (0, -0.3, 0, 0.2, 0, 0.2, 0)),
+)
+
+
+class Planner:
+    """Plans throws for one robot, limits profile and stroke kind; reuses its IPOPT problem.
+
+    Args:
+        robot: a :class:`Robot` from :func:`load_robot`.
+        stroke: ``"free"`` (every joint moves; default) or ``"seed"`` (the seed's A4/A6 stroke
+            between its pre- and post-throw poses, A1 for heading).
+        settings: margins of the problem.
+    """
+
+    def __init__(self, robot: Robot, *, stroke: str = "free",
+                 settings: pr.ProblemSettings | None = None) -> None:
+        check_stroke(stroke)
+        self.robot = robot
+        self.stroke = stroke
+        self.kinematics = frame_kinematics(robot.model, robot.object_frame)
+        self.problem = pr.ThrowProblem(self.kinematics, robot.limits, stroke=stroke,
+                                       settings=settings or pr.ProblemSettings())
+
+    # -- starts ---------------------------------------------------------------------------------
+    def _start(self, q_pre: np.ndarray, q_post: np.ndarray, lam: float, target: np.ndarray,
+               reach: float = 0.0) -> np.ndarray:
+        """A start vector on a given stroke, its speed scaled so the ball roughly reaches the target."""
+        u = q_post - q_pre
+        q = q_pre + lam * u
+        p = np.array(self.kinematics.position(q)).ravel()
+        d = np.array(self.kinematics.jacobian(q) @ u).ravel()
+        to_target = target[:2] - p[:2]
+        if d[:2] @ to_target < 0:  # this stroke throws backwards: run it the other way
+            q_pre, q_post, lam, u, d = q_post, q_pre, 1 - lam, -u, -d
+        dh = max(math.hypot(d[0], d[1]), 1e-6)
+        dist = max(float(np.linalg.norm(to_target)), 0.1)
+        rise = max(dist * d[2] / dh - (target[2] - p[2]), 0.05)
+        flight = math.sqrt(2 * rise / GRAVITY)
+        scale = dist / (dh * flight)
+        tau = 1.0 / max(scale, 1e-3)
+        x = np.zeros(pr.N_X)
+        x[pr.IDX_PRE], x[pr.IDX_POST] = q_pre, q_post
+        x[pr.IDX_LAM], x[pr.IDX_TAU], x[pr.IDX_FLIGHT] = lam, tau, flight
+        x[pr.IDX_ACC] = float(np.min(self.robot.limits.acceleration / np.maximum(np.abs(u), 1e-6)))
+        x[pr.IDX_JERK] = float(np.min(self.robot.limits.jerk / np.maximum(np.abs(u), 1e-6)))
+        x[pr.IDX_PEAK] = float(np.max((u / (tau * self.robot.limits.velocity)) ** 2))
+        x[pr.IDX_REACH] = reach
+        return x
+
+    def starts(self, target: np.ndarray) -> list[np.ndarray]:
+        """Deterministic start vectors for a target, tried in order."""
+        heading = math.atan2(target[1], target[0])
+        patterns = _STARTS[:1] if self.stroke == "seed" else _STARTS
+        out = []
+        for offset, pre, post in patterns:
+            q_pre, q_post = np.array(pre, float), np.array(post, float)
+            q_pre[0] = _wrap(q_pre[0] + heading + offset)
+            q_post[0] = _wrap(q_post[0] + heading + offset)
+            if self.stroke == "seed":
+                q_post[0] = q_pre[0]
+            out.append(self._start(q_pre, q_post, 0.5, np.asarray(target, float)))
+        return out
+
+    @staticmethod
+    def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
+        """A solution turned about the base axis from one heading to another (A1 only)."""
+        x = x.copy()
+        delta = _wrap(to_heading - from_heading)
+        x[pr.IDX_PRE][0] += delta
+        x[pr.IDX_POST][0] += delta
+        return x
+
+    # -- planning -------------------------------------------------------------------------------
+    def plan(
+        self,
+        target: Any,
+        approach_angle: float | tuple[float, float] | None = None,
+        *,
+        warm_start: Plan | None = None,
+        initial_guess: np.ndarray | None = None,
+    ) -> Plan:
+        """Plan a throw; see :func:`tossopt.plan`."""
+        t_start = time.perf_counter()
+        target_arr = check_target(target)
+        request = parse_approach_angle(approach_angle)
+        params = pr.parameters(target_arr, request.tan_low, request.tan_high)
+        heading = math.atan2(target_arr[1], target_arr[0])
+        attempts: list[tuple[np.ndarray, dict[str, np.ndarray] | None]] = []
+        if warm_start is not None:
+            x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
+            x_warm[pr.IDX_REACH] = 0.0
+            attempts.append((x_warm, warm_start.multipliers))
+        if initial_guess is not None:
+            attempts.append((np.asarray(initial_guess, float), None))
+        attempts.extend((x0, None) for x0 in self.starts(target_arr))
+        solve_time, failures = 0.0, []
+        for k, (x0, multipliers) in enumerate(attempts):
+            t0 = time.perf_counter()
+            x, mult, ok, status, iters = self.problem.solve(x0, params, exact_angle=request.exact,
+                                                            warm=multipliers)
+            solve_time += time.perf_counter() - t0
+            if not ok:
+                failures.append(status)
+                continue
+            try:
+                result = self._finish(target_arr, request, x, mult)
+            except PlanCheckFailed as exc:
+                failures.append(f"check failed: {exc}")
+                continue
+            report = SolverReport(status, iters, k + 1, multipliers is not None, solve_time,
+                                  time.perf_counter() - t_start)
+            return _with_report(result, report)
+        raise self.diagnose(target_arr, request, failures)
+
+    def _finish(self, target: np.ndarray, request: AngleRequest, x: np.ndarray,
+                multipliers: dict[str, np.ndarray]) -> Plan:
+        q_pre, q_post = x[pr.IDX_PRE], x[pr.IDX_POST]
+        lam, tau, flight = float(x[pr.IDX_LAM]), float(x[pr.IDX_TAU]), float(x[pr.IDX_FLIGHT])
+        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits)
+        q_rel, dq_rel = q_pre + lam * (q_post - q_pre), (q_post - q_pre) / tau
+        checks = verify_plan(self.robot, trajectory, target, request, self.problem.settings)
+        release = Release(q=q_rel, dq=dq_rel, position=checks.release_position,
+                          velocity=checks.release_velocity, time=trajectory.release_time,
+                          fraction=lam, throw_time=tau)
+        return Plan(
+            target=_readonly(target), release=release, flight_time=flight,
+            approach_angle=checks.approach_angle, requested_angle=request,
+            landing=_readonly(checks.landing), trajectory=trajectory, robot=self.robot,
+            stroke=self.stroke, checks=checks,
+            solver=SolverReport("", 0, 0, False, 0.0, 0.0), solution=_readonly(x),
+            multipliers={k: v.copy() for k, v in multipliers.items()},
+        )
+
+    # -- what the robot can do ------------------------------------------------------------------
+    def max_reach(self, heading: float, height: float,
+                  approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
+        """The farthest horizontal distance [m] from the base axis the robot can throw to.
+
+        Args:
+            heading: direction from the base [rad]. height: target height [m].
+            approach_angle: as in :func:`plan`.
+
+        Returns:
+            ``(distance, x)``: the distance (0.0 if nothing was found) and the solution vector.
+        """
+        request = parse_approach_angle(approach_angle)
+        base = np.array([0.0, 0.0, float(height)])
+        params = pr.parameters(base, request.tan_low, request.tan_high, heading=heading,
+                               objective="reach")
+        best, best_x = 0.0, np.zeros(pr.N_X)
+        probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
+        for x0 in self.starts(probe):
+            x0 = x0.copy()
+            x0[pr.IDX_REACH] = 2.0
+            x, _, ok, _, _ = self.problem.solve(x0, params, exact_angle=request.exact, free_reach=True)
+            if ok and x[pr.IDX_REACH] > best:
+                best, best_x = float(x[pr.IDX_REACH]), x
+        return best, best_x
+
+    def approach_range(self, target: Any) -> tuple[float, float] | None:
+        """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``."""
+        target_arr = check_target(target)
+        ends = []
+        for objective in ("steepest", "shallowest"):
+            params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective)
+            found = None
+            for x0 in self.starts(target_arr):
+                x, _, ok, _, _ = self.problem.solve(x0, params, exact_angle=False)
+                if ok:
+                    found = math.atan2(_landing_vz(self, x), _landing_horizontal(self, x))
+                    break
+            if found is None:
+                return None
+            ends.append(found)
+        return (min(ends), max(ends))
+
+    def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str]) -> InfeasibleThrow:
+        """An :class:`InfeasibleThrow` that says why the request cannot be met."""
+        heading = math.atan2(target[1], target[0])
+        distance = math.hypot(target[0], target[1])
+        reach, x = self.max_reach(heading, float(target[2]), request.as_argument())
+        angles = self.approach_range(target)
+        name = f"{self.robot.name} ({self.robot.limits.name} limits, {self.stroke} stroke)"
+        binding = _binding_limits(self, x) if reach > 0 else "no throw at this heading and height at all"
+        if reach <= 0:
+            reason = binding
+        elif distance > reach:
+            reason = f"too far: at most {reach:.2f} m at this heading and height; binding: {binding}"
+        else:
+            reason = "the approach angle cannot be met at this distance" if angles is None or not (
+                angles[0] <= request.high and request.low <= angles[1]) else "no start converged"
+        parts = [
+            f"cannot throw to target ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m "
+            f"({distance:.2f} m from the base) at approach {request.describe()} with {name}: {reason}."
+        ]
+        if angles is not None:
+            parts.append(
+                f"Approach angles that reach this target: {math.degrees(angles[0]):.1f}° to "
+                f"{math.degrees(angles[1]):.1f}°."
+            )
+        else:
+            parts.append("No approach angle reaches this target.")
+        if self.robot.limits.name == "datasheet":
+            parts.append("Try a closer target, another approach angle, or limits='seed' (not physical).")
+        return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None,
+                               feasible_angles=angles)
+
+
+def _landing_vz(planner: Planner, x: np.ndarray) -> float:
+    _, _, _, vel = planner.problem.release_state(x)
+    return float(np.array(vel).ravel()[2] - GRAVITY * x[pr.IDX_FLIGHT])
+
+
+def _landing_horizontal(planner: Planner, x: np.ndarray) -> float:
+    _, _, _, vel = planner.problem.release_state(x)
+    v = np.array(vel).ravel()
+    return float(math.hypot(v[0], v[1]))
+
+
+def _binding_limits(planner: Planner, x: np.ndarray) -> str:
+    """Which limits are at their bound in a (reach) solution, in words."""
+    lim = planner.robot.limits
+    u = x[pr.IDX_POST] - x[pr.IDX_PRE]
+    speed = np.abs(u / x[pr.IDX_TAU]) / lim.velocity
+    acc = np.abs(u * x[pr.IDX_ACC]) / lim.acceleration
+    words = []
+    at_speed = [f"A{i + 1}" for i in np.flatnonzero(speed > 0.995)]
+    if at_speed:
+        words.append("joint speed of " + ", ".join(at_speed))
+    at_acc = [f"A{i + 1}" for i in np.flatnonzero(acc > 0.995)]
+    if at_acc:
+        words.append("joint acceleration of " + ", ".join(at_acc))
+    margin = planner.problem.settings.position_margin
+    ends = np.concatenate([x[pr.IDX_PRE], x[pr.IDX_POST]])
+    lo, hi = np.tile(lim.position_lower, 2) + margin, np.tile(lim.position_upper, 2) - margin
+    at_range = sorted({f"A{i % 7 + 1}" for i in np.flatnonzero((ends < lo + 1e-4) | (ends > hi - 1e-4))})
+    if at_range:
+        words.append("joint range of " + ", ".join(at_range))
+    return "; ".join(words) or "the combination of limits"
+
+
+def _with_report(plan: Plan, report: SolverReport) -> Plan:
+    object.__setattr__(plan, "solver", report)
+    return plan
+
+
+@functools.lru_cache(maxsize=16)
+def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free") -> Planner:
+    """The shared :class:`Planner` for a robot, limits profile and stroke (built once)."""
+    return Planner(load_robot(robot, limits), stroke=stroke)
+
+
+def plan(
+    target: Any,
+    approach_angle: float | tuple[float, float] | None = None,
+    *,
+    robot: str = "iiwa7",
+    limits: str = "datasheet",
+    stroke: str = "free",
+    warm_start: Plan | None = None,
+) -> Plan:
+    """Plan a throw of the grasped ball to ``target``.
+
+    Args:
+        target: (3,) target point in the robot's base frame [m], z up.
+        approach_angle: angle of the ball's velocity at the target [rad], negative when descending:
+            a float (exact), a ``(low, high)`` pair (a bound, like the seed's "at most −45°": ``(-1.5, -0.785)``),
+            or ``None`` (any descending angle; the planner chooses).
+        robot: ``"iiwa7"`` (default, the seed's arm) or ``"iiwa14"``.
+        limits: ``"datasheet"`` (the real limits) or ``"seed"`` (relaxed, NOT physical: for
+            comparison with the seed's published table).
+        stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
+        warm_start: a previous plan, typically for a neighbouring target, to start from.
+
+    Returns:
+        A :class:`Plan` that passed every check: landing within 1 mm, approach angle within 0.1°
+        of an exact request, all joint limits along the 1 ms-sampled trajectory, and torques
+        within the effort limits.
+
+    Raises:
+        InvalidRequest: malformed input (NaN, wrong shape, |angle| >= 90°, unknown names).
+        InfeasibleThrow: no throw within the limits reaches the request; the message says why.
+    """
+    return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start)

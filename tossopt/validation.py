@@ -1,0 +1,124 @@
+"""Checks of user input at the public edge; each failure is an :class:`InvalidRequest`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidRequest
+
+MIN_TARGET_DISTANCE = 0.4
+"""Closest horizontal distance [m] of a target from the base axis: nearer is inside the arm."""
+MAX_TARGET_HEIGHT = 20.0
+"""Largest |z| [m] of a target: anything beyond is no throwing task for an arm on a table."""
+MAX_TARGET_DISTANCE = 100.0
+_STEEPEST = math.radians(-89.0)
+
+
+@dataclass(frozen=True)
+class AngleRequest:
+    """An approach-angle request as bounds ``low <= angle <= high`` [rad]; exact when equal."""
+
+    low: float
+    high: float
+
+    @property
+    def exact(self) -> bool:
+        return self.low == self.high
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        return (self.low, self.high)
+
+    @property
+    def tan_low(self) -> float:
+        return math.tan(self.low)
+
+    @property
+    def tan_high(self) -> float:
+        return math.tan(self.high)
+
+    def describe(self) -> str:
+        if self.exact:
+            return f"{math.degrees(self.low):.1f}°"
+        return f"between {math.degrees(self.low):.1f}° and {math.degrees(self.high):.1f}°"
+
+    def as_argument(self) -> float | tuple[float, float]:
+        return self.low if self.exact else (self.low, self.high)
+
+
+def _angle(value: Any, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidRequest(f"{what} must be a number in radians, got {value!r} ({type(value).__name__})")
+    angle = float(value)
+    if not math.isfinite(angle):
+        raise InvalidRequest(f"{what} must be finite, got {angle}")
+    if abs(angle) >= math.pi / 2:
+        raise InvalidRequest(
+            f"{what} = {angle:.4f} rad ({math.degrees(angle):.1f}°) is not a throw: |angle| must be "
+            f"below 90° (pi/2 rad). Angles are in radians: use np.radians(-45) for -45°."
+        )
+    return angle
+
+
+def parse_approach_angle(value: Any) -> AngleRequest:
+    """Turn the ``approach_angle`` argument (float, ``(low, high)`` or ``None``) into bounds.
+
+    The ball must be descending at the target (the landing is the downward crossing of its height),
+    so angles are negative; ``None`` means any angle from −89° to 0°.
+    """
+    if value is None:
+        return AngleRequest(_STEEPEST, 0.0)
+    if isinstance(value, (tuple, list, np.ndarray)):
+        if len(value) != 2:
+            raise InvalidRequest(f"an approach-angle range must be (low, high) in radians, got {value!r}")
+        low, high = _angle(value[0], "approach_angle low"), _angle(value[1], "approach_angle high")
+        if low > high:
+            raise InvalidRequest(f"approach_angle range ({low:.4f}, {high:.4f}) rad has low > high")
+        if high > 0:
+            raise InvalidRequest(
+                f"approach_angle high = {math.degrees(high):.1f}° is ascending; the ball lands descending, "
+                "so the range must lie at or below 0"
+            )
+        return AngleRequest(max(low, _STEEPEST), high)
+    angle = _angle(value, "approach_angle")
+    if angle >= 0:
+        raise InvalidRequest(
+            f"approach_angle = {math.degrees(angle):.1f}° would arrive rising; the ball lands descending, "
+            "so give a negative angle (e.g. np.radians(-45)), a (low, high) range, or None"
+        )
+    return AngleRequest(angle, angle)
+
+
+def check_target(target: Any) -> np.ndarray:
+    """A validated (3,) target [m]."""
+    try:
+        arr = np.asarray(target, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"target must be three numbers (x, y, z) in metres, got {target!r}") from exc
+    if arr.shape != (3,):
+        raise InvalidRequest(f"target must have shape (3,) (x, y, z in metres), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidRequest(f"target must be finite, got {tuple(arr.tolist())}")
+    distance = math.hypot(arr[0], arr[1])
+    if distance < MIN_TARGET_DISTANCE:
+        raise InvalidRequest(
+            f"target ({arr[0]:.3f}, {arr[1]:.3f}, {arr[2]:.3f}) is {distance:.2f} m from the base axis: "
+            f"targets must be at least {MIN_TARGET_DISTANCE} m away horizontally (nearer is inside the arm)"
+        )
+    if distance > MAX_TARGET_DISTANCE:
+        raise InvalidRequest(f"target is {distance:.1f} m away: at most {MAX_TARGET_DISTANCE} m is accepted")
+    if abs(arr[2]) > MAX_TARGET_HEIGHT:
+        raise InvalidRequest(
+            f"target height {arr[2]:.2f} m is outside ±{MAX_TARGET_HEIGHT} m of the robot base"
+        )
+    arr.setflags(write=False)
+    return arr
+
+
+def check_stroke(stroke: Any) -> None:
+    if stroke not in ("free", "seed"):
+        raise InvalidRequest(f"unknown stroke {stroke!r}: choose 'free' (every joint) or 'seed'")
