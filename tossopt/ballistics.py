@@ -57,7 +57,16 @@ def launch_angle_for_approach(dx: float, dy: float, approach_angle: float) -> fl
     """Appendix A, eq. 21: the launch angle [rad] that lands on ``(dx, dy)`` at ``approach_angle``.
 
     ``tan θ_launch = 2 dy / dx − tan θ_land``; symmetric in the two angles and free of g.
+
+    Raises:
+        ValueError: when the approach is not steeper than the line of sight (``tan θ_land >= dy/dx``):
+            no projectile arrives that way.
     """
+    if math.tan(approach_angle) >= dy / dx:
+        raise ValueError(
+            f"an approach at {math.degrees(approach_angle):.2f}° is not below the line of sight "
+            f"({math.degrees(math.atan2(dy, dx)):.2f}°): no projectile arrives that way"
+        )
     return math.atan(2 * dy / dx - math.tan(approach_angle))
 
 

@@ -414,9 +414,14 @@ def _with_report(plan: Plan, report: SolverReport) -> Plan:
     return plan
 
 
-@functools.lru_cache(maxsize=16)
 def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free") -> Planner:
     """The shared :class:`Planner` for a robot, limits profile and stroke (built once)."""
+    check_stroke(stroke)
+    return _shared_planner(robot, limits, stroke)
+
+
+@functools.lru_cache(maxsize=16)
+def _shared_planner(robot: str, limits: str, stroke: str) -> Planner:
     return Planner(load_robot(robot, limits), stroke=stroke)
 
 

@@ -1,0 +1,120 @@
+import math
+
+import numpy as np
+import pytest
+
+import tossopt
+from tossopt.ballistics import descending_crossing
+
+
+def _independent_landing(plan):
+    p, v = plan.robot.object_state(plan.release.q, plan.release.dq)
+    return descending_crossing(p, v, plan.target[2])
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return tossopt.plan((1.8, 0.6, 0.0), approach_angle=np.radians(-45))
+
+
+def test_plan_lands_on_target_within_a_millimetre(plan):
+    crossing = _independent_landing(plan)
+    assert np.linalg.norm(crossing.position - np.array([1.8, 0.6, 0.0])) < 1e-3
+    assert np.allclose(plan.landing, crossing.position, atol=1e-9)
+
+
+def test_plan_meets_an_exact_approach_angle_within_a_tenth_of_a_degree(plan):
+    assert abs(math.degrees(_independent_landing(plan).approach_angle) + 45) < 0.1
+    assert abs(math.degrees(plan.approach_angle) + 45) < 0.1
+
+
+def test_public_contract_has_the_documented_shapes(plan):
+    assert plan.release.q.shape == plan.release.dq.shape == (7,)
+    assert plan.release.position.shape == plan.release.velocity.shape == (3,)
+    assert 0 < plan.release.time < plan.trajectory.duration
+    assert plan.flight_time > 0
+    q, dq, ddq = plan.trajectory.at(plan.release.time)
+    assert np.allclose(q, plan.release.q) and np.allclose(dq, plan.release.dq)
+    assert plan.robot.model.nq == 7
+    assert plan.robot.object_frame == "ball_center"
+    assert plan.robot.limits.velocity.shape == (7,)
+    with pytest.raises(ValueError):
+        plan.release.q[0] = 1.0  # read-only
+
+
+def test_plan_stays_within_joint_velocity_and_torque_limits_at_1ms(plan):
+    times = plan.trajectory.times(1e-3)
+    q, dq, ddq, _ = plan.trajectory.sample(times)
+    lim = plan.robot.limits
+    assert np.all(np.abs(dq) <= lim.velocity * (1 + 1e-6))
+    assert np.all(np.abs(ddq) <= lim.acceleration * (1 + 1e-6))
+    assert np.all((q >= lim.position_lower) & (q <= lim.position_upper))
+    assert np.all(np.abs(plan.robot.torques(q, dq, ddq)) <= lim.effort)
+
+
+def test_ball_leaves_through_the_open_side_of_the_grasp(plan):
+    rotation = plan.robot.object_placement(plan.release.q).rotation
+    local = rotation.T @ plan.release.velocity
+    speed = np.linalg.norm(local)
+    assert abs(local[0]) <= math.sin(math.radians(30)) * speed + 1e-9  # not into a finger
+    assert local[1] >= -math.sin(math.radians(30)) * speed - 1e-9  # not into the palm
+
+
+def test_a_bounded_request_lands_inside_the_bound():
+    plan = tossopt.plan((-1.5, 1.5, 0.0), approach_angle=(np.radians(-80), np.radians(-45)))
+    assert np.radians(-80) - 1e-6 <= plan.approach_angle <= np.radians(-45) + 1e-6
+
+
+def test_no_angle_request_lets_the_planner_choose_a_descending_one():
+    plan = tossopt.plan((1.2, -0.8, 0.3), approach_angle=None)
+    assert plan.approach_angle < 0
+    assert plan.checks.landing_error < 1e-3
+
+
+def test_the_same_request_gives_the_same_plan(plan):
+    again = tossopt.plan((1.8, 0.6, 0.0), approach_angle=np.radians(-45))
+    assert np.array_equal(again.solution, plan.solution)
+
+
+def test_warm_start_from_a_neighbour_converges_in_few_iterations(plan):
+    near = tossopt.plan((1.83, 0.61, 0.0), approach_angle=np.radians(-45), warm_start=plan)
+    assert near.solver.warm_started
+    assert near.solver.iterations < 20
+    assert near.checks.landing_error < 1e-3
+
+
+def test_gentlest_throw_is_not_at_the_speed_limit_for_a_near_target(plan):
+    assert plan.checks.max_speed_ratio < 0.95
+
+
+def test_seed_stroke_moves_only_a1_a4_a6():
+    plan = tossopt.plan((-0.8, 0.5, 0.0), approach_angle=(np.radians(-85), np.radians(-45)), stroke="seed")
+    stroke = plan.trajectory.q_post - plan.trajectory.q_pre
+    assert np.allclose(stroke[[0, 1, 2, 4, 6]], 0)
+    assert np.allclose(plan.trajectory.q_pre[[3, 5]], [1.9, -1.9])
+
+
+def test_iiwa7_throws_three_metres_at_minus_45_degrees_under_datasheet_limits():
+    plan = tossopt.plan((3.0, 0.0, 0.0), approach_angle=np.radians(-45))
+    assert plan.checks.landing_error < 1e-3
+    assert plan.robot.limits.name == "datasheet"
+
+
+def test_an_unreachable_target_raises_infeasible_throw_with_a_diagnosis():
+    with pytest.raises(tossopt.InfeasibleThrow) as info:
+        tossopt.plan((6.0, 0.0, 0.0), approach_angle=np.radians(-45))
+    err = info.value
+    assert err.max_distance is not None and 3.0 < err.max_distance < 6.0
+    assert "at most" in str(err) and "joint speed" in str(err)
+
+
+def test_seed_limits_reach_the_seed_grid_far_corner():
+    plan = tossopt.plan((-5.0, 5.0, 0.0), approach_angle=(np.radians(-85), np.radians(-45)), limits="seed")
+    assert plan.checks.landing_error < 1e-3
+
+
+def test_plan_saves_and_replays(tmp_path, plan):
+    path = tmp_path / "plan.json"
+    plan.save(path)
+    again = tossopt.Plan.load(path)
+    assert np.allclose(again.release.q, plan.release.q, atol=1e-6)

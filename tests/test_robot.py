@@ -1,0 +1,80 @@
+import json
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import tossopt
+from tossopt.robot import load_robot, robots_dir
+
+
+def test_robot_files_are_what_the_generator_writes():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_robots", robots_dir().parent / "scripts" / "make_robots.py")
+    if spec is None or not (robots_dir().parent / "scripts" / "make_robots.py").exists():
+        pytest.skip("generator not shipped with an installed package")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for name, text in module.render().items():
+        assert (robots_dir() / name).read_text() == text, f"{name} is stale: run scripts/make_robots.py"
+
+
+@pytest.mark.parametrize("name", ["iiwa7", "iiwa14"])
+def test_urdf_limits_agree_with_limits_json(name):
+    robot = load_robot(name)
+    facts = json.loads((robots_dir() / "limits.json").read_text())["robots"][name]["limits"]["datasheet"]
+    model = robot.model
+    assert np.allclose(model.velocityLimit, facts["velocity"])
+    assert np.allclose(model.effortLimit, facts["effort"])
+    assert np.allclose(model.upperPositionLimit, facts["position_upper"])
+
+
+def test_iiwa7_datasheet_limits_are_the_real_ones():
+    lim = load_robot("iiwa7").limits
+    assert np.allclose(np.degrees(lim.velocity), [98, 98, 100, 130, 140, 180, 180])
+    assert np.allclose(lim.effort, [176, 176, 110, 110, 110, 40, 40])
+    assert np.allclose(np.degrees(lim.position_upper), [170, 120, 170, 120, 170, 120, 175], atol=1e-4)
+
+
+def test_ball_centre_sits_on_the_tool_axis_at_the_seed_offset():
+    robot = load_robot("iiwa7")
+    placement = robot.object_placement(np.zeros(7))
+    # A7 at 1.2205 m, gripper 0.114 m along link 7, ball 0.11 m along the gripper's approach axis.
+    assert np.allclose(placement.translation, [0, 0, 1.2205 + 0.114 + 0.11], atol=1e-12)
+    # Gripper +y (approach) is world +z at q = 0; fingers close along world y.
+    assert np.allclose(placement.rotation[:, 1], [0, 0, 1], atol=1e-12)
+    assert np.allclose(placement.rotation[:, 0], [0, 1, 0], atol=1e-12)
+
+
+def test_planning_model_carries_the_ball_mass():
+    robot = load_robot("iiwa7")
+    full_mass = sum(i.mass for i in robot.full_model.inertias)
+    assert sum(i.mass for i in robot.model.inertias) == pytest.approx(full_mass + robot.ball.mass)
+
+
+def test_iiwa14_has_the_longer_upper_arm():
+    z7 = load_robot("iiwa7").object_placement(np.zeros(7)).translation[2]
+    z14 = load_robot("iiwa14").object_placement(np.zeros(7)).translation[2]
+    assert z14 - z7 == pytest.approx((0.2025 + 0.2045 + 0.1845) - (0.183 + 0.184 + 0.184), abs=1e-12)
+
+
+@pytest.mark.parametrize("name,limits", [("iiwa9", "datasheet"), ("iiwa7", "fast"), ("", "seed")])
+def test_unknown_names_raise_a_typed_error_naming_the_choices(name, limits):
+    with pytest.raises(tossopt.UnknownRobot, match="choose one of"):
+        load_robot(name, limits)
+
+
+def test_seed_profile_is_documented_as_not_physical():
+    lim = load_robot("iiwa7", "seed").limits
+    assert "NOT PHYSICAL" in lim.note
+    assert np.all(lim.velocity > load_robot("iiwa7").limits.velocity)
+
+
+def test_gravity_torque_at_the_horizontal_arm_is_within_the_effort_limits():
+    robot = load_robot("iiwa7")
+    q = np.array([0, math.pi / 2, 0, 0, 0, 0, 0])
+    tau = pin.rnea(robot.model, robot.model.createData(), q, np.zeros(7), np.zeros(7))
+    assert np.all(np.abs(tau) <= robot.limits.effort)
+    assert abs(tau[1]) > 50  # a real arm's weight, not a placeholder
