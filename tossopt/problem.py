@@ -21,6 +21,7 @@ does; the ball leaves through the open side of the grasp; the ball stays above t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -151,7 +152,7 @@ class ThrowProblem:
             start += n
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.lbx, self.ubx = self._variable_bounds()
-        base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
+        base: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
                 "ipopt.max_iter": 400, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
                 "ipopt.acceptable_iter": 0}
         self.solver = ca.nlpsol("throw", "ipopt", self._nlp, base)
