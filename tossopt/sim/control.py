@@ -1,0 +1,98 @@
+"""Arm control at the physics rate: computed torque (inverse dynamics of the reference plus PD).
+
+The control law is the seed's Drake ``InverseDynamicsController`` in form::
+
+    τ = RNEA(q, dq, ddq_ref + kp (q_ref − q) + kd (dq_ref − dq))
+
+with the RNEA of the planner's own Pinocchio model (``Robot.model``, ball mass at the grasp)
+while the ball is held and of the same arm without the ball after release. The feedback gains
+are accelerations per unit error [1/s², 1/s]; with a perfect model the feedback stays idle and
+the arm follows the reference exactly. Torques are clipped at the effort limits under the
+``"datasheet"`` profile (the scene's motors clip again, so the limit holds either way).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from .scene import Scene
+
+
+@dataclass(frozen=True)
+class ArmGains:
+    """Feedback of the computed-torque law.
+
+    Attributes:
+        kp: position gain [1/s²]. kd: velocity gain [1/s].
+    The default is a critically damped 40 rad/s loop: stiff against the ball's and fingers'
+    unmodelled forces, well inside what a 1 ms step integrates (the seed used kp 100, kd 20).
+    """
+
+    kp: float = 1600.0
+    kd: float = 80.0
+
+    def __post_init__(self) -> None:
+        if self.kp < 0 or self.kd < 0 or not (math.isfinite(self.kp) and math.isfinite(self.kd)):
+            raise ValueError(f"gains must be finite and >= 0, got kp={self.kp}, kd={self.kd}")
+
+
+def _arm_without_ball(scene: Scene) -> pin.Model:
+    robot = scene.robot
+    full = robot.full_model
+    finger_ids = [full.getJointId(j) for j in robot.gripper["finger_joints"]]
+    closed = pin.neutral(full)
+    for jid in finger_ids:
+        closed[full.joints[jid].idx_q] = robot.ball.radius
+    return pin.buildReducedModel(full, finger_ids, closed)
+
+
+class ArmController:
+    """Computed-torque control of the seven arm joints of a scene.
+
+    Args:
+        scene: the scene whose arm motors it drives.
+        gains: feedback gains; default :class:`ArmGains()`.
+    """
+
+    def __init__(self, scene: Scene, gains: ArmGains | None = None) -> None:
+        self.scene = scene
+        self.gains = gains or ArmGains()
+        self._with_ball = scene.robot.model
+        self._without_ball = _arm_without_ball(scene)
+        self._data_with = self._with_ball.createData()
+        self._data_without = self._without_ball.createData()
+        self._limit = np.asarray(scene.robot.limits.effort) if scene.torque_limited else None
+        self.last_command = np.zeros(7)
+
+    def torque(self, q: np.ndarray, dq: np.ndarray, q_ref: np.ndarray, dq_ref: np.ndarray,
+               ddq_ref: np.ndarray, *, holding: bool) -> np.ndarray:
+        """Joint torques [N·m] (unclipped) for measured ``q``, ``dq`` and a reference (all (7,)).
+
+        Args:
+            holding: whether the ball is still in the hand (selects the model with its mass).
+        """
+        acc = ddq_ref + self.gains.kp * (q_ref - q) + self.gains.kd * (dq_ref - dq)
+        if holding:
+            return np.asarray(pin.rnea(self._with_ball, self._data_with, q, dq, acc))
+        return np.asarray(pin.rnea(self._without_ball, self._data_without, q, dq, acc))
+
+    def apply(self, data: mujoco.MjData, q_ref: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray,
+              *, holding: bool) -> np.ndarray:
+        """Compute the torque from the state in ``data``, clip it and write it to ``data.ctrl``.
+
+        Returns:
+            The clipped torque (7,) [N·m]; the unclipped one is kept in ``last_command``.
+        """
+        scene = self.scene
+        q = data.qpos[scene.arm_qpos]
+        dq = data.qvel[scene.arm_dof]
+        command = self.torque(q, dq, q_ref, dq_ref, ddq_ref, holding=holding)
+        self.last_command = command
+        applied = command if self._limit is None else np.clip(command, -self._limit, self._limit)
+        data.ctrl[scene.arm_actuators] = applied
+        return applied

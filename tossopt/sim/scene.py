@@ -1,0 +1,246 @@
+"""The MuJoCo scene: the planner's own URDF, torque-driven arm, position-driven fingers, a free ball.
+
+The scene is compiled from the same URDF as the Pinocchio model (``Robot.urdf_path``) with
+``MjSpec``, so the arm's kinematics and inertias are the planner's. What the URDF cannot say is
+added here: motors on the arm joints, force-limited position servos on the two fingers, the
+ball as a free body, contact parameters and the timestep. There is no floor: the ball must be
+free to fly down to a target below the robot's base.
+
+Only the ball collides with the robot (robot–robot contacts are switched off, as the planner
+does not reason about self-collision and the seed's ``iiwa7_no_collision`` had none either).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..ballistics import GRAVITY
+from ..robot import Robot
+
+ARM_JOINTS = tuple(f"iiwa_joint_{k}" for k in range(1, 8))
+BALL_SITE = "ball_center_site"
+_ROBOT_CONTYPE, _BALL_CONTYPE = 2, 1
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """Physical and numerical settings of the scene.
+
+    Attributes:
+        timestep: physics step [s]; the seed used 1 ms.
+        friction: ball–finger sliding, torsional [m] and rolling [m] friction coefficients.
+        condim: contact dimensionality of the ball (4: sliding plus torsional friction).
+        solref: contact time constant [s] and damping ratio; ``None`` uses twice the timestep,
+            the stiffest contact MuJoCo integrates stably, so a 40 N grip sinks under a millimetre.
+        solimp: contact impedance (MuJoCo's five numbers).
+        impratio: frictional-to-normal impedance ratio; above 1 it keeps the held ball from creeping.
+        finger_kp: finger servo stiffness [N/m] (Drake's WSG 50 model uses 2000).
+        finger_kv: finger servo damping [N·s/m]; 20 makes the 0.05 kg finger critically damped.
+        finger_force: finger force limit [N] (the WSG 50's 40 N).
+    """
+
+    timestep: float = 1e-3
+    friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    condim: int = 4
+    solref: tuple[float, float] | None = None
+    solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
+    impratio: float = 10.0
+    finger_kp: float = 2000.0
+    finger_kv: float = 20.0
+    finger_force: float = 40.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.timestep <= 0.01:
+            raise ValueError(f"timestep must lie in (0, 0.01] s, got {self.timestep}")
+        if self.condim not in (1, 3, 4, 6):
+            raise ValueError(f"condim must be 1, 3, 4 or 6, got {self.condim}")
+        for name in ("impratio", "finger_kp", "finger_force"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+    @property
+    def contact_solref(self) -> tuple[float, float]:
+        """The contact ``solref`` in use: ``(time constant [s], damping ratio)``."""
+        return self.solref if self.solref is not None else (2 * self.timestep, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A compiled scene and the indices the controllers need.
+
+    Attributes:
+        robot: the planner's robot (its limits decide whether torques are clipped).
+        model: the compiled ``mujoco.MjModel``.
+        options: the settings it was built with.
+        arm_qpos, arm_dof: (7,) qpos / dof addresses of the arm joints.
+        finger_qpos, finger_dof: (2,) addresses of the finger joints.
+        arm_actuators, finger_actuators: actuator indices (motors, servos).
+        ball_qpos: address of the ball's free joint (3 position + 4 quaternion).
+        ball_dof: address of its 6 velocities (3 linear, world frame, then 3 angular).
+        ball_geom: the ball's geom index. finger_geoms: the finger geoms' indices.
+        ball_site: the site at the grasped ball's centre (the URDF's ``ball_center``).
+        torque_limited: whether arm torques are clipped at ``robot.limits.effort``.
+    """
+
+    robot: Robot
+    model: mujoco.MjModel
+    options: SceneOptions
+    arm_qpos: np.ndarray
+    arm_dof: np.ndarray
+    finger_qpos: np.ndarray
+    finger_dof: np.ndarray
+    arm_actuators: np.ndarray
+    finger_actuators: np.ndarray
+    ball_qpos: int
+    ball_dof: int
+    ball_geom: int
+    finger_geoms: frozenset[int]
+    ball_site: int
+    torque_limited: bool
+
+    @property
+    def timestep(self) -> float:
+        """Physics step [s]."""
+        return float(self.model.opt.timestep)
+
+    def make_data(self) -> mujoco.MjData:
+        """A fresh ``MjData`` for this scene."""
+        return mujoco.MjData(self.model)
+
+    def place(self, data: mujoco.MjData, q: np.ndarray, finger_opening: float | None = None) -> None:
+        """Put the arm at rest at ``q`` (7,) [rad], the fingers on the ball and the ball in the grasp.
+
+        Args:
+            data: the simulation state to overwrite.
+            q: arm joint positions [rad].
+            finger_opening: finger joint value [m]; default: touching the ball (its radius).
+        """
+        opening = self.robot.ball.radius if finger_opening is None else finger_opening
+        mujoco.mj_resetData(self.model, data)
+        data.qpos[self.arm_qpos] = q
+        data.qpos[self.finger_qpos] = opening
+        data.ctrl[self.finger_actuators] = opening
+        mujoco.mj_kinematics(self.model, data)
+        data.qpos[self.ball_qpos : self.ball_qpos + 3] = data.site_xpos[self.ball_site]
+        data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+        mujoco.mj_forward(self.model, data)
+
+    def ball_touches(self, data: mujoco.MjData) -> tuple[bool, bool]:
+        """Whether the ball touches (a finger, any other robot geom) in the current state."""
+        if data.ncon == 0:
+            return False, False
+        geoms = data.contact.geom[: data.ncon]
+        touching = np.any(geoms == self.ball_geom, axis=1)
+        other = geoms[touching].sum(axis=1) - self.ball_geom
+        on_finger = np.isin(other, list(self.finger_geoms))
+        return bool(np.any(on_finger)), bool(np.any(~on_finger))
+
+
+def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
+    """Compile the MuJoCo scene for ``robot`` from its own URDF.
+
+    Arm joints get torque motors, clipped at ``robot.limits.effort`` under the ``"datasheet"``
+    profile and unclipped under ``"seed"`` (the seed's Drake setup ignored effort limits). The
+    fingers get position servos limited to ``options.finger_force``; their speed and
+    acceleration limits are enforced by the gripper controller (:mod:`tossopt.sim.gripper`),
+    since a MuJoCo actuator cannot limit them.
+
+    Args:
+        robot: from :func:`tossopt.load_robot`.
+        options: scene settings; defaults to :class:`SceneOptions()`.
+
+    Returns:
+        The compiled :class:`Scene`.
+    """
+    options = options or SceneOptions()
+    spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
+    spec.compiler.fusestatic = False  # keep the ball_center frame as a body
+    spec.option.timestep = options.timestep
+    spec.option.gravity = (0.0, 0.0, -GRAVITY)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = options.impratio
+    solref = options.contact_solref
+
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = _ROBOT_CONTYPE, _BALL_CONTYPE
+        geom.friction = options.friction
+        geom.solref, geom.solimp = solref, options.solimp
+        geom.condim = options.condim
+
+    torque_limited = robot.limits.name == "datasheet"
+    for name, effort in zip(ARM_JOINTS, robot.limits.effort):
+        joint = spec.joint(name)
+        # The URDF's effort attribute becomes a joint force limit; it must follow the profile.
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE if torque_limited else mujoco.mjtLimited.mjLIMITED_FALSE
+        joint.actfrcrange = (-effort, effort)
+        motor = spec.add_actuator(name=f"{name}_motor", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE if torque_limited else mujoco.mjtLimited.mjLIMITED_FALSE
+        motor.ctrlrange = (-effort, effort)
+
+    finger_names = tuple(robot.gripper["finger_joints"])
+    for name in finger_names:
+        joint = spec.joint(name)
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        servo = spec.add_actuator(name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        servo.set_to_position(kp=options.finger_kp, kv=options.finger_kv)
+        servo.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        servo.forcerange = (-options.finger_force, options.finger_force)
+
+    # The WSG 50 drives both fingers through one belt: couple them, or a sideways load (gravity,
+    # the throw's inertia) slides the gripped ball and both fingers together across the palm.
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_JOINT, name1=finger_names[0], name2=finger_names[1],
+        objtype=mujoco.mjtObj.mjOBJ_JOINT, data=[0.0, 1.0] + [0.0] * 10,
+        solref=solref,
+    )
+
+    spec.body(robot.object_frame).add_site(name=BALL_SITE, pos=(0.0, 0.0, 0.0))
+
+    ball = spec.worldbody.add_body(name="ball")
+    ball.add_freejoint(name="ball_free")
+    ball.add_geom(
+        name="ball_geom",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=(robot.ball.radius, 0.0, 0.0),
+        mass=robot.ball.mass,
+        friction=options.friction,
+        condim=options.condim,
+        solref=solref,
+        solimp=options.solimp,
+        contype=_BALL_CONTYPE,
+        conaffinity=_ROBOT_CONTYPE,
+    )
+
+    model = spec.compile()
+    arm_joints = [model.joint(n).id for n in ARM_JOINTS]
+    finger_joints = [model.joint(n).id for n in finger_names]
+    ball_joint = model.joint("ball_free").id
+    finger_bodies = {model.joint(j).bodyid[0] for j in finger_joints}
+    finger_geoms = frozenset(int(g) for g in range(model.ngeom) if model.geom_bodyid[g] in finger_bodies)
+
+    def ids(values: list[int]) -> np.ndarray:
+        array = np.array(values, dtype=int)
+        array.setflags(write=False)
+        return array
+
+    return Scene(
+        robot=robot,
+        model=model,
+        options=options,
+        arm_qpos=ids([model.jnt_qposadr[j] for j in arm_joints]),
+        arm_dof=ids([model.jnt_dofadr[j] for j in arm_joints]),
+        finger_qpos=ids([model.jnt_qposadr[j] for j in finger_joints]),
+        finger_dof=ids([model.jnt_dofadr[j] for j in finger_joints]),
+        arm_actuators=ids([model.actuator(f"{n}_motor").id for n in ARM_JOINTS]),
+        finger_actuators=ids([model.actuator(f"{n}_servo").id for n in finger_names]),
+        ball_qpos=int(model.jnt_qposadr[ball_joint]),
+        ball_dof=int(model.jnt_dofadr[ball_joint]),
+        ball_geom=int(model.geom("ball_geom").id),
+        finger_geoms=finger_geoms,
+        ball_site=int(model.site(BALL_SITE).id),
+        torque_limited=torque_limited,
+    )
