@@ -1,0 +1,328 @@
+"""Figures of throws (matplotlib, drawn on the Agg canvas, saved as PNG).
+
+Every function returns the ``matplotlib.figure.Figure`` and, given ``path``, saves it there.
+Figures are built without ``pyplot``, so no global figure state is kept and any backend
+(or none) works; notebooks show a returned figure with ``display(fig)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from ..ballistics import seed_prediction
+from ..robot import Robot, load_robot
+from .motion import is_sim_result, motion_of, planned_motion
+
+SEED_TARGET = (-3.0, 3.0, 0.0)
+"""The target [m] of the seed's Fig. 4."""
+
+SEED_APPROACH_LIMIT = -math.pi / 4
+"""The seed's cost penalises predicted approach angles above −45° [rad]."""
+
+
+def _new_figure(size: tuple[float, float]) -> Figure:
+    figure = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _save(figure: Figure, path: str | Path | None, dpi: int = 110) -> Figure:
+    if path is not None:
+        figure.savefig(Path(path), dpi=dpi)
+    return figure
+
+
+# --- joint trajectories -------------------------------------------------------------------------
+
+
+def joint_trajectories(plan_or_result: Any, *, path: str | Path | None = None, dt: float = 2e-3) -> Figure:
+    """Joint positions and velocities against their limits, the gripper and the ball speed.
+
+    Sixteen axes: for each arm joint A1–A7 its position [rad] (left) and velocity [rad/s]
+    (right) with the limits dashed; the bottom row shows the finger gap [mm] and the ball's
+    speed [m/s] (like the seed's Fig. 3). The release instant is a vertical line. Given a
+    SimResult, the simulated motion is drawn over the plan (velocities by finite differences).
+
+    Args:
+        plan_or_result: a Plan or a SimResult.
+        path: PNG to write, if any.
+        dt: sample spacing [s] of the planned curves.
+
+    Returns:
+        The figure.
+    """
+    planned = planned_motion(plan_or_result.plan if is_sim_result(plan_or_result) else plan_or_result, dt)
+    simulated = motion_of(plan_or_result) if is_sim_result(plan_or_result) else None
+    robot = planned.robot
+    plan = plan_or_result.plan if simulated is not None else plan_or_result
+    limits = robot.limits
+    t = planned.times
+    _, dq, _, _ = plan.trajectory.sample(np.clip(t, 0.0, plan.trajectory.duration))
+
+    figure = _new_figure((11.0, 16.0))
+    axes = figure.subplots(8, 2, sharex=True)
+    figure.suptitle(f"{robot.name} throw to ({', '.join(f'{x:.2f}' for x in planned.target)}) m, "
+                    f"{limits.name} limits")
+    curves = [(planned, dq, "planned", "-")]
+    if simulated is not None:
+        dq_sim = np.gradient(simulated.joint_positions, simulated.times, axis=0)
+        curves.append((simulated, dq_sim, "simulated", "--"))
+    for j in range(7):
+        ax_q, ax_dq = axes[j]
+        for motion, velocity, label, style in curves:
+            ax_q.plot(motion.times, motion.joint_positions[:, j], style, color="C0", label=label)
+            ax_dq.plot(motion.times, velocity[:, j], style, color="C1", label=label)
+        for ax, low, high in ((ax_q, limits.position_lower[j], limits.position_upper[j]),
+                              (ax_dq, -limits.velocity[j], limits.velocity[j])):
+            for value in (low, high):
+                ax.axhline(value, color="0.35", linestyle=":", linewidth=1.0)
+        ax_q.set_ylabel(f"A{j + 1} [rad]")
+        ax_dq.set_ylabel(f"A{j + 1} [rad/s]")
+    axes[0, 0].set_title("joint position (limits dotted)")
+    axes[0, 1].set_title("joint velocity (limits dotted)")
+
+    ax_grip, ax_speed = axes[7]
+    for motion, _, label, style in curves:
+        gap = 1e3 * (motion.finger_positions[:, 0] + motion.finger_positions[:, 1])
+        ax_grip.plot(motion.times, gap, style, color="C2", label=label)
+        speed = np.linalg.norm(np.gradient(motion.ball_positions, motion.times, axis=0), axis=1)
+        ax_speed.plot(motion.times, speed, style, color="C3", label=label)
+    ax_grip.axhline(2e3 * robot.ball.radius, color="0.35", linestyle=":", linewidth=1.0)
+    ax_grip.set_ylabel("finger gap [mm]")
+    ax_speed.set_ylabel("ball speed [m/s]")
+    for ax in axes[7]:
+        ax.set_xlabel("time [s]")
+    for ax in axes.flat:
+        ax.axvline(planned.release_time, color="k", linewidth=0.8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize="small")
+    axes[7, 0].text(planned.release_time, 0.02, " release", transform=axes[7, 0].get_xaxis_transform(),
+                    fontsize="small")
+    return _save(figure, path)
+
+
+# --- the seed's Fig. 4 cost landscape ---------------------------------------------------------
+
+
+def seed_stroke(target: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The seed's fixed throw stroke toward ``target`` [m]: ``(q_pre, q_post)`` [rad].
+
+    ``q_pre = (φ', 0, 0, 1.9, 0, −1.9, 0)`` and ``q_post = (φ', 0, 0, 0.4, 0, −0.4, 0)`` with
+    ``φ'`` the target's heading from the base minus π, wrapped to [−π, π).
+    """
+    target = np.asarray(target, dtype=float)
+    heading = math.atan2(target[1], target[0])
+    base = (heading - math.pi + math.pi) % (2 * math.pi) - math.pi
+    q_pre = np.array([base, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
+    q_post = np.array([base, 0.0, 0.0, 0.4, 0.0, -0.4, 0.0])
+    return q_pre, q_post
+
+
+def seed_cost(robot: Robot, target: Any, release_fraction: float, throw_time: float) -> float:
+    """The seed's cost of releasing at ``(λ, τ)`` on its stroke toward ``target``.
+
+    ``(Δz − Δẑ)² + max(φ̂ + π/4, 0)²`` with ``Δz`` the target's height below the release
+    [m], ``Δẑ`` and ``φ̂`` [rad] the seed's predictions (``ballistics.seed_prediction``), the
+    release state from ``robot.object_state`` at ``q_pre + λ (q_post − q_pre)`` moving at
+    ``(q_post − q_pre)/τ``.
+
+    Args:
+        robot: the robot (its numeric kinematics).
+        target: (3,) [m].
+        release_fraction: λ. throw_time: τ [s].
+
+    Returns:
+        The cost [m² + rad²].
+    """
+    target = np.asarray(target, dtype=float)
+    q_pre, q_post = seed_stroke(target)
+    q = q_pre + release_fraction * (q_post - q_pre)
+    position, velocity = robot.object_state(q, (q_post - q_pre) / throw_time)
+    dz_hat, phi_hat = seed_prediction(position, velocity, target)
+    return float((target[2] - position[2] - dz_hat) ** 2 + max(phi_hat - SEED_APPROACH_LIMIT, 0.0) ** 2)
+
+
+def transformed_cost(cost: np.ndarray) -> np.ndarray:
+    """The seed's display transform ``f(x) = 1 − min(6, log(1 + x))``: 1 at zero cost, −5 at worst."""
+    return 1.0 - np.minimum(6.0, np.log1p(np.asarray(cost, dtype=float)))
+
+
+@dataclass(frozen=True)
+class CostGrid:
+    """The seed's cost over a (λ, τ) grid.
+
+    Attributes:
+        release_fractions: (L,) λ values. throw_times: (T,) τ values [s].
+        cost: (T, L) seed cost. target: (3,) [m].
+    """
+
+    release_fractions: np.ndarray
+    throw_times: np.ndarray
+    cost: np.ndarray
+    target: np.ndarray
+
+    @property
+    def minimum(self) -> tuple[float, float]:
+        """(λ, τ [s]) of the lowest grid cost."""
+        i, j = np.unravel_index(int(np.argmin(self.cost)), self.cost.shape)
+        return float(self.release_fractions[j]), float(self.throw_times[i])
+
+
+def seed_cost_grid(target: Any = SEED_TARGET, *, robot: Robot | None = None,
+                   release_fractions: np.ndarray | None = None,
+                   throw_times: np.ndarray | None = None) -> CostGrid:
+    """Evaluate the seed's cost over λ ∈ [0.1, 0.9] and τ ∈ [1e-3, 3] s (the seed's Fig. 4).
+
+    The release position depends on λ only and the velocity is ``J(q) (q_post − q_pre) / τ``,
+    so the kinematics run once per λ and the velocity scales with ``1/τ``.
+
+    Args:
+        target: (3,) [m]; the seed's (−3, 3, 0) by default.
+        robot: defaults to ``load_robot("iiwa7")``.
+        release_fractions: λ grid, default 161 values over [0.1, 0.9].
+        throw_times: τ grid [s], default 300 values over [1e-3, 3].
+    """
+    robot = robot or load_robot("iiwa7")
+    target = np.asarray(target, dtype=float)
+    lams = np.linspace(0.1, 0.9, 161) if release_fractions is None else np.asarray(release_fractions, float)
+    taus = np.linspace(1e-3, 3.0, 300) if throw_times is None else np.asarray(throw_times, float)
+    q_pre, q_post = seed_stroke(target)
+    stroke = q_post - q_pre
+    cost = np.empty((len(taus), len(lams)))
+    for j, lam in enumerate(lams):
+        position, unit_velocity = robot.object_state(q_pre + lam * stroke, stroke)
+        dz = target[2] - position[2]
+        for i, tau in enumerate(taus):
+            dz_hat, phi_hat = seed_prediction(position, unit_velocity / tau, target)
+            cost[i, j] = (dz - dz_hat) ** 2 + max(phi_hat - SEED_APPROACH_LIMIT, 0.0) ** 2
+    return CostGrid(lams, taus, cost, target)
+
+
+def cost_landscape(target: Any = SEED_TARGET, *, robot: Robot | None = None, grid: CostGrid | None = None,
+                   path: str | Path | None = None) -> Figure:
+    """The seed's Fig. 4: the transformed cost ``f`` over (λ, τ), its minimum marked.
+
+    Args:
+        target: (3,) [m], used when ``grid`` is not given.
+        robot: defaults to ``load_robot("iiwa7")``.
+        grid: a precomputed ``seed_cost_grid``.
+        path: PNG to write, if any.
+
+    Returns:
+        The figure: one axes (the landscape, the minimum as a white star) and its colour bar.
+    """
+    grid = grid or seed_cost_grid(target, robot=robot)
+    figure = _new_figure((7.0, 5.0))
+    ax = figure.subplots()
+    mesh = ax.pcolormesh(grid.release_fractions, grid.throw_times, transformed_cost(grid.cost),
+                         shading="auto", cmap="viridis", vmin=-5.0, vmax=1.0)
+    lam, tau = grid.minimum
+    ax.plot([lam], [tau], marker="*", markersize=14, color="white", markeredgecolor="k", linestyle="none",
+            label=f"minimum: λ = {lam:.3f}, τ = {tau:.3f} s", gid="minimum")
+    ax.set_xlabel("release fraction λ")
+    ax.set_ylabel("throw time τ [s]")
+    ax.set_title("seed cost landscape, target ({}) m".format(", ".join(f"{x:g}" for x in grid.target)))
+    ax.legend(loc="upper right", fontsize="small")
+    figure.colorbar(mesh, ax=ax, label="f = 1 − min(6, log(1 + cost))")
+    return _save(figure, path)
+
+
+# --- reach map ----------------------------------------------------------------------------------
+
+
+def reach_map(headings: Any, heights: Any, max_distances: Any, *, path: str | Path | None = None,
+              title: str | None = None) -> Figure:
+    """How far the arm can throw, per heading and target height.
+
+    Args:
+        headings: (H,) throw headings [rad] from the base.
+        heights: (Z,) target heights [m].
+        max_distances: (Z, H) greatest horizontal throw distance [m]; NaN or ≤ 0 where no
+            throw is possible.
+        path: PNG to write, if any.
+        title: figure title.
+
+    Returns:
+        The figure: a polar plot (one curve per height) and a heading × height map with its
+        colour bar.
+
+    Raises:
+        ValueError: if the shapes do not match.
+    """
+    headings = np.asarray(headings, dtype=float)
+    heights = np.asarray(heights, dtype=float)
+    distances = np.asarray(max_distances, dtype=float)
+    if distances.shape != (len(heights), len(headings)):
+        raise ValueError(f"max_distances must have shape (len(heights), len(headings)) = "
+                         f"({len(heights)}, {len(headings)}), got {distances.shape}")
+    shown = np.where(distances > 0, distances, np.nan)
+    figure = _new_figure((12.0, 5.2))
+    polar = figure.add_subplot(1, 2, 1, projection="polar")
+    order = np.argsort(headings)
+    closed = np.append(order, order[:1])
+    for i, height in enumerate(heights):
+        polar.plot(headings[closed], shown[i, closed], marker="o", markersize=3, label=f"z = {height:+.2f} m")
+    polar.set_title("max throw distance [m] by heading")
+    polar.legend(loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize="small")
+    flat = figure.add_subplot(1, 2, 2)
+    mesh = flat.pcolormesh(np.degrees(headings[order]), heights, shown[:, order], shading="nearest",
+                           cmap="magma")
+    flat.set_xlabel("heading [deg]")
+    flat.set_ylabel("target height [m]")
+    flat.set_title("max throw distance [m]")
+    figure.colorbar(mesh, ax=flat, label="distance [m]")
+    if title:
+        figure.suptitle(title)
+    return _save(figure, path)
+
+
+# --- error map ----------------------------------------------------------------------------------
+
+
+def error_map(targets: Any, errors: Any, *, path: str | Path | None = None, title: str | None = None,
+              failed: Any = None) -> Figure:
+    """Landing error over a grid of targets, seen from above.
+
+    Args:
+        targets: (N, 3) or (N, 2) target positions [m].
+        errors: (N,) horizontal landing errors [m]; NaN where a throw failed.
+        path: PNG to write, if any.
+        title: axes title.
+        failed: optional (N,) booleans marking targets with no throw (drawn as crosses).
+
+    Returns:
+        The figure: one axes (targets coloured by error in mm, the base at the origin) and its
+        colour bar.
+
+    Raises:
+        ValueError: if the lengths differ.
+    """
+    targets = np.asarray(targets, dtype=float)
+    errors = np.asarray(errors, dtype=float)
+    if targets.ndim != 2 or targets.shape[1] not in (2, 3) or len(errors) != len(targets):
+        raise ValueError(f"targets must be (N, 2|3) and errors (N,), got {targets.shape} and {errors.shape}")
+    missing = ~np.isfinite(errors) if failed is None else np.asarray(failed, dtype=bool) | ~np.isfinite(errors)
+    figure = _new_figure((7.0, 6.0))
+    ax = figure.subplots()
+    ok = ~missing
+    scatter = ax.scatter(targets[ok, 0], targets[ok, 1], c=1e3 * errors[ok], cmap="viridis", marker="s", s=60,
+                         edgecolors="k", linewidths=0.3)
+    if np.any(missing):
+        ax.scatter(targets[missing, 0], targets[missing, 1], marker="x", color="tab:red", label="no throw")
+        ax.legend(loc="best", fontsize="small")
+    ax.plot([0.0], [0.0], marker="^", color="k", markersize=10, linestyle="none")
+    ax.annotate("base", (0.0, 0.0), textcoords="offset points", xytext=(6, -12))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.set_title(title or "landing error per target")
+    figure.colorbar(scatter, ax=ax, label="XY error [mm]")
+    return _save(figure, path)
