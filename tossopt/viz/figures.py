@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from ..ballistics import seed_prediction
 from ..robot import Robot, load_robot
-from .motion import is_sim_result, motion_of, planned_motion
+from .motion import ThrowMotion, is_sim_result, planned_motion, reference_motion, simulated_motion
 
 SEED_TARGET = (-3.0, 3.0, 0.0)
 """The target [m] of the seed's Fig. 4."""
@@ -42,43 +42,44 @@ def _save(figure: Figure, path: str | Path | None, dpi: int = 110) -> Figure:
 # --- joint trajectories -------------------------------------------------------------------------
 
 
-def joint_trajectories(plan_or_result: Any, *, path: str | Path | None = None, dt: float = 2e-3) -> Figure:
+def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Path | None = None,
+                       dt: float = 2e-3) -> Figure:
     """Joint positions and velocities against their limits, the gripper and the ball speed.
 
     Sixteen axes: for each arm joint A1–A7 its position [rad] (left) and velocity [rad/s]
-    (right) with the limits dashed; the bottom row shows the finger gap [mm] and the ball's
-    speed [m/s] (like the seed's Fig. 3). The release instant is a vertical line. Given a
-    SimResult, the simulated motion is drawn over the plan (velocities by finite differences).
+    (right) with the limits dotted; the bottom row shows the finger gap [mm] and the ball's
+    speed [m/s] (like the seed's Fig. 3). The planned release instant is a vertical line. Given
+    a SimResult, the simulated motion (dashed) is drawn over the planned one (solid).
 
     Args:
         plan_or_result: a Plan or a SimResult.
+        plan: the Plan a SimResult came from, if the result does not carry it.
         path: PNG to write, if any.
         dt: sample spacing [s] of the planned curves.
 
     Returns:
         The figure.
     """
-    planned = planned_motion(plan_or_result.plan if is_sim_result(plan_or_result) else plan_or_result, dt)
-    simulated = motion_of(plan_or_result) if is_sim_result(plan_or_result) else None
+    if is_sim_result(plan_or_result):
+        planned = reference_motion(plan_or_result, plan)
+        simulated: ThrowMotion | None = simulated_motion(plan_or_result, plan)
+    else:
+        planned, simulated = planned_motion(plan_or_result, dt), None
     robot = planned.robot
-    plan = plan_or_result.plan if simulated is not None else plan_or_result
     limits = robot.limits
-    t = planned.times
-    _, dq, _, _ = plan.trajectory.sample(np.clip(t, 0.0, plan.trajectory.duration))
 
     figure = _new_figure((11.0, 16.0))
     axes = figure.subplots(8, 2, sharex=True)
     figure.suptitle(f"{robot.name} throw to ({', '.join(f'{x:.2f}' for x in planned.target)}) m, "
                     f"{limits.name} limits")
-    curves = [(planned, dq, "planned", "-")]
+    curves = [(planned, "planned", "-")]
     if simulated is not None:
-        dq_sim = np.gradient(simulated.joint_positions, simulated.times, axis=0)
-        curves.append((simulated, dq_sim, "simulated", "--"))
+        curves.append((simulated, "simulated", "--"))
     for j in range(7):
         ax_q, ax_dq = axes[j]
-        for motion, velocity, label, style in curves:
+        for motion, label, style in curves:
             ax_q.plot(motion.times, motion.joint_positions[:, j], style, color="C0", label=label)
-            ax_dq.plot(motion.times, velocity[:, j], style, color="C1", label=label)
+            ax_dq.plot(motion.times, motion.joint_velocities[:, j], style, color="C1", label=label)
         for ax, low, high in ((ax_q, limits.position_lower[j], limits.position_upper[j]),
                               (ax_dq, -limits.velocity[j], limits.velocity[j])):
             for value in (low, high):
@@ -89,7 +90,7 @@ def joint_trajectories(plan_or_result: Any, *, path: str | Path | None = None, d
     axes[0, 1].set_title("joint velocity (limits dotted)")
 
     ax_grip, ax_speed = axes[7]
-    for motion, _, label, style in curves:
+    for motion, label, style in curves:
         gap = 1e3 * (motion.finger_positions[:, 0] + motion.finger_positions[:, 1])
         ax_grip.plot(motion.times, gap, style, color="C2", label=label)
         speed = np.linalg.norm(np.gradient(motion.ball_positions, motion.times, axis=0), axis=1)

@@ -1,9 +1,10 @@
 """One throw as sampled motion, from a Plan or a SimResult: what playback and figures draw.
 
 A Plan gives the planned joint motion; the ball rides in the gripper until release and then
-follows the ballistic path. A SimResult (anything with ``.times``, ``.ball_positions`` and
-``.plan``) gives the simulated joint and ball motion; its plan still supplies the predicted
-arc, the release point and the target.
+follows the ballistic path. A SimResult (anything with ``.times`` and ``.ball_positions``) gives
+the simulated joint, finger and ball motion. The predicted arc and the release point come from
+the plan: the result's ``.plan`` if it has one, a ``plan=`` passed alongside, or else the
+planned joint motion the result recorded (``joint_references`` and ``planned_release_time``).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import ballistics
-from ..robot import Robot
+from ..robot import Robot, load_robot
 
 HOLD_AFTER_LANDING = 0.5
 """Time [s] the scene stays still after the ball lands, so a looping playback reads as one throw."""
@@ -27,13 +28,17 @@ def _readonly(values: Any) -> np.ndarray:
 
 
 def is_sim_result(obj: Any) -> bool:
-    """Whether ``obj`` looks like a SimResult (duck-typed: ``.times``, ``.ball_positions``, ``.plan``)."""
-    return all(hasattr(obj, name) for name in ("times", "ball_positions", "plan"))
+    """Whether ``obj`` looks like a SimResult (duck-typed: it has ``.times`` and ``.ball_positions``)."""
+    return hasattr(obj, "times") and hasattr(obj, "ball_positions")
 
 
-def plan_of(plan_or_result: Any) -> Any:
-    """The Plan behind a Plan or a SimResult."""
-    return plan_or_result.plan if is_sim_result(plan_or_result) else plan_or_result
+def plan_of(plan_or_result: Any, plan: Any = None) -> Any:
+    """The Plan behind a Plan or a SimResult: ``plan`` if given, else the result's ``.plan`` or None."""
+    if plan is not None:
+        return plan
+    if is_sim_result(plan_or_result):
+        return getattr(plan_or_result, "plan", None)
+    return plan_or_result
 
 
 def finger_opening(robot: Robot, times_after_release: np.ndarray) -> np.ndarray:
@@ -59,10 +64,10 @@ def finger_opening(robot: Robot, times_after_release: np.ndarray) -> np.ndarray:
     return np.minimum(closed + ramped, stroke)
 
 
-def predicted_arc(plan: Any, n: int = 80) -> np.ndarray:
-    """(n, 3) points [m] of the planned ballistic path from the release point to the landing."""
-    t = np.linspace(0.0, float(plan.flight_time), n)
-    return ballistics.position(plan.release.position, plan.release.velocity, t)
+def predicted_arc(position: np.ndarray, velocity: np.ndarray, flight_time: float, n: int = 80) -> np.ndarray:
+    """(n, 3) points [m] of the ballistic path from a release state over ``flight_time`` [s]."""
+    t = np.linspace(0.0, float(flight_time), n)
+    return ballistics.position(position, velocity, t)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +78,7 @@ class ThrowMotion:
         robot: the robot that throws.
         times: (N,) sample times [s] from the start of the stroke.
         joint_positions: (N, 7) arm configuration [rad].
+        joint_velocities: (N, 7) arm joint velocities [rad/s].
         finger_positions: (N, 2) finger joint positions [m] (0 closed, 0.055 fully open).
         ball_positions: (N, 3) ball-centre position [m], world frame.
         release_time: [s]. release_position: (3,) [m]. release_velocity: (3,) [m/s].
@@ -84,6 +90,7 @@ class ThrowMotion:
     robot: Robot
     times: np.ndarray
     joint_positions: np.ndarray
+    joint_velocities: np.ndarray
     finger_positions: np.ndarray
     ball_positions: np.ndarray
     release_time: float
@@ -96,7 +103,8 @@ class ThrowMotion:
 
     def __post_init__(self) -> None:
         n = len(self.times)
-        for name, width in (("joint_positions", 7), ("finger_positions", 2), ("ball_positions", 3)):
+        for name, width in (("joint_positions", 7), ("joint_velocities", 7), ("finger_positions", 2),
+                            ("ball_positions", 3)):
             value = _readonly(getattr(self, name))
             if value.shape != (n, width):
                 raise ValueError(f"{name} must have shape ({n}, {width}), got {value.shape}")
@@ -128,6 +136,7 @@ class ThrowMotion:
             robot=self.robot,
             times=times,
             joint_positions=interp(self.joint_positions),
+            joint_velocities=interp(self.joint_velocities),
             finger_positions=interp(self.finger_positions),
             ball_positions=interp(self.ball_positions),
             release_time=self.release_time,
@@ -154,7 +163,8 @@ def planned_motion(plan: Any, dt: float = 1e-3, *, hold: float = HOLD_AFTER_LAND
     flight = float(plan.flight_time)
     end = max(float(trajectory.duration), t_release + flight) + hold
     times = np.unique(np.concatenate([np.arange(0.0, end, dt), [t_release, end]]))
-    q, _, _, _ = trajectory.sample(np.clip(times, 0.0, trajectory.duration))
+    q, dq, _, _ = trajectory.sample(np.clip(times, 0.0, trajectory.duration))
+    dq[times > trajectory.duration] = 0.0
     ball = np.empty((len(times), 3))
     held = times <= t_release
     for k in np.flatnonzero(held):
@@ -166,50 +176,139 @@ def planned_motion(plan: Any, dt: float = 1e-3, *, hold: float = HOLD_AFTER_LAND
         robot=robot,
         times=times,
         joint_positions=q,
+        joint_velocities=dq,
         finger_positions=np.column_stack([fingers, fingers]),
         ball_positions=ball,
         release_time=t_release,
         release_position=plan.release.position,
         release_velocity=plan.release.velocity,
         target=plan.target,
-        arc=predicted_arc(plan),
+        arc=predicted_arc(plan.release.position, plan.release.velocity, flight),
         landing=getattr(plan, "landing", plan.target),
         simulated=False,
     )
 
 
-def simulated_motion(result: Any) -> ThrowMotion:
-    """The motion of a SimResult: its joints, fingers (planned profile if absent) and ball."""
-    plan = result.plan
-    robot: Robot = plan.robot
+def _hold_last(values: np.ndarray, n: int) -> np.ndarray:
+    """Extend (M, k) samples to n rows by repeating the last (the arm rests after its motion)."""
+    values = np.asarray(values, dtype=float)
+    if len(values) >= n:
+        return values[:n]
+    return np.vstack([values, np.repeat(values[-1:], n - len(values), axis=0)])
+
+
+def _robot_of(result: Any, plan: Any) -> Robot:
+    if plan is not None:
+        return plan.robot
+    robot = getattr(result, "robot", None)
+    if isinstance(robot, Robot):
+        return robot
+    limits = getattr(result, "limits", None)
+    return load_robot("iiwa7", getattr(limits, "name", "datasheet"))
+
+
+def _recorded_release(result: Any, robot: Robot) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """The planned release (time, position, velocity, flight time) from a result's own records."""
+    t_release = float(result.planned_release_time)
+    references = np.asarray(result.joint_references, dtype=float)
+    times = np.asarray(result.times, dtype=float)[: len(references)]
+    q = np.array([np.interp(t_release, times, col) for col in references.T])
+    # The references sample a smooth planned trajectory finely: central differences give its velocity.
+    dq = np.array([np.interp(t_release, times, col) for col in np.gradient(references, times, axis=0).T])
+    position, velocity = robot.object_state(q, dq)
+    crossing = ballistics.descending_crossing(position, velocity, float(np.asarray(result.target)[2]))
+    flight = crossing.time if crossing is not None else 1.0
+    return t_release, position, velocity, flight
+
+
+def simulated_motion(result: Any, plan: Any = None) -> ThrowMotion:
+    """The motion of a SimResult: its joints, fingers (the planned profile if absent) and ball.
+
+    Joint and finger samples may stop before the ball's (the arm rests): the last is held.
+
+    Args:
+        result: a SimResult (``times``, ``ball_positions``, ``joint_positions``; optionally
+            ``joint_velocities``, ``finger_positions``, ``landing``, ``plan``).
+        plan: the Plan it simulated, if the result does not carry it.
+    """
+    plan = plan_of(result, plan)
+    robot = _robot_of(result, plan)
     times = np.asarray(result.times, dtype=float)
-    t_release = float(plan.trajectory.release_time)
+    n = len(times)
+    if plan is not None:
+        t_release = float(plan.release.time)
+        position, velocity = plan.release.position, plan.release.velocity
+        flight, target = float(plan.flight_time), plan.target
+    else:
+        t_release, position, velocity, flight = _recorded_release(result, robot)
+        target = result.target
+    joints = np.asarray(result.joint_positions, dtype=float)
+    joint_times = times[: len(joints)]
+    velocities = getattr(result, "joint_velocities", None)
+    if velocities is None or len(velocities) != len(joints):
+        velocities = np.gradient(joints, joint_times, axis=0)
+    velocities = np.vstack([velocities, np.zeros((n - len(joints), 7))]) if len(joints) < n else velocities
     fingers = getattr(result, "finger_positions", None)
     if fingers is None:
         opening = finger_opening(robot, times - t_release)
         fingers = np.column_stack([opening, opening])
     ball = np.asarray(result.ball_positions, dtype=float)
-    landing = getattr(result, "landing", None)
+    landing = np.asarray(getattr(result, "landing", ball[-1]), dtype=float)
     return ThrowMotion(
         robot=robot,
         times=times,
-        joint_positions=np.asarray(result.joint_positions, dtype=float),
-        finger_positions=np.asarray(fingers, dtype=float),
+        joint_positions=_hold_last(joints, n),
+        joint_velocities=velocities[:n],
+        finger_positions=_hold_last(fingers, n),
         ball_positions=ball,
         release_time=t_release,
-        release_position=plan.release.position,
-        release_velocity=plan.release.velocity,
-        target=plan.target,
-        arc=predicted_arc(plan),
-        landing=ball[-1] if landing is None else landing,
+        release_position=position,
+        release_velocity=velocity,
+        target=target,
+        arc=predicted_arc(position, velocity, flight),
+        landing=landing if np.all(np.isfinite(landing)) else ball[-1],
         simulated=True,
     )
 
 
-def motion_of(plan_or_result: Any) -> ThrowMotion:
-    """The ThrowMotion of a Plan or of a SimResult (duck-typed)."""
+def reference_motion(result: Any, plan: Any = None) -> ThrowMotion:
+    """The planned motion behind a SimResult, on the result's clock where it has no plan.
+
+    With a plan (``plan=`` or ``result.plan``) this is ``planned_motion(plan)``; otherwise the
+    result's ``joint_references`` with the planned ball path (held, then ballistic).
+    """
+    plan = plan_of(result, plan)
+    if plan is not None:
+        return planned_motion(plan)
+    robot = _robot_of(result, None)
+    t_release, position, velocity, flight = _recorded_release(result, robot)
+    references = np.asarray(result.joint_references, dtype=float)
+    times = np.asarray(result.times, dtype=float)[: len(references)]
+    ball = np.array([robot.object_placement(q).translation for q in references])
+    flying = times > t_release
+    ball[flying] = ballistics.position(position, velocity, np.clip(times[flying] - t_release, 0.0, flight))
+    opening = finger_opening(robot, times - t_release)
+    return ThrowMotion(
+        robot=robot,
+        times=times,
+        joint_positions=references,
+        joint_velocities=np.gradient(references, times, axis=0),
+        finger_positions=np.column_stack([opening, opening]),
+        ball_positions=ball,
+        release_time=t_release,
+        release_position=position,
+        release_velocity=velocity,
+        target=result.target,
+        arc=predicted_arc(position, velocity, flight),
+        landing=result.target,
+        simulated=False,
+    )
+
+
+def motion_of(plan_or_result: Any, plan: Any = None) -> ThrowMotion:
+    """The ThrowMotion of a Plan or of a SimResult (duck-typed); ``plan`` helps a result without one."""
     if isinstance(plan_or_result, ThrowMotion):
         return plan_or_result
     if is_sim_result(plan_or_result):
-        return simulated_motion(plan_or_result)
+        return simulated_motion(plan_or_result, plan)
     return planned_motion(plan_or_result)

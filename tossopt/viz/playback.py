@@ -95,7 +95,8 @@ def default_camera(motion: ThrowMotion) -> Camera:
     extent = float(np.linalg.norm(high - low))
     distance = max(1.4, 0.58 * extent)
     eye = centre + distance * np.array([side[0] - 0.25 * direction[0], side[1] - 0.25 * direction[1], 0.3])
-    return Camera(position=tuple(float(x) for x in eye), target=tuple(float(x) for x in centre))
+    return Camera(position=(float(eye[0]), float(eye[1]), float(eye[2])),
+                  target=(float(centre[0]), float(centre[1]), float(centre[2])))
 
 
 def _start_server() -> meshcat.Visualizer:
@@ -199,13 +200,17 @@ def _animation(viz: MeshcatVisualizer, motion: ThrowMotion, fps: float) -> meshc
     return animation
 
 
-def build_scene(vis: meshcat.Visualizer, plan_or_result: Any, *, fps: float = DEFAULT_FPS,
-                camera: Camera | None = None) -> tuple[meshcat.animation.Animation, ThrowMotion]:
+def build_scene(
+    vis: meshcat.Visualizer, plan_or_result: Any, *, plan: Any = None, fps: float = DEFAULT_FPS,
+    camera: Camera | None = None,
+) -> tuple[meshcat.animation.Animation, ThrowMotion]:
     """Draw a throw into ``vis``: robot at its start pose, ball, target, release point, arc, camera.
 
     Args:
         vis: a connected ``meshcat.Visualizer``.
         plan_or_result: a Plan, a SimResult or a ``ThrowMotion``.
+        plan: the Plan a SimResult came from, if the result does not carry it (it draws the
+            predicted arc and release point; without it they come from the result's records).
         fps: animation frame rate [Hz].
         camera: viewpoint; ``default_camera`` of the motion when omitted.
 
@@ -218,7 +223,7 @@ def build_scene(vis: meshcat.Visualizer, plan_or_result: Any, *, fps: float = DE
     """
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps} Hz")
-    motion = motion_of(plan_or_result).resampled(fps)
+    motion = motion_of(plan_or_result, plan).resampled(fps)
     viz = _visualizer(motion, vis)
     viz.display(motion.full_configurations()[0])
     _draw_markers(vis, motion)
@@ -226,13 +231,14 @@ def build_scene(vis: meshcat.Visualizer, plan_or_result: Any, *, fps: float = DE
     return _animation(viz, motion, fps), motion
 
 
-def save_html(plan_or_result: Any, path: str | Path, *, fps: float = DEFAULT_FPS, loop: bool = True,
-              camera: Camera | None = None) -> Path:
+def save_html(plan_or_result: Any, path: str | Path, *, plan: Any = None, fps: float = DEFAULT_FPS,
+              loop: bool = True, camera: Camera | None = None) -> Path:
     """Write a self-contained HTML playback of a throw (opens offline in any browser).
 
     Args:
         plan_or_result: a Plan, a SimResult or a ``ThrowMotion``.
         path: the ``.html`` file to write.
+        plan: the Plan a SimResult came from, if the result does not carry it.
         fps: animation frame rate [Hz].
         loop: replay the throw over and over (else play it once; meshcat's "Animations" menu
             replays it).
@@ -243,7 +249,7 @@ def save_html(plan_or_result: Any, path: str | Path, *, fps: float = DEFAULT_FPS
     """
     path = Path(path)
     with meshcat_server() as vis:
-        animation, _ = build_scene(vis, plan_or_result, fps=fps, camera=camera)
+        animation, _ = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera)
         vis.set_animation(animation, play=True, repetitions=LOOP_REPETITIONS if loop else 1)
         html = vis.static_html()
     path.write_text(html, encoding="utf-8")
@@ -332,7 +338,7 @@ def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def play(plan_or_result: Any, *, open_browser: bool = False, fps: float = DEFAULT_FPS,
+def play(plan_or_result: Any, *, plan: Any = None, open_browser: bool = False, fps: float = DEFAULT_FPS,
          repetitions: int = 1, camera: Camera | None = None) -> Playback:
     """Start a meshcat server on 127.0.0.1, print its URL and play the throw there.
 
@@ -345,6 +351,7 @@ def play(plan_or_result: Any, *, open_browser: bool = False, fps: float = DEFAUL
 
     Args:
         plan_or_result: a Plan, a SimResult or a ``ThrowMotion``.
+        plan: the Plan a SimResult came from, if the result does not carry it.
         open_browser: also open the URL in the default web browser.
         fps: animation frame rate [Hz].
         repetitions: how many times the animation plays.
@@ -355,7 +362,7 @@ def play(plan_or_result: Any, *, open_browser: bool = False, fps: float = DEFAUL
     """
     vis = _start_server()
     try:
-        animation, motion = build_scene(vis, plan_or_result, fps=fps, camera=camera)
+        animation, motion = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera)
         playback = Playback(vis, animation, motion, repetitions)
         playback.replay()
     except BaseException:
