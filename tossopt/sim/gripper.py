@@ -14,6 +14,7 @@ release controller subtracts — and how long the fingers take to open by 1 cm.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -70,21 +71,26 @@ class GripperSettings:
         return math.ceil(t / self.command_period - 1e-9) * self.command_period
 
 
-def opening_profile(elapsed: float, start: float, settings: GripperSettings) -> float:
-    """Finger set-point [m] ``elapsed`` [s] after an open command, starting at rest from ``start`` [m].
+def opening_profile(elapsed: float, start: float, settings: GripperSettings) -> tuple[float, float, float]:
+    """Finger set-point ``elapsed`` [s] after an open command, starting at rest from ``start`` [m].
 
     A trapezoid: constant acceleration up to the speed limit, cruise, stop at ``open_position``
     (the stop is abrupt; the servo's damping absorbs it and the ball is long gone by then).
+
+    Returns:
+        Position [m], velocity [m/s] and acceleration [m/s²] of the set-point.
     """
     a, v = settings.max_acceleration, settings.max_speed
     t_ramp = v / a
     if elapsed <= 0:
-        travel = 0.0
+        travel, speed, acc = 0.0, 0.0, 0.0
     elif elapsed < t_ramp:
-        travel = 0.5 * a * elapsed**2
+        travel, speed, acc = 0.5 * a * elapsed**2, a * elapsed, a
     else:
-        travel = 0.5 * v * t_ramp + v * (elapsed - t_ramp)
-    return min(start + travel, settings.open_position)
+        travel, speed, acc = 0.5 * v * t_ramp + v * (elapsed - t_ramp), v, 0.0
+    if start + travel >= settings.open_position:
+        return settings.open_position, 0.0, 0.0
+    return start + travel, speed, acc
 
 
 class Gripper:
@@ -99,6 +105,8 @@ class Gripper:
         self.scene = scene
         self.settings = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
         self.grip_setpoint = scene.robot.ball.radius - self.settings.squeeze
+        finger_body = scene.model.jnt_bodyid[scene.model.dof_jntid[scene.finger_dof[0]]]
+        self.finger_mass = float(scene.model.body_mass[finger_body])
         self.requested_at: float | None = None
         self.opened_at: float | None = None
         self._start = np.zeros(2)
@@ -125,8 +133,13 @@ class Gripper:
             self.opened_at = t
             self._start = np.array(data.qpos[self.scene.finger_qpos])
         elapsed = t - self.opened_at
+        options = self.scene.options
         for k, actuator in enumerate(self.scene.finger_actuators):
-            data.ctrl[actuator] = opening_profile(elapsed, self._start[k], self.settings)
+            position, speed, acc = opening_profile(elapsed, self._start[k], self.settings)
+            # A MuJoCo position servo damps the joint velocity, not the error's: shift the
+            # set-point so the force is kp (r − q) + kv (ṙ − q̇) + m r̈ and the finger keeps to
+            # its profile instead of lagging it by kv·ṙ/kp.
+            data.ctrl[actuator] = position + (options.finger_kv * speed + self.finger_mass * acc) / options.finger_kp
 
 
 @dataclass(frozen=True)
@@ -183,8 +196,7 @@ def measure_opening_delay(
     """
     q = np.zeros(7) if q is None else np.asarray(q, dtype=float)
     base = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
-    gripper = Gripper(scene, GripperSettings(base.max_speed, base.max_acceleration, base.open_position,
-                                             base.squeeze, 0.0))
+    gripper = Gripper(scene, dataclasses.replace(base, command_period=0.0))
     arm = ArmController(scene)
     data = scene.make_data()
     scene.place(data, q)
@@ -227,14 +239,15 @@ def measure_opening_delay(
 
 
 @functools.lru_cache(maxsize=64)
-def _cached_delay(scene: Scene, q_key: tuple[float, ...]) -> OpeningDelay:
-    return measure_opening_delay(scene, np.array(q_key))
+def _cached_delay(scene: Scene, q_key: tuple[float, ...], settings: GripperSettings | None) -> OpeningDelay:
+    return measure_opening_delay(scene, np.array(q_key), settings=settings)
 
 
-def opening_delay(scene: Scene, q: np.ndarray | None = None) -> OpeningDelay:
-    """:func:`measure_opening_delay` with default settings, cached per scene and configuration."""
+def opening_delay(scene: Scene, q: np.ndarray | None = None,
+                  settings: GripperSettings | None = None) -> OpeningDelay:
+    """:func:`measure_opening_delay` in the default rig, cached per scene, configuration and settings."""
     key = tuple(np.round(np.zeros(7) if q is None else np.asarray(q, float), 6))
-    return _cached_delay(scene, key)
+    return _cached_delay(scene, key, settings)
 
 
 def _ball_in_gripper(scene: Scene, data: mujoco.MjData) -> np.ndarray:

@@ -20,10 +20,10 @@ there. The heading error is measured from the robot's base, as the seed did.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time as _time
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 import mujoco
@@ -82,6 +82,7 @@ def simulate(
     gains: ArmGains | None = None,
     scene_options: SceneOptions | None = None,
     gripper_period: float | None = None,
+    gripper_settings: GripperSettings | None = None,
     opening_delay_s: float | None = None,
 ) -> SimResult:
     """Simulate a plan in MuJoCo with a contact gripper and report where the ball lands.
@@ -102,6 +103,8 @@ def simulate(
         scene_options: contact and servo settings; its ``timestep`` is replaced by ``dt``.
         gripper_period: gripper command clock [s]; default 0.05 s (the seed's 20 Hz) for
             ``release="seed"`` and 0 (every step) for ``"compensated"``.
+        gripper_settings: finger motion limits and grip; default: the robot's gripper facts
+            (0.42 m/s, 5 m/s²). Its ``command_period`` is replaced by ``gripper_period``.
         opening_delay_s: the delay the compensated controller subtracts [s]; default: measured
             in the rig of :func:`tossopt.sim.gripper.measure_opening_delay` on this scene.
 
@@ -120,7 +123,7 @@ def simulate(
     robot = plan.robot
     options = scene_options or SceneOptions()
     if options.timestep != dt:
-        options = SceneOptions(**{**options.__dict__, "timestep": dt})
+        options = dataclasses.replace(options, timestep=dt)
     scene = scene_for(robot, options)
     trajectory = plan.trajectory
     target = np.asarray(plan.target, dtype=float)
@@ -129,12 +132,17 @@ def simulate(
     release_time = float(plan.release.time)
     if gripper_period is None:
         gripper_period = 0.05 if release == "seed" else 0.0
-    gripper = Gripper(scene, GripperSettings.from_robot_facts(robot.gripper, command_period=gripper_period))
+    base = gripper_settings or GripperSettings.from_robot_facts(robot.gripper)
+    settings = dataclasses.replace(base, command_period=gripper_period)
+    gripper = Gripper(scene, settings)
 
     delay = math.nan
     controller: ReleaseController
     if release == "compensated":
-        delay = opening_delay(scene).separation if opening_delay_s is None else float(opening_delay_s)
+        if opening_delay_s is None:
+            delay = opening_delay(scene, settings=dataclasses.replace(settings, command_period=0.0)).separation
+        else:
+            delay = float(opening_delay_s)
         controller = CompensatedRelease(release_time, delay, dt)
     else:
         controller = LaunchAngleRelease.for_trajectory(robot, trajectory, planned_v,
