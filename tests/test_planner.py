@@ -56,8 +56,8 @@ def test_ball_leaves_through_the_open_side_of_the_grasp(plan):
     rotation = plan.robot.object_placement(plan.release.q).rotation
     local = rotation.T @ plan.release.velocity
     speed = np.linalg.norm(local)
-    assert abs(local[0]) <= math.sin(math.radians(30)) * speed + 1e-9  # not into a finger
-    assert local[1] >= -math.sin(math.radians(30)) * speed - 1e-9  # not into the palm
+    assert abs(local[0]) <= math.sin(math.radians(5)) * speed + 1e-9  # not into a finger
+    assert local[1] >= -math.sin(math.radians(5)) * speed - 1e-9  # not into the palm
 
 
 def test_a_bounded_request_lands_inside_the_bound():

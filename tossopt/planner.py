@@ -22,6 +22,7 @@ from . import problem as pr
 from .ballistics import GRAVITY
 from .errors import InfeasibleThrow, PlanCheckFailed
 from .kinematics import frame_kinematics
+from .library import StartLibrary, load_library
 from .robot import Robot, load_robot
 from .trajectory import ThrowTrajectory
 from .validation import AngleRequest, check_stroke, check_target, parse_approach_angle
@@ -183,10 +184,13 @@ class Planner:
     """
 
     def __init__(self, robot: Robot, *, stroke: str = "free",
-                 settings: pr.ProblemSettings | None = None) -> None:
+                 settings: pr.ProblemSettings | None = None, library: StartLibrary | None | bool = True) -> None:
         check_stroke(stroke)
         self.robot = robot
         self.stroke = stroke
+        if library is True:
+            library = load_library(robot.name, robot.limits.name, stroke)
+        self.library: StartLibrary | None = library or None
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
         self.problem = pr.ThrowProblem(self.kinematics, robot.limits, stroke=stroke,
                                        settings=settings or pr.ProblemSettings())
@@ -231,6 +235,20 @@ class Planner:
             out.append(self._start(q_pre, q_post, 0.5, np.asarray(target, float)))
         return out
 
+    def library_starts(self, target: np.ndarray, request: AngleRequest
+                       ) -> list[tuple[np.ndarray, dict[str, np.ndarray] | None]]:
+        """Solved throws near the request from the start library, turned to the target's heading."""
+        if self.library is None:
+            return []
+        heading = math.atan2(target[1], target[0])
+        angle = request.low if request.exact else float(np.clip(-math.pi / 4, request.low, request.high))
+        out: list[tuple[np.ndarray, dict[str, np.ndarray] | None]] = []
+        lib = self.library
+        for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
+            x = self._turned(lib.solutions[i], 0.0, heading)
+            out.append((x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}))
+        return out
+
     @staticmethod
     def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
         """A solution turned about the base axis from one heading to another (A1 only)."""
@@ -248,8 +266,10 @@ class Planner:
         *,
         warm_start: Plan | None = None,
         initial_guess: np.ndarray | None = None,
+        diagnose: bool = True,
     ) -> Plan:
-        """Plan a throw; see :func:`tossopt.plan`."""
+        """Plan a throw; see :func:`tossopt.plan`. With ``diagnose=False`` a failure raises a bare
+        :class:`InfeasibleThrow` at once, without the (slower) reach and angle-range diagnosis."""
         t_start = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
@@ -262,6 +282,7 @@ class Planner:
             attempts.append((x_warm, warm_start.multipliers))
         if initial_guess is not None:
             attempts.append((np.asarray(initial_guess, float), None))
+        attempts.extend(self.library_starts(target_arr, request))
         attempts.extend((x0, None) for x0 in self.starts(target_arr))
         solve_time, failures = 0.0, []
         for k, (x0, multipliers) in enumerate(attempts):
@@ -280,6 +301,8 @@ class Planner:
             report = SolverReport(status, iters, k + 1, multipliers is not None, solve_time,
                                   time.perf_counter() - t_start)
             return _with_report(result, report)
+        if not diagnose:
+            raise InfeasibleThrow(f"no start converged: {', '.join(failures)}", reason="no start converged")
         raise self.diagnose(target_arr, request, failures)
 
     def _finish(self, target: np.ndarray, request: AngleRequest, x: np.ndarray,

@@ -50,13 +50,17 @@ class ProblemSettings:
         clean_release_angle: the ball's motion relative to the gripper at release must stay within
             this angle [rad] of the plane between the finger pads, and not point into the palm by
             more than it.
+        max_finger_drift: largest sideways (finger-normal) relative acceleration of the ball at
+            release [m/s²], kept below the fingers' 5 m/s² so the opening finger moves away faster
+            than the ball drifts towards it (measured in simulation: above it the ball rides a pad).
         min_height: lowest allowed ball-centre height above the base plane [m] at the stroke's
             checkpoints.
         min_flight_time: [s]. path_margin: spare path share in each ramp.
     """
 
     position_margin: float = 0.02
-    clean_release_angle: float = np.radians(30.0)
+    clean_release_angle: float = np.radians(5.0)
+    max_finger_drift: float = 2.5
     min_height: float = 0.15
     min_flight_time: float = 0.05
     path_margin: float = 0.005
@@ -131,6 +135,10 @@ class ThrowProblem:
             norm = ca.sqrt(ca.sumsqr(vec) + 1e-9)
             add(f"clean_{name}_fingers", local[0] ** 2 - (sin_a * norm) ** 2, -ca.inf, 0.0)
             add(f"clean_{name}_palm", local[1] + sin_a * norm, 0.0, ca.inf)
+        # After release the ball drifts towards a finger pad at the sideways part of its relative
+        # acceleration; the opening finger must outrun it (the WSG 50 accelerates at 5 m/s²).
+        side = (rot.T @ rel_acc)[0]
+        add("clean_release_finger_drift", side**2 - st.max_finger_drift**2, -ca.inf, 0.0)
         checkpoints = ca.vertcat(*[kin.position(q_pre + s * u)[2] for s in (0.0, 0.5 * lam, 0.5 + 0.5 * lam, 1.0)],
                                  pos[2])
         add("height", checkpoints, st.min_height, ca.inf)
