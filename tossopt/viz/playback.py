@@ -17,6 +17,7 @@ import io
 import signal
 import threading
 import time
+import warnings
 import webbrowser
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -24,13 +25,17 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-import meshcat
-import meshcat.animation
-import meshcat.geometry as mg
-import meshcat.transformations as mtf
 import numpy as np
 import pinocchio as pin
-from pinocchio.visualize import MeshcatVisualizer
+
+with warnings.catch_warnings():
+    # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop; harmless, but fatal under -W error.
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.animation
+    import meshcat.geometry as mg
+    import meshcat.transformations as mtf
+    from pinocchio.visualize import MeshcatVisualizer
 
 from .motion import ThrowMotion, motion_of
 
