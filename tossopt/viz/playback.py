@@ -84,12 +84,17 @@ class Camera:
 def default_camera(motion: ThrowMotion) -> Camera:
     """A side view of the whole throw: robot, arc and target, seen across the throwing direction.
 
-    The camera looks at the middle of the scene's bounding box from the side of the base→target
-    line, a little behind the robot and above, far enough that meshcat's 75° field of view holds
-    the box.
+    The camera looks at the middle of the bounding box of the arm's joints (over the motion), the
+    ball's path, the arc and the target, from the side of the base→target line, a little behind
+    the robot and above, far enough that meshcat's 75° field of view holds the box.
     """
-    # The ball passes through the hand, so its path with the base and the arc spans the action.
-    points = np.vstack([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.4]], motion.arc, [motion.target], motion.ball_positions])
+    model = motion.robot.full_model
+    data = model.createData()
+    joints = []
+    for q in motion.full_configurations()[:: max(1, len(motion.times) // 12)]:
+        pin.forwardKinematics(model, data, q)
+        joints.extend(placement.translation.copy() for placement in data.oMi)
+    points = np.vstack([joints, motion.arc, [motion.target], motion.ball_positions])
     low, high = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (low + high)
     direction = np.asarray(motion.target[:2], dtype=float)
