@@ -90,11 +90,11 @@ def default_camera(motion: ThrowMotion) -> Camera:
     """
     model = motion.robot.full_model
     data = model.createData()
-    joints = []
+    joints: list[np.ndarray] = []
     for q in motion.full_configurations()[:: max(1, len(motion.times) // 12)]:
         pin.forwardKinematics(model, data, q)
-        joints.extend(placement.translation.copy() for placement in data.oMi)
-    points = np.vstack([joints, motion.arc, [motion.target], motion.ball_positions])
+        joints.extend(np.array(placement.translation) for placement in data.oMi)
+    points: np.ndarray = np.vstack([np.array(joints), motion.arc, motion.target[None, :], motion.ball_positions])
     low, high = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (low + high)
     direction = np.asarray(motion.target[:2], dtype=float)
