@@ -12,6 +12,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -248,6 +249,61 @@ def test_live_playback_wait_returns_after_its_timeout(plan):
         assert live.running
     with pytest.raises(RuntimeError, match="closed"):
         live.replay()
+
+
+PLAY_AND_WAIT = """
+import numpy as np
+from types import SimpleNamespace
+from tossopt import ballistics, load_robot
+from tossopt.trajectory import ThrowTrajectory
+from tossopt.viz import play
+
+robot = load_robot()
+trajectory = ThrowTrajectory.build({q_pre}, {q_post}, {lam}, {tau}, robot.limits)
+q, dq, _ = trajectory.at(trajectory.release_time)
+p, v = robot.object_state(q, dq)
+crossing = ballistics.descending_crossing(p, v, 0.0)
+release = SimpleNamespace(position=p, velocity=v, time=trajectory.release_time)
+plan = SimpleNamespace(release=release, flight_time=crossing.time, landing=crossing.position,
+                       target=crossing.position, trajectory=trajectory, robot=robot)
+with play(plan) as live:
+    print(live.server_process.pid, flush=True)
+    live.wait()
+print("stopped", flush=True)
+"""
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_waiting_playback_stops_its_server_on_ctrl_c_and_sigterm(stop):
+    script = PLAY_AND_WAIT.format(q_pre=Q_PRE.tolist(), q_post=Q_POST.tolist(), lam=LAM, tau=TAU)
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    server_pid = None
+    try:
+        for line in child.stdout:
+            if line.strip().isdigit():
+                server_pid = int(line)
+                break
+        assert server_pid is not None, "the playback never started"
+        time.sleep(0.3)
+        child.send_signal(stop)
+        out, _ = child.communicate(timeout=30)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+        alive = server_pid is not None and _alive(server_pid)
+        if alive:
+            os.kill(server_pid, signal.SIGKILL)  # do not leave it behind when the test fails
+    assert not alive, "the meshcat server outlived its playback"
+    assert "stopped" in out, "the playback did not end its wait cleanly"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def test_camera_sees_the_robot_base_and_the_target_from_the_side(plan):
