@@ -30,6 +30,7 @@ from tossopt import ballistics, load_robot
 from tossopt.trajectory import ThrowTrajectory
 from tossopt.viz import Camera, default_camera, figures, meshcat_server, motion_of, play, playback, save_html
 from tossopt.viz.motion import finger_opening, reference_motion
+from tossopt.viz.scene import DEFAULT_FPS
 
 Q_PRE = np.array([-2.95, -1.81, -1.33, 1.71, -0.17, -0.3, 0.93])
 Q_POST = np.array([-2.51, -1.38, -1.78, 1.14, 0.43, 0.5, 0.93])
@@ -129,7 +130,7 @@ def empty_scene(tmp_path_factory, plan):
     folder = tmp_path_factory.mktemp("empty")
     html = folder / "empty.html"
     with meshcat_server() as vis:
-        default_camera(motion_of(plan).resampled(playback.DEFAULT_FPS)).apply(vis)
+        default_camera(motion_of(plan).resampled(DEFAULT_FPS)).apply(vis)
         html.write_text(vis.static_html())
     return screenshot(html.as_uri(), folder / "empty.png")
 
