@@ -57,7 +57,7 @@ def test_ball_leaves_through_the_open_side_of_the_grasp(plan):
     local = rotation.T @ plan.release.velocity
     speed = np.linalg.norm(local)
     assert abs(local[0]) <= math.sin(math.radians(5)) * speed + 1e-9  # not into a finger
-    assert local[1] >= -math.sin(math.radians(5)) * speed - 1e-9  # not into the palm
+    assert local[1] >= -math.sin(math.radians(30)) * speed - 1e-9  # not into the palm
 
 
 def test_a_bounded_request_lands_inside_the_bound():

@@ -118,7 +118,7 @@ def cmd_throw(args: argparse.Namespace) -> int:
     if args.html:
         from .viz import save_html
 
-        save_html(result, args.html)
+        save_html(result, args.html, plan=p)
         print(f"wrote {args.html}")
     return 0
 
@@ -129,7 +129,9 @@ def cmd_play(args: argparse.Namespace) -> int:
 
     p = _plan(args)
     print(_describe(p))
-    play(p if args.planned else simulate(p))
+    with play(p if args.planned else simulate(p), plan=p) as playback:
+        print("playing; press Ctrl-C to stop the viewer", file=sys.stderr)
+        playback.wait()
     return 0
 
 

@@ -246,6 +246,7 @@ class Planner:
         lib = self.library
         for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
             x = self._turned(lib.solutions[i], 0.0, heading)
+            x[pr.IDX_REACH] = lib.keys[i][0]  # used by the reach problem; fixed at 0 otherwise
             out.append((x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}))
         return out
 
@@ -342,10 +343,15 @@ class Planner:
                                objective="reach")
         best, best_x = 0.0, np.zeros(pr.N_X)
         probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
-        for x0 in self.starts(probe):
+        far = np.array([40.0 * math.cos(heading), 40.0 * math.sin(heading), float(height)])
+        # The farthest solved throws of the library first, then the pattern starts.
+        starts = [x for x, _ in self.library_starts(far, request)] + self.starts(probe)
+        for x0 in starts:
             x0 = x0.copy()
-            x0[pr.IDX_REACH] = 2.0
+            x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 2.0)
             x, _, ok, _, _ = self.problem.solve(x0, params, exact_angle=request.exact, free_reach=True)
+            # The reach objective converges slowly; any feasible point is a valid (lower) figure.
+            ok = ok or self.problem.violation(x, params, exact_angle=request.exact) < 1e-8
             if ok and x[pr.IDX_REACH] > best:
                 best, best_x = float(x[pr.IDX_REACH]), x
         return best, best_x

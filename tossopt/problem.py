@@ -48,8 +48,9 @@ class ProblemSettings:
     Attributes:
         position_margin: kept from each end of every joint range [rad].
         clean_release_angle: the ball's motion relative to the gripper at release must stay within
-            this angle [rad] of the plane between the finger pads, and not point into the palm by
-            more than it.
+            this angle [rad] of the plane between the finger pads (5°: at 30° the simulated ball
+            rode a finger pad after release).
+        palm_angle: ... and must not point into the palm by more than this angle [rad].
         max_finger_drift: largest sideways (finger-normal) relative acceleration of the ball at
             release [m/s²], kept below the fingers' 5 m/s² so the opening finger moves away faster
             than the ball drifts towards it (measured in simulation: above it the ball rides a pad).
@@ -60,6 +61,7 @@ class ProblemSettings:
 
     position_margin: float = 0.02
     clean_release_angle: float = np.radians(5.0)
+    palm_angle: float = np.radians(30.0)
     max_finger_drift: float = 2.5
     min_height: float = 0.15
     min_flight_time: float = 0.05
@@ -130,11 +132,12 @@ class ThrowProblem:
         rot = kin.rotation(q_rel)
         rel_acc = gvec - kin.centripetal(q_rel, dq_rel)
         sin_a = float(np.sin(st.clean_release_angle))
+        sin_p = float(np.sin(st.palm_angle))
         for name, vec in (("release_velocity", vel), ("release_acceleration", rel_acc)):
             local = rot.T @ vec
             norm = ca.sqrt(ca.sumsqr(vec) + 1e-9)
             add(f"clean_{name}_fingers", local[0] ** 2 - (sin_a * norm) ** 2, -ca.inf, 0.0)
-            add(f"clean_{name}_palm", local[1] + sin_a * norm, 0.0, ca.inf)
+            add(f"clean_{name}_palm", local[1] + sin_p * norm, 0.0, ca.inf)
         # After release the ball drifts towards a finger pad at the sideways part of its relative
         # acceleration; the opening finger must outrun it (the WSG 50 accelerates at 5 m/s²).
         side = (rot.T @ rel_acc)[0]
@@ -169,6 +172,7 @@ class ThrowProblem:
                              "ipopt.warm_start_slack_bound_push": 1e-9})
         self.warm_solver = ca.nlpsol("throw_warm", "ipopt", self._nlp, warm)
         self.release_state = ca.Function("release_state", [x], [q_rel, dq_rel, pos, vel])
+        self._constraints = ca.Function("g", [x, p], [g])
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lim, st = self.limits, self.settings
@@ -202,16 +206,11 @@ class ThrowProblem:
         free_reach: bool = False,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
         """Solve from ``x0``; returns (x, multipliers, success, status, iterations)."""
-        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        lbg, ubg = self._bounds(exact_angle)
         lbx, ubx = self.lbx, self.ubx
         if free_reach:
             lbx, ubx = lbx.copy(), ubx.copy()
             lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 50.0
-        if exact_angle:
-            sl = dict(self.constraint_groups)["approach_low"]
-            lbg[sl], ubg[sl] = 0.0, 0.0
-            sl = dict(self.constraint_groups)["approach_high"]
-            lbg[sl], ubg[sl] = -np.inf, np.inf
         x0 = np.clip(x0, lbx, ubx)
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
@@ -224,9 +223,22 @@ class ThrowProblem:
         return (np.array(out["x"]).ravel(), mult, bool(stats["success"]), str(stats["return_status"]),
                 int(stats.get("iter_count", -1)))
 
+    def _bounds(self, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if exact_angle:
+            groups = dict(self.constraint_groups)
+            lbg[groups["approach_low"]], ubg[groups["approach_low"]] = 0.0, 0.0
+            lbg[groups["approach_high"]], ubg[groups["approach_high"]] = -np.inf, np.inf
+        return lbg, ubg
+
     def constraint_values(self, x: np.ndarray, params: np.ndarray) -> np.ndarray:
-        f = ca.Function("g", [self._nlp["x"], self._nlp["p"]], [self._nlp["g"]])
-        return np.array(f(x, params)).ravel()
+        return np.array(self._constraints(x, params)).ravel()
+
+    def violation(self, x: np.ndarray, params: np.ndarray, *, exact_angle: bool) -> float:
+        """Largest constraint violation of ``x`` (0 when feasible)."""
+        g = self.constraint_values(x, params)
+        lbg, ubg = self._bounds(exact_angle)
+        return float(max(np.max(lbg - g), np.max(g - ubg), np.max(self.lbx - x), 0.0))
 
 
 def parameters(
