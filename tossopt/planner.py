@@ -219,7 +219,7 @@ class Planner:
         x[pr.IDX_JERK] = float(np.min(self.robot.limits.jerk / np.maximum(np.abs(u), 1e-6)))
         x[pr.IDX_PEAK] = float(np.max((u / (tau * self.robot.limits.velocity)) ** 2))
         x[pr.IDX_REACH] = reach
-        return x
+        return pr.complete(x)
 
     def starts(self, target: np.ndarray) -> list[np.ndarray]:
         """Deterministic start vectors for a target, tried in order."""
@@ -253,10 +253,10 @@ class Planner:
     @staticmethod
     def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
         """A solution turned about the base axis from one heading to another (A1 only)."""
-        x = x.copy()
+        x = np.array(x, dtype=float)
         delta = _wrap(to_heading - from_heading)
-        x[pr.IDX_PRE][0] += delta
-        x[pr.IDX_POST][0] += delta
+        for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID):
+            x[idx.start] += delta
         return x
 
     # -- planning -------------------------------------------------------------------------------

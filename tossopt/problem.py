@@ -10,6 +10,13 @@ Unknowns (the vector ``x``)::
     acc, jerk    the path acceleration and jerk the ramps may use [1/s², 1/s³]
     peak         the largest joint speed over its limit (squared), minimised for the gentlest throw
     reach        the target's horizontal distance [m] (a variable only in the reach problem)
+    q_rel (7)    the release configuration, tied to the above by q_rel = q_pre + λ (q_post − q_pre)
+    dq_rel (7)   the release joint velocity, tied by τ dq_rel = q_post − q_pre
+
+    q_mid (2×7)  checkpoints halfway along the ramp and the stop, for the height constraint
+
+The release state is lifted into variables of its own so that the kinematics (and their second
+derivatives) are evaluated once, on 14 variables, rather than through the stroke's composition.
 
 Constraints: the ballistic path from the release state passes through the target; the
 approach angle lies in ``[low, high]``; every joint's release speed, the path acceleration and
@@ -34,7 +41,10 @@ N = 7
 IDX_PRE = slice(0, 7)
 IDX_POST = slice(7, 14)
 IDX_LAM, IDX_TAU, IDX_FLIGHT, IDX_ACC, IDX_JERK, IDX_PEAK, IDX_REACH = range(14, 21)
-N_X = 21
+IDX_QREL = slice(21, 28)
+IDX_DQREL = slice(28, 35)
+IDX_QMID = (slice(35, 42), slice(42, 49))
+N_X = 49
 N_P = 9
 
 SEED_PRE = np.array([0.0, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
@@ -100,8 +110,7 @@ class ThrowProblem:
         lam, tau, flight = x[IDX_LAM], x[IDX_TAU], x[IDX_FLIGHT]
         acc, jerk, peak = x[IDX_ACC], x[IDX_JERK], x[IDX_PEAK]
         u = q_post - q_pre
-        q_rel = q_pre + lam * u
-        dq_rel = u / tau
+        q_rel, dq_rel = x[IDX_QREL], x[IDX_DQREL]
         reach = x[IDX_REACH]
         target = p[0:3] + ca.vertcat(reach * ca.cos(p[3]), reach * ca.sin(p[3]), 0.0)
         tan_low, tan_high = p[4], p[5]
@@ -114,14 +123,16 @@ class ThrowProblem:
         def add(name: str, expr: ca.SX, lo: float | np.ndarray, hi: float | np.ndarray) -> None:
             groups.append((name, expr, lo, hi))
 
+        add("release_q", q_rel - (q_pre + lam * u), 0.0, 0.0)
+        add("release_dq", tau * dq_rel - u, 0.0, 0.0)
         add("landing", pos + vel * flight + 0.5 * gvec * flight**2 - target, 0.0, 0.0)
         horizontal = ca.sqrt(vel[0] ** 2 + vel[1] ** 2 + 1e-12)
         vz_land = vel[2] - GRAVITY * flight
         add("approach_low", vz_land - tan_low * horizontal, 0.0, ca.inf)
         add("approach_high", vz_land - tan_high * horizontal, -ca.inf, 0.0)
-        # Release speed of every joint within its limit: |u_i| <= v_i τ (linear), and the peak ratio.
-        add("velocity", ca.vertcat(u - lim.velocity * tau, -u - lim.velocity * tau), -ca.inf, 0.0)
-        add("peak", (u / (tau * lim.velocity)) ** 2 - peak, -ca.inf, 0.0)
+        # Release speed of every joint within its limit (bounds on dq_rel), and the peak ratio.
+        ratios = (dq_rel / lim.velocity) ** 2
+        add("peak", ratios - peak, -ca.inf, 0.0)
         add("acceleration", ca.vertcat(acc * u, -acc * u) - np.tile(lim.acceleration, 2), -ca.inf, 0.0)
         add("jerk", ca.vertcat(jerk * u, -jerk * u) - np.tile(lim.jerk, 2), -ca.inf, 0.0)
         speed = 1 / tau
@@ -142,13 +153,15 @@ class ThrowProblem:
         # acceleration; the opening finger must outrun it (the WSG 50 accelerates at 5 m/s²).
         side = (rot.T @ rel_acc)[0]
         add("clean_release_finger_drift", side**2 - st.max_finger_drift**2, -ca.inf, 0.0)
-        checkpoints = ca.vertcat(*[kin.position(q_pre + s * u)[2] for s in (0.0, 0.5 * lam, 0.5 + 0.5 * lam, 1.0)],
-                                 pos[2])
+        # Heights at the stroke's ends, release and two lifted checkpoints; the checks sample it all.
+        q_mid_ramp, q_mid_stop = x[IDX_QMID[0]], x[IDX_QMID[1]]
+        add("checkpoint_ramp", q_mid_ramp - (q_pre + 0.5 * lam * u), 0.0, 0.0)
+        add("checkpoint_stop", q_mid_stop - (q_pre + (0.5 + 0.5 * lam) * u), 0.0, 0.0)
+        checkpoints = ca.vertcat(*[kin.position(q)[2] for q in (q_pre, q_mid_ramp, q_rel, q_mid_stop, q_post)])
         add("height", checkpoints, st.min_height, ca.inf)
         if self.stroke == "seed":
             add("seed_heading", q_pre[0] - q_post[0], 0.0, 0.0)
 
-        ratios = (u / (tau * lim.velocity)) ** 2
         gentle = peak + 0.1 * ca.sum1(ratios) / N + 1e-3 * ca.sumsqr(u)
         objective = p[6] * gentle - p[7] * reach + p[8] * vz_land / horizontal + 1e-4 * peak
         g = ca.vertcat(*[expr for _, expr, _, _ in groups])
@@ -189,6 +202,10 @@ class ThrowProblem:
         lbx[IDX_JERK], ubx[IDX_JERK] = 1e-2, 1e8
         lbx[IDX_PEAK], ubx[IDX_PEAK] = 0.0, 1.0
         lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 0.0
+        lbx[IDX_QREL], ubx[IDX_QREL] = lo_q, hi_q
+        lbx[IDX_DQREL], ubx[IDX_DQREL] = -lim.velocity, lim.velocity
+        for idx in IDX_QMID:
+            lbx[idx], ubx[idx] = lo_q, hi_q
         if self.stroke == "seed":
             for idx, nominal in ((IDX_PRE, SEED_PRE), (IDX_POST, SEED_POST)):
                 lbx[idx][1:] = nominal[1:]
@@ -264,3 +281,14 @@ def parameters(
     if objective not in weights:
         raise ValueError(f"objective must be one of {sorted(weights)}, got {objective!r}")
     return np.r_[np.asarray(target, float), heading, tan_low, tan_high, weights[objective]]
+
+
+def complete(x: np.ndarray) -> np.ndarray:
+    """Fill the lifted release state of ``x`` from its stroke, fraction and throw time."""
+    x = np.array(x, dtype=float)
+    u = x[IDX_POST] - x[IDX_PRE]
+    x[IDX_QREL] = x[IDX_PRE] + x[IDX_LAM] * u
+    x[IDX_DQREL] = u / x[IDX_TAU]
+    x[IDX_QMID[0]] = x[IDX_PRE] + 0.5 * x[IDX_LAM] * u
+    x[IDX_QMID[1]] = x[IDX_PRE] + (0.5 + 0.5 * x[IDX_LAM]) * u
+    return x

@@ -126,6 +126,6 @@ def _ball_heights(robot: Robot, q: np.ndarray) -> np.ndarray:
     data = model.createData()
     out = np.empty(q.shape[0])
     for k in range(q.shape[0]):
-        pin.framesForwardKinematics(model, data, q[k])
-        out[k] = data.oMf[frame].translation[2]
+        pin.forwardKinematics(model, data, q[k])
+        out[k] = pin.updateFramePlacement(model, data, frame).translation[2]
     return out
