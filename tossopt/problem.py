@@ -35,6 +35,7 @@ import numpy as np
 
 from .ballistics import GRAVITY
 from .kinematics import FrameKinematics
+from .newton import KKTNewton
 from .robot import Limits
 
 N = 7
@@ -184,6 +185,7 @@ class ThrowProblem:
                              "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-6,
                              "ipopt.warm_start_slack_bound_push": 1e-9})
         self.warm_solver = ca.nlpsol("throw_warm", "ipopt", self._nlp, warm)
+        self.newton = KKTNewton(self._nlp, name=f"tossopt_kkt_{self.stroke}")
         self.release_state = ca.Function("release_state", [x], [q_rel, dq_rel, pos, vel])
         self._constraints = ca.Function("g", [x, p], [g])
 
@@ -221,14 +223,24 @@ class ThrowProblem:
         exact_angle: bool,
         warm: dict[str, np.ndarray] | None = None,
         free_reach: bool = False,
+        newton: bool = True,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
-        """Solve from ``x0``; returns (x, multipliers, success, status, iterations)."""
+        """Solve from ``x0``; returns (x, multipliers, success, status, iterations).
+
+        With ``warm`` multipliers, Newton's method on the warm start's active set is tried first
+        (:mod:`tossopt.newton`); IPOPT, warm-started, takes over when the active set changes.
+        """
         lbg, ubg = self._bounds(exact_angle)
         lbx, ubx = self.lbx, self.ubx
         if free_reach:
             lbx, ubx = lbx.copy(), ubx.copy()
             lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 50.0
         x0 = np.clip(x0, lbx, ubx)
+        if warm is not None and newton:
+            result = self.newton.solve(x0, warm["lam_g"], warm["lam_x"], params, lbx, ubx, lbg, ubg)
+            if result.success:
+                mult = {"lam_x": result.lam_x, "lam_g": result.lam_g}
+                return result.x, mult, True, "Newton_Converged", result.iterations
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm is not None:

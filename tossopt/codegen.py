@@ -1,0 +1,102 @@
+"""Compile CasADi functions to C once per machine and reuse them.
+
+The throw problem's derivatives are a few tens of thousands of instructions; CasADi's virtual
+machine evaluates them about four times slower than gcc-compiled code. The first use compiles
+in a background thread (about a minute) while the virtual machine serves; later processes load
+the cached shared library at once. The cache lives in ``$TOSSOPT_CACHE`` or
+``~/.cache/tossopt``, keyed by a hash of the generated C code, so a changed problem never loads
+a stale library. Without a C compiler everything keeps running on the virtual machine.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import casadi as ca
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("TOSSOPT_CACHE", Path.home() / ".cache" / "tossopt"))
+
+
+class CompiledFunction:
+    """A CasADi function that switches to its compiled twin as soon as that exists.
+
+    Args:
+        function: the function (SX or MX).
+        name: a readable stem for the cache file.
+        background: compile in a thread (default) or block until compiled.
+    """
+
+    def __init__(self, function: ca.Function, name: str, *, background: bool = True) -> None:
+        self._function = function
+        self._compiled: ca.Function | None = None
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        source = self._source(function)
+        digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+        self.library = cache_dir() / f"{name}-{digest}.so"
+        if self.library.is_file():
+            self._load()
+        elif os.environ.get("TOSSOPT_NO_COMPILE") != "1" and shutil.which("gcc"):
+            if background:
+                self._thread = threading.Thread(target=self._compile, args=(source,), daemon=True)
+                self._thread.start()
+            else:
+                self._compile(source)
+
+    @staticmethod
+    def _source(function: ca.Function) -> str:
+        with tempfile.TemporaryDirectory() as tmp:
+            cg = ca.CodeGenerator("f.c", {"with_header": False})
+            cg.add(function)
+            path = Path(tmp) / "f.c"
+            cwd = os.getcwd()
+            try:
+                os.chdir(tmp)
+                cg.generate()
+            finally:
+                os.chdir(cwd)
+            return path.read_text()
+
+    def _compile(self, source: str) -> None:
+        try:
+            self.library.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory() as tmp:
+                c_file = Path(tmp) / "f.c"
+                c_file.write_text(source)
+                out = Path(tmp) / "f.so"
+                subprocess.run(["gcc", "-fPIC", "-shared", "-O1", str(c_file), "-o", str(out)],
+                               check=True, capture_output=True, timeout=900)
+                # Atomic rename: a concurrent process never loads a half-written file.
+                part = self.library.with_suffix(f".{os.getpid()}.part")
+                shutil.copyfile(out, part)
+                os.replace(part, self.library)
+            self._load()
+        except (OSError, subprocess.SubprocessError):
+            return  # the virtual machine keeps serving
+
+    def _load(self) -> None:
+        compiled = ca.external(self._function.name(), str(self.library))
+        with self._lock:
+            self._compiled = compiled
+
+    @property
+    def compiled(self) -> bool:
+        return self._compiled is not None
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the compiled version is in use (or the compile failed); True if compiled."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return self.compiled
+
+    def __call__(self, *args: object) -> object:
+        function = self._compiled or self._function
+        return function(*args)
