@@ -57,6 +57,8 @@ def test_every_request_gives_a_checked_plan_or_a_typed_error(distance, heading, 
                          st.tuples(st.floats(allow_nan=True), st.floats(allow_nan=True))))
 def test_malformed_input_raises_only_tossopt_errors(target, request):
     try:
-        tossopt.plan(target, approach_angle=request)
-    except tossopt.TossoptError:
-        pass
+        plan = tossopt.plan(target, approach_angle=request)
+    except tossopt.TossoptError as err:
+        assert str(err)  # a typed error that says something
+    else:
+        assert plan.checks.landing_error < 1e-3
