@@ -73,7 +73,8 @@ def test_no_angle_request_lets_the_planner_choose_a_descending_one():
 
 def test_the_same_request_gives_the_same_plan(plan):
     again = tossopt.plan((1.8, 0.6, 0.0), approach_angle=np.radians(-45))
-    assert np.array_equal(again.solution, plan.solution)
+    # Identical up to rounding: the derivatives may switch to their compiled twin between calls.
+    assert np.allclose(again.solution, plan.solution, atol=1e-9, rtol=0)
 
 
 def test_warm_start_from_a_neighbour_converges_in_few_iterations(plan):

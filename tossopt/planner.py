@@ -246,17 +246,31 @@ class Planner:
         lib = self.library
         for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
             x = self._turned(lib.solutions[i], 0.0, heading)
+            multipliers: dict[str, np.ndarray] | None = {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}
+            if not self._a1_in_range(x):
+                # Turned past A1's range: use the throw's mirror image about its vertical plane,
+                # which turns the other way (a primal start only: its multipliers differ).
+                x, multipliers = self._turned(pr.mirrored(lib.solutions[i]), 0.0, heading), None
             x[pr.IDX_REACH] = lib.keys[i][0]  # used by the reach problem; fixed at 0 otherwise
-            out.append((x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}))
+            out.append((x, multipliers))
         return out
+
+    def _a1_in_range(self, x: np.ndarray) -> bool:
+        a1 = x[[idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]]
+        return bool(np.all((a1 >= self.problem.lbx[0]) & (a1 <= self.problem.ubx[0])))
 
     @staticmethod
     def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
         """A solution turned about the base axis from one heading to another (A1 only)."""
         x = np.array(x, dtype=float)
         delta = _wrap(to_heading - from_heading)
-        for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID):
-            x[idx.start] += delta
+        a1 = [idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]
+        x[a1] += delta
+        # A1 covers ±170°: bring the stroke back by a full turn where that fits it in.
+        for shift in (-2 * math.pi, 2 * math.pi):
+            if np.all(np.abs(x[a1] + shift) < np.abs(x[a1]).max()) and np.abs(x[a1] + shift).max() < math.pi:
+                x[a1] += shift
+                break
         return x
 
     # -- planning -------------------------------------------------------------------------------

@@ -304,3 +304,15 @@ def complete(x: np.ndarray) -> np.ndarray:
     x[IDX_QMID[0]] = x[IDX_PRE] + 0.5 * x[IDX_LAM] * u
     x[IDX_QMID[1]] = x[IDX_PRE] + (0.5 + 0.5 * x[IDX_LAM]) * u
     return x
+
+
+MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+"""Joint signs of the mirror image about the arm's vertical plane: the z-axis joints flip."""
+
+
+def mirrored(x: np.ndarray) -> np.ndarray:
+    """The mirror image of a solution about the x–z plane (heading φ becomes −φ)."""
+    x = np.array(x, dtype=float)
+    for idx in (IDX_PRE, IDX_POST, IDX_QREL, IDX_DQREL, *IDX_QMID):
+        x[idx] = MIRROR * x[idx]
+    return x
