@@ -359,7 +359,7 @@ class Planner:
         probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
         far = np.array([40.0 * math.cos(heading), 40.0 * math.sin(heading), float(height)])
         # The farthest solved throws of the library first, then the pattern starts.
-        starts = [x for x, _ in self.library_starts(far, request)] + self.starts(probe)
+        starts = [x for x, _ in self.library_starts(far, request)] + self.starts(probe)[:2]
         for x0 in starts:
             x0 = x0.copy()
             x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 2.0)
@@ -371,20 +371,21 @@ class Planner:
         return best, best_x
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
-        """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``."""
+        """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``.
+
+        Found from one throw at any angle, pushed to either end; ``None`` if no throw is found.
+        """
         target_arr = check_target(target)
-        ends = []
+        try:
+            any_angle = self.plan(target_arr, None, diagnose=False)
+        except InfeasibleThrow:
+            return None
+        ends = [any_angle.approach_angle]
         for objective in ("steepest", "shallowest"):
             params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective)
-            found = None
-            for x0 in self.starts(target_arr):
-                x, _, ok, _, _ = self.problem.solve(x0, params, exact_angle=False)
-                if ok:
-                    found = math.atan2(_landing_vz(self, x), _landing_horizontal(self, x))
-                    break
-            if found is None:
-                return None
-            ends.append(found)
+            x, _, ok, _, _ = self.problem.solve(any_angle.solution, params, exact_angle=False)
+            if ok:
+                ends.append(math.atan2(_landing_vz(self, x), _landing_horizontal(self, x)))
         return (min(ends), max(ends))
 
     def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str]) -> InfeasibleThrow:
@@ -392,9 +393,11 @@ class Planner:
         heading = math.atan2(target[1], target[0])
         distance = math.hypot(target[0], target[1])
         reach, x = self.max_reach(heading, float(target[2]), request.as_argument())
-        angles = self.approach_range(target)
+        reach_any, _ = self.max_reach(heading, float(target[2]), None) if distance > reach else (reach, x)
+        angles = self.approach_range(target) if distance <= max(reach, reach_any) + 0.05 else None
         name = f"{self.robot.name} ({self.robot.limits.name} limits, {self.stroke} stroke)"
-        binding = _binding_limits(self, x) if reach > 0 else "no throw at this heading and height at all"
+        binding = _binding_limits(self, x) if reach > 0 else (
+            f"no throw arrives at {request.describe()} at this heading and height")
         if reach <= 0:
             reason = binding
         elif distance > reach:
@@ -413,8 +416,12 @@ class Planner:
             )
         else:
             parts.append("No approach angle reaches this target.")
-        if self.robot.limits.name == "datasheet":
-            parts.append("Try a closer target, another approach angle, or limits='seed' (not physical).")
+        if angles is not None:
+            parts.append("Try an approach angle in that range.")
+        elif self.robot.limits.name == "datasheet":
+            parts.append("Try a closer target, or limits='seed' (not physical).")
+        else:
+            parts.append("Try a closer target.")
         return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None,
                                feasible_angles=angles)
 
