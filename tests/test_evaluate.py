@@ -1,0 +1,161 @@
+"""Tests of the grid evaluation (tossopt.evaluate) and the seed's method in the simulator."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tossopt import load_robot
+from tossopt.baselines import seed_plan
+from tossopt.baselines.seed_sim import SEED_THRESHOLDS_DEG, SeedStroke, SeedThrow, simulate_seed
+from tossopt.errors import InvalidRequest
+from tossopt.evaluate import (
+    NEAR_DISTANCE,
+    ThrowRecord,
+    evaluate_target,
+    main,
+    markdown_table,
+    reach_grid,
+    seed_grid,
+    summarize,
+)
+
+
+@pytest.fixture(scope="module")
+def seed_robot():
+    return load_robot("iiwa7", "seed")
+
+
+@pytest.fixture(scope="module")
+def near_seed_throw(seed_robot) -> SeedThrow:
+    return SeedThrow.from_seed_plan(seed_plan(np.array([-1.0, 1.0, -3.0]), seed_robot), seed_robot)
+
+
+def test_seed_grid_holds_the_175_integer_targets_of_fig_5_with_28_within_3_m():
+    grid = seed_grid()
+    assert grid.shape == (175, 3)
+    assert len({tuple(t) for t in grid}) == 175
+    np.testing.assert_array_equal(grid, np.round(grid))
+    assert grid[:, 0].min() == -5 and grid[:, 0].max() == -1
+    assert grid[:, 1].min() == 1 and grid[:, 1].max() == 5
+    assert grid[:, 2].min() == -3 and grid[:, 2].max() == 3
+    assert int(np.sum(np.hypot(grid[:, 0], grid[:, 1]) <= NEAR_DISTANCE)) == 28
+
+
+def test_reach_grid_spans_radii_from_0_8_to_3_m_at_8_headings_and_3_heights():
+    grid = reach_grid()
+    radii = np.hypot(grid[:, 0], grid[:, 1])
+    headings = np.round(np.degrees(np.arctan2(grid[:, 1], grid[:, 0])) % 360, 6)
+    assert grid.shape == (7 * 8 * 3, 3)
+    assert radii.min() == pytest.approx(0.8) and radii.max() == pytest.approx(3.0)
+    assert len(set(headings)) == 8
+    assert sorted(set(grid[:, 2])) == [-0.5, 0.0, 0.5]
+
+
+def test_small_grids_are_subsets_of_the_full_ones():
+    for small, full in ((seed_grid(True), seed_grid()), (reach_grid(True), reach_grid())):
+        assert 0 < len(small) < len(full)
+        for target in small:
+            assert np.min(np.linalg.norm(full - target, axis=1)) < 1e-9
+
+
+def test_seed_stroke_is_the_seed_plans_velocity_step_and_reaches_its_release_state(seed_robot, near_seed_throw):
+    plan = near_seed_throw.seed
+    stroke = near_seed_throw.trajectory
+    times = np.array([-0.1, 0.0, 0.3 * plan.tau, plan.tau, plan.tau + 0.1])
+    q, dq, ddq, _ = stroke.sample(times)
+    q_ref, dq_ref = plan.velocity_step(times)
+    np.testing.assert_allclose(q, q_ref, atol=1e-12)
+    np.testing.assert_allclose(dq, dq_ref, atol=1e-12)
+    assert np.all(ddq == 0)
+    assert stroke.duration == plan.tau and stroke.release_time == pytest.approx(plan.lam * plan.tau)
+    q_rel, dq_rel, _ = stroke.at(stroke.release_time)
+    position, velocity = seed_robot.object_state(q_rel, dq_rel)
+    np.testing.assert_allclose(position, near_seed_throw.release.position, atol=1e-9)
+    np.testing.assert_allclose(velocity, near_seed_throw.release.velocity, atol=1e-9)
+
+
+def test_a_seed_stroke_rejects_a_non_positive_throw_time():
+    with pytest.raises(ValueError, match="throw_time"):
+        SeedStroke(np.zeros(7), np.ones(7), 0.0, 0.5)
+
+
+def test_the_seeds_slow_near_throw_lands_within_15_cm_of_its_target_in_simulation(near_seed_throw):
+    result = simulate_seed(near_seed_throw, 0.0)
+    assert result.released and result.landed
+    assert result.release_mode == "seed" and result.threshold == 0.0
+    assert result.xy_error < 0.15
+    assert abs(result.heading_error) < math.radians(1.0)  # the seed's planar stroke keeps its heading
+
+
+def test_the_seed_method_gives_one_record_per_release_threshold():
+    records = evaluate_target((0, (-1.0, 1.0, -3.0), "seed", None, "iiwa7", "seed"))
+    assert [r.threshold_deg for r in records] == list(SEED_THRESHOLDS_DEG)
+    assert all(r.planned and r.landed and r.error is None for r in records)
+    rows = summarize(records)
+    assert [r.release for r in rows] == ["launch angle -3°", "launch angle +0°", "launch angle +3°",
+                                         "launch angle +6°"]
+
+
+def test_a_refused_target_is_counted_with_the_planners_reason():
+    records = evaluate_target((0, (-5.0, 5.0, 0.0), "tossopt", math.radians(-45), "iiwa7", "datasheet"))
+    assert len(records) == 1 and not records[0].planned
+    assert records[0].refusal
+    (row,) = summarize(records)
+    assert (row.planned, row.targets, row.landed) == (0, 1, 0)
+    assert math.isnan(row.rms_xy_cm)
+
+
+def _record(index: int, target: list[float], xy: float, angle: float, phi: float, short: bool) -> ThrowRecord:
+    return ThrowRecord(index=index, target=target, distance=math.hypot(target[0], target[1]), method="tossopt",
+                       threshold_deg=None, planned=True, landed=True, xy_error=xy,
+                       range_error=-xy if short else xy, angle_error_deg=angle, heading_error_deg=phi,
+                       release_time_error=0.001, release_position_error=0.002, release_velocity_error=0.03,
+                       plan_time=0.1, sim_time=0.2, within_datasheet=True)
+
+
+def test_the_table_takes_rms_over_all_targets_and_over_those_within_3_m():
+    records = [
+        _record(0, [-1.0, 1.0, 0.0], 0.03, 1.0, 0.1, True),
+        _record(1, [-2.0, 2.0, 0.0], 0.04, -2.0, -0.2, False),
+        _record(2, [-4.0, 4.0, 0.0], 0.12, 2.0, 0.2, True),
+        ThrowRecord(3, [-5.0, 5.0, 0.0], math.hypot(5, 5), "tossopt", None, False, refusal="too far"),
+    ]
+    records[1].violations = ["torque of A2 (1.100× the limit)"]
+    (row,) = summarize(records)
+    assert (row.targets, row.planned, row.landed, row.near_targets, row.near_landed) == (4, 3, 3, 2, 2)
+    assert row.rms_xy_cm == pytest.approx(100 * math.sqrt((0.03**2 + 0.04**2 + 0.12**2) / 3))
+    assert row.near_rms_xy_cm == pytest.approx(100 * math.sqrt((0.03**2 + 0.04**2) / 2))
+    assert row.rms_angle_deg == pytest.approx(math.sqrt((1 + 4 + 4) / 3))
+    assert row.near_rms_phi_deg == pytest.approx(math.sqrt((0.01 + 0.04) / 2))
+    assert row.worst_xy_cm == pytest.approx(12.0)
+    assert row.short_fraction == pytest.approx(2 / 3)
+    assert row.throws_with_violations == 1
+    table = markdown_table([row])
+    assert table.count("\n") == 2 and "| 3/4 |" in table
+
+
+def test_eval_command_writes_json_markdown_and_figures_for_the_small_reach_grid(tmp_path):
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt",
+                              json=str(tmp_path / "r.json"), markdown=str(tmp_path / "r.md"),
+                              png=str(tmp_path / "r.png"), small=True, workers=2)
+    assert main(args) == 0
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert len(data["throws"]) == len(reach_grid(True)) and data["workers"] == 2
+    (row,) = data["rows"]
+    assert row["planned"] + len(data["refused"]) == row["targets"] == 6
+    assert row["landed"] > 0 and row["rms_xy_cm"] < 20  # a sanity bound; the figures are in benchmarks/
+    assert "| tossopt | compensated |" in (tmp_path / "r.md").read_text()
+    for name in ("r.png", "r_joints.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_eval_command_rejects_an_unknown_method_with_a_typed_error():
+    args = argparse.Namespace(grid="seed", robot="iiwa7", limits="seed", method="drake", json=None,
+                              markdown=None, png=None, small=True, workers=1)
+    with pytest.raises(InvalidRequest, match="method must be one of"):
+        main(args)
