@@ -119,3 +119,14 @@ def test_plan_saves_and_replays(tmp_path, plan):
     plan.save(path)
     again = tossopt.Plan.load(path)
     assert np.allclose(again.release.q, plan.release.q, atol=1e-6)
+
+
+def test_ball_heights_in_the_checks_equal_forward_kinematics(plan):
+    from tossopt.verify import _torques_and_ball_heights
+
+    times = plan.trajectory.times(5e-3)
+    q, dq, ddq, _ = plan.trajectory.sample(times)
+    torques, heights = _torques_and_ball_heights(plan.robot, q, dq, ddq)
+    expected = np.array([plan.robot.object_placement(qk).translation[2] for qk in q])
+    assert np.allclose(heights, expected, atol=1e-12)
+    assert np.allclose(torques, plan.robot.torques(q, dq, ddq), atol=1e-9)

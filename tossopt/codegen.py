@@ -16,9 +16,11 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 
 def cache_dir() -> Path:
@@ -39,6 +41,8 @@ class CompiledFunction:
         self._compiled: ca.Function | None = None
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
+        self._bound: tuple[object, Callable[[], None]] = (None, lambda: None)
+        self._bound_key: tuple[int, ...] = ()
         source = self._source(function)
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
         self.library = cache_dir() / f"{name}-{digest}.so"
@@ -100,3 +104,20 @@ class CompiledFunction:
     def __call__(self, *args: object) -> object:
         function = self._compiled or self._function
         return function(*args)
+
+    def evaluate(self, inputs: list[np.ndarray], output: np.ndarray) -> None:
+        """Evaluate a single-output function into ``output`` through CasADi's buffer interface.
+
+        The arrays are bound once per (function, arrays) pair; this avoids CasADi's Python
+        conversions, which cost more than evaluating the compiled code itself.
+        """
+        function = self._compiled or self._function
+        key = (id(function), *(id(a) for a in inputs), id(output))
+        if self._bound_key != key:
+            buffer, trigger = function.buffer()
+            for i, array in enumerate(inputs):
+                buffer.set_arg(i, memoryview(array))
+            buffer.set_res(0, memoryview(output))
+            self._bound = (buffer, trigger)
+            self._bound_key = key
+        self._bound[1]()

@@ -37,18 +37,28 @@ class KKTNewton:
         x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
         lam = ca.SX.sym("lam_g", g.numel())
         lagrangian = f + ca.dot(lam, g)
-        hess, grad = ca.hessian(lagrangian, x)
-        kkt = ca.Function(name, [x, p, lam], [g, ca.jacobian(g, x), ca.gradient(f, x), hess])
+        hess, _ = ca.hessian(lagrangian, x)
+        # One dense output: a single conversion per call (CasADi's per-output overhead dominates).
+        packed = ca.vertcat(g, ca.vec(ca.densify(ca.jacobian(g, x))), ca.gradient(f, x), ca.vec(ca.densify(hess)))
+        kkt = ca.Function(name, [x, p, lam], [packed])
         self._kkt = CompiledFunction(kkt, name)
         self.n_x, self.n_g = x.numel(), g.numel()
+        self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
+        self._out = np.zeros(kkt.nnz_out(0))
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._kkt.wait(timeout)
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, ...]:
-        out = self._kkt(x, p, lam)
-        g, jac, grad, hess = out  # type: ignore[misc]
-        return (np.array(g).ravel(), np.array(jac), np.array(grad).ravel(), np.array(hess))
+        for buffer, value in zip(self._in, (x, p, lam)):
+            buffer[:] = value
+        self._kkt.evaluate(self._in, self._out)
+        packed = self._out.copy()
+        n_x, n_g = self.n_x, self.n_g
+        cuts = np.cumsum([n_g, n_g * n_x, n_x])
+        g, jac, grad, hess = np.split(packed, cuts)
+        # CasADi stores matrices column-major.
+        return g, jac.reshape(n_x, n_g).T, grad, hess.reshape(n_x, n_x).T
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,

@@ -14,6 +14,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -290,17 +291,20 @@ class Planner:
         request = parse_approach_angle(approach_angle)
         params = pr.parameters(target_arr, request.tan_low, request.tan_high)
         heading = math.atan2(target_arr[1], target_arr[0])
-        attempts: list[tuple[np.ndarray, dict[str, np.ndarray] | None]] = []
-        if warm_start is not None:
-            x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
-            x_warm[pr.IDX_REACH] = 0.0
-            attempts.append((x_warm, warm_start.multipliers))
-        if initial_guess is not None:
-            attempts.append((np.asarray(initial_guess, float), None))
-        attempts.extend(self.library_starts(target_arr, request))
-        attempts.extend((x0, None) for x0 in self.starts(target_arr))
+        def attempts() -> Iterator[tuple[np.ndarray, dict[str, np.ndarray] | None]]:
+            # Lazily: most requests are met by the first start.
+            if warm_start is not None:
+                x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
+                x_warm[pr.IDX_REACH] = 0.0
+                yield x_warm, warm_start.multipliers
+            if initial_guess is not None:
+                yield np.asarray(initial_guess, float), None
+            yield from self.library_starts(target_arr, request)
+            for x0 in self.starts(target_arr):
+                yield x0, None
+
         solve_time, failures = 0.0, []
-        for k, (x0, multipliers) in enumerate(attempts):
+        for k, (x0, multipliers) in enumerate(attempts()):
             t0 = time.perf_counter()
             x, mult, ok, status, iters = self.problem.solve(x0, params, exact_angle=request.exact,
                                                             warm=multipliers)

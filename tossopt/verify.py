@@ -96,12 +96,11 @@ def verify_plan(
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
     q, dq, ddq, _ = trajectory.sample(times)
-    torques = robot.torques(q, dq, ddq)
+    torques, heights = _torques_and_ball_heights(robot, q, dq, ddq)
     torque_ratio = float(np.max(np.abs(torques) / lim.effort))
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(np.max(np.abs(torques) / lim.effort, axis=0)))
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x)")
-    heights = _ball_heights(robot, q)
     min_height = float(np.min(heights))
     if min_height < robot.ball.radius:
         raise PlanCheckFailed(f"the ball dips to {min_height:.3f} m, below the robot's base plane")
@@ -121,11 +120,18 @@ def verify_plan(
     )
 
 
-def _ball_heights(robot: Robot, q: np.ndarray) -> np.ndarray:
-    model, frame = robot.model, robot.object_frame_id
+def _torques_and_ball_heights(robot: Robot, q: np.ndarray, dq: np.ndarray,
+                              ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio RNEA torques [N*m] and the ball centre's height [m] (Pinocchio forward
+    kinematics) at every sample, in one loop."""
+    model = robot.model
     data = model.createData()
-    out = np.empty(q.shape[0])
+    frame_id = robot.object_frame_id
+    torques = np.empty_like(q)
+    heights = np.empty(q.shape[0])
+    rnea, fk, frame_placement = pin.rnea, pin.forwardKinematics, pin.updateFramePlacement
     for k in range(q.shape[0]):
-        pin.forwardKinematics(model, data, q[k])
-        out[k] = pin.updateFramePlacement(model, data, frame).translation[2]
-    return out
+        torques[k] = rnea(model, data, q[k], dq[k], ddq[k])
+        fk(model, data, q[k])
+        heights[k] = frame_placement(model, data, frame_id).translation[2]
+    return torques, heights
