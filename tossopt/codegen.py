@@ -116,8 +116,8 @@ class CompiledFunction:
         if self._bound_key != key:
             buffer, trigger = function.buffer()
             for i, array in enumerate(inputs):
-                buffer.set_arg(i, memoryview(array))
-            buffer.set_res(0, memoryview(output))
+                buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg, arg-type]
+            buffer.set_res(0, memoryview(output))  # type: ignore[call-arg, arg-type]
             self._bound = (buffer, trigger)
             self._bound_key = key
         self._bound[1]()
