@@ -20,16 +20,18 @@ from tossopt.planner import Planner
 from tossopt.robot import load_robot, robots_dir
 
 GRIDS = {
-    "datasheet": {"distance": np.arange(0.6, 3.41, 0.3), "height": [-1.0, -0.5, 0.0, 0.5, 1.0]},
-    "seed": {"distance": np.arange(0.6, 7.61, 0.5), "height": [-4.0, -3.0, -1.5, 0.0, 1.5, 3.0, 4.0]},
+    "datasheet-free": {"distance": np.arange(0.6, 3.41, 0.3), "height": [-1.0, -0.5, 0.0, 0.5, 1.0]},
+    "datasheet-seed": {"distance": np.arange(0.6, 1.21, 0.2), "height": [-0.5, 0.0, 0.5]},
+    "seed-free": {"distance": np.arange(0.6, 7.61, 1.0), "height": [-4.0, -2.0, 0.0, 2.0, 4.0]},
 }
 ANGLES_DEG = [-15.0, -30.0, -45.0, -60.0, -75.0]
 CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "iiwa14-datasheet-free"]
+# iiwa14 uses the iiwa7 grid of its limits profile.
 
 
 def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
     planner = Planner(load_robot(robot_name, limits), stroke=stroke, library=False)
-    grid = GRIDS[limits]
+    grid = GRIDS[f"{limits}-{stroke}"]
     keys, xs, lg, lx = [], [], [], []
     total = len(grid["distance"]) * len(grid["height"]) * len(ANGLES_DEG)
     done, t0 = 0, time.perf_counter()
