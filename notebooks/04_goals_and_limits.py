@@ -198,7 +198,8 @@ for z, line in zip(heights, reach):
 display(figures.reach_map(headings, heights, reach, path=OUT / "reach_map.png",
                           title="iiwa 7, datasheet limits, approach −45°"))
 seed_stroke_reach = get_planner("iiwa7", "datasheet", "seed").max_reach(0.0, 0.0, math.radians(-45.0))[0]
-print(f"for comparison, the seed's A4/A6 stroke under the same limits (heading 0°, z = 0): {seed_stroke_reach:.2f} m")
+print("for comparison, the seed's A4/A6 stroke under the same limits (heading 0°, z = 0): "
+      + (f"{seed_stroke_reach:.2f} m" if seed_stroke_reach > 0 else "the reach problem found no throw"))
 
 # %% [markdown]
 # The answer hardly depends on the heading, since joint A1 turns the whole arm. What matters is
