@@ -17,7 +17,10 @@ import numpy as np
 from .codegen import CompiledFunction
 
 ACTIVE = 1e-9
-"""A multiplier larger than this [-] marks its constraint or bound as active."""
+"""A multiplier of the wrong sign beyond this makes its inequality leave the active set."""
+REGULARISATION = 1e-8
+SLACK = 1e-6
+"""A constraint or bound within this of its bound in the warm start starts out active."""
 
 
 @dataclass(frozen=True)
@@ -62,58 +65,89 @@ class KKTNewton:
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-              *, max_iter: int = 8, tol: float = 1e-10) -> NewtonResult:
-        """Refine a warm start; ``success`` only for a verified KKT point of the full problem."""
+              *, max_iter: int = 8, tol: float = 1e-9, max_changes: int = 4) -> NewtonResult:
+        """Refine a warm start; ``success`` only for a verified KKT point of the full problem.
+
+        Newton's method runs on the warm start's active set. When it converges to a point that
+        violates an inactive constraint, that constraint joins the active set; when an active
+        inequality's multiplier has the wrong sign, it leaves; then Newton runs again, at most
+        ``max_changes`` times (a primal–dual active-set method).
+        """
         x = np.clip(np.asarray(x0, float), lbx, ubx)
-        # Active constraints and which bound each sits at.
+        # The active set: constraints and bounds the warm start sits on (an interior-point
+        # solution's multipliers do not vanish exactly on inactive ones, so go by the slack).
+        g0 = self._evaluate(x, p, np.asarray(lam_g0, float))[0]
         eq_g = lbg == ubg
-        act_g = eq_g | (np.abs(lam_g0) > ACTIVE)
-        target_g = np.where(eq_g, lbg, np.where(lam_g0 > 0, ubg, lbg))
-        fixed = (lbx == ubx) | (np.abs(lam_x0) > ACTIVE)
-        bound_x = np.where(lbx == ubx, lbx, np.where(lam_x0 > 0, ubx, lbx))
-        if np.any(~np.isfinite(target_g[act_g])) or np.any(~np.isfinite(bound_x[fixed])):
-            return NewtonResult(x, lam_g0, lam_x0, False, 0, "active set at an infinite bound")
-        x[fixed] = bound_x[fixed]
-        free = ~fixed
-        rows = np.flatnonzero(act_g)
+        at_upper, at_lower = np.abs(g0 - ubg) < SLACK, np.abs(g0 - lbg) < SLACK
+        act_g = eq_g | at_upper | at_lower
+        upper_g = at_upper & ~at_lower | (at_upper & at_lower & (lam_g0 > 0))
+        x_upper, x_lower = np.abs(x - ubx) < SLACK, np.abs(x - lbx) < SLACK
+        fixed = (lbx == ubx) | x_upper | x_lower
+        upper_x = x_upper & ~x_lower
         lam = np.where(act_g, lam_g0, 0.0)
-        n_f, n_a = int(free.sum()), rows.size
+        total = 0
+        for _ in range(max_changes + 1):
+            target_g = np.where(eq_g, lbg, np.where(upper_g, ubg, lbg))
+            bound_x = np.where(lbx == ubx, lbx, np.where(upper_x, ubx, lbx))
+            if np.any(~np.isfinite(target_g[act_g])) or np.any(~np.isfinite(bound_x[fixed])):
+                return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
+            x[fixed] = bound_x[fixed]
+            converged, lam, iters, reason = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol)
+            total += iters
+            if not converged:
+                return NewtonResult(x, lam, lam_x0, False, total, reason)
+            g, jac, grad, _ = self._evaluate(x, p, lam)
+            lam_x = np.zeros(self.n_x)
+            lam_x[fixed] = -(grad + jac.T @ lam)[fixed]
+            # Constraints and bounds that the point violates join the active set ...
+            over, under = g > ubg + 1e-9, g < lbg - 1e-9
+            x_over, x_under = x > ubx + 1e-12, x < lbx - 1e-12
+            # ... active inequalities whose multiplier has the wrong sign leave it.
+            ineq = act_g & ~eq_g
+            wrong_g = ineq & np.where(upper_g, lam < -ACTIVE, lam > ACTIVE)
+            bounds_ineq = fixed & (lbx != ubx)
+            wrong_x = bounds_ineq & np.where(upper_x, lam_x < -ACTIVE, lam_x > ACTIVE)
+            if not (over.any() or under.any() or x_over.any() or x_under.any() or wrong_g.any() or wrong_x.any()):
+                stationarity = np.max(np.abs((grad + jac.T @ lam + lam_x)[~fixed]), initial=0.0)
+                if stationarity > 1e-7:
+                    return NewtonResult(x, lam, lam_x, False, total, f"not stationary ({stationarity:.1e})")
+                return NewtonResult(x, lam, lam_x, True, total, "converged")
+            act_g = (act_g & ~wrong_g) | over | under
+            upper_g = np.where(over, True, np.where(under, False, upper_g))
+            lam = np.where(act_g, lam, 0.0)
+            fixed = (fixed & ~wrong_x) | x_over | x_under
+            upper_x = np.where(x_over, True, np.where(x_under, False, upper_x))
+            x = np.clip(x, lbx, ubx)
+        return NewtonResult(x, lam, lam_x0, False, total, "the active set kept changing")
+
+    def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
+                fixed: np.ndarray, max_iter: int, tol: float) -> tuple[bool, np.ndarray, int, str]:
+        """Newton on the KKT system of one active set; updates ``x`` in place."""
+        free = ~fixed
+        free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
+        n_f, n_a = free_idx.size, rows.size
+        kkt = np.zeros((n_f + n_a, n_f + n_a))
         for it in range(1, max_iter + 1):
             g, jac, grad, hess = self._evaluate(x, p, lam)
-            j_a = jac[np.ix_(rows, np.flatnonzero(free))]
-            kkt = np.zeros((n_f + n_a, n_f + n_a))
-            kkt[:n_f, :n_f] = hess[np.ix_(free, free)]
+            j_a = jac[np.ix_(rows, free_idx)]
+            # A little primal regularisation, as IPOPT's inertia correction: the objective is
+            # flat along some directions of the stroke, which makes the plain KKT matrix singular.
+            kkt[:n_f, :n_f] = hess[np.ix_(free_idx, free_idx)] + REGULARISATION * np.eye(n_f)
             kkt[:n_f, n_f:] = j_a.T
             kkt[n_f:, :n_f] = j_a
-            rhs = np.concatenate([-grad[free], target_g[rows] - g[rows]])
+            kkt[n_f:, n_f:] = 0.0
+            rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
+            if np.max(np.abs(rhs), initial=0.0) < tol:
+                return True, lam, it - 1, "converged"
+            rhs[:n_f] = -grad[free]
             try:
                 sol = np.linalg.solve(kkt, rhs)
             except np.linalg.LinAlgError:
-                return NewtonResult(x, lam, lam_x0, False, it, "singular KKT matrix")
+                return False, lam, it, "singular KKT matrix"
             step = sol[:n_f]
             x[free] += step
             lam = np.zeros(self.n_g)
             lam[rows] = sol[n_f:]
-            if np.max(np.abs(step), initial=0.0) < tol:
-                break
-        else:
-            return NewtonResult(x, lam, lam_x0, False, max_iter, "no convergence")
-        g, jac, grad, _ = self._evaluate(x, p, lam)
-        lam_x = np.zeros(self.n_x)
-        lam_x[fixed] = -(grad + jac.T @ lam)[fixed]
-        stationarity = np.max(np.abs((grad + jac.T @ lam + lam_x)[free]), initial=0.0)
-        feasible = np.all(g >= lbg - 1e-9) and np.all(g <= ubg + 1e-9)
-        in_bounds = np.all(x >= lbx - 1e-12) and np.all(x <= ubx + 1e-12)
-        ineq = act_g & ~eq_g
-        signs_ok = np.all(np.where(target_g[ineq] == ubg[ineq], lam[ineq] >= -ACTIVE, lam[ineq] <= ACTIVE))
-        bounds_ineq = fixed & (lbx != ubx)
-        signs_ok = signs_ok and np.all(
-            np.where(bound_x[bounds_ineq] == ubx[bounds_ineq], lam_x[bounds_ineq] >= -ACTIVE,
-                     lam_x[bounds_ineq] <= ACTIVE))
-        if not (feasible and in_bounds):
-            return NewtonResult(x, lam, lam_x, False, it, "the active set changed (a constraint is violated)")
-        if not signs_ok:
-            return NewtonResult(x, lam, lam_x, False, it, "the active set changed (a multiplier has the wrong sign)")
-        if stationarity > 1e-7:
-            return NewtonResult(x, lam, lam_x, False, it, f"not stationary ({stationarity:.1e})")
-        return NewtonResult(x, lam, lam_x, True, it, "converged")
+            if not np.all(np.isfinite(x)):
+                return False, lam, it, "diverged"
+        return False, lam, max_iter, "no convergence"

@@ -159,6 +159,16 @@ class Plan:
         return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]))
 
 
+@dataclass
+class Start:
+    """A start of the optimiser: variables, optional multipliers, the parameters it solved."""
+
+    x: np.ndarray
+    multipliers: dict[str, np.ndarray] | None
+    params: np.ndarray | None
+    source: str
+
+
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
@@ -236,24 +246,28 @@ class Planner:
             out.append(self._start(q_pre, q_post, 0.5, np.asarray(target, float)))
         return out
 
-    def library_starts(self, target: np.ndarray, request: AngleRequest
-                       ) -> list[tuple[np.ndarray, dict[str, np.ndarray] | None]]:
+    def library_starts(self, target: np.ndarray, request: AngleRequest) -> list[Start]:
         """Solved throws near the request from the start library, turned to the target's heading."""
         if self.library is None:
             return []
         heading = math.atan2(target[1], target[0])
         angle = request.low if request.exact else float(np.clip(-math.pi / 4, request.low, request.high))
-        out: list[tuple[np.ndarray, dict[str, np.ndarray] | None]] = []
+        out: list[Start] = []
         lib = self.library
         for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
             x = self._turned(lib.solutions[i], 0.0, heading)
-            multipliers: dict[str, np.ndarray] | None = {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}
-            if not self._a1_in_range(x):
+            distance, height, lib_angle = lib.keys[i]
+            solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
+                                   math.tan(lib_angle), math.tan(lib_angle))
+            if self._a1_in_range(x):
+                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
+            else:
                 # Turned past A1's range: use the throw's mirror image about its vertical plane,
                 # which turns the other way (a primal start only: its multipliers differ).
-                x, multipliers = self._turned(pr.mirrored(lib.solutions[i]), 0.0, heading), None
-            x[pr.IDX_REACH] = lib.keys[i][0]  # used by the reach problem; fixed at 0 otherwise
-            out.append((x, multipliers))
+                mirrored = self._turned(pr.mirrored(lib.solutions[i]), 0.0, heading)
+                start = Start(mirrored, None, None, "library, mirrored")
+            start.x[pr.IDX_REACH] = distance  # used by the reach problem; fixed at 0 otherwise
+            out.append(start)
         return out
 
     def _a1_in_range(self, x: np.ndarray) -> bool:
@@ -291,23 +305,24 @@ class Planner:
         request = parse_approach_angle(approach_angle)
         params = pr.parameters(target_arr, request.tan_low, request.tan_high)
         heading = math.atan2(target_arr[1], target_arr[0])
-        def attempts() -> Iterator[tuple[np.ndarray, dict[str, np.ndarray] | None]]:
+        def attempts() -> Iterator[Start]:
             # Lazily: most requests are met by the first start.
             if warm_start is not None:
                 x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
                 x_warm[pr.IDX_REACH] = 0.0
-                yield x_warm, warm_start.multipliers
+                yield Start(x_warm, warm_start.multipliers, None, "warm start")
             if initial_guess is not None:
-                yield np.asarray(initial_guess, float), None
+                yield Start(np.asarray(initial_guess, float), None, None, "initial guess")
             yield from self.library_starts(target_arr, request)
             for x0 in self.starts(target_arr):
-                yield x0, None
+                yield Start(x0, None, None, "stroke pattern")
 
         solve_time, failures = 0.0, []
-        for k, (x0, multipliers) in enumerate(attempts()):
+        for k, start in enumerate(attempts()):
+            multipliers = start.multipliers
             t0 = time.perf_counter()
-            x, mult, ok, status, iters = self.problem.solve(x0, params, exact_angle=request.exact,
-                                                            warm=multipliers)
+            x, mult, ok, status, iters = self.problem.solve(start.x, params, exact_angle=request.exact,
+                                                            warm=multipliers, warm_params=start.params)
             solve_time += time.perf_counter() - t0
             if not ok:
                 failures.append(status)
@@ -363,7 +378,7 @@ class Planner:
         probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
         far = np.array([40.0 * math.cos(heading), 40.0 * math.sin(heading), float(height)])
         # The farthest solved throws of the library first, then the pattern starts.
-        starts = [x for x, _ in self.library_starts(far, request)] + self.starts(probe)[:2]
+        starts = [s.x for s in self.library_starts(far, request)] + self.starts(probe)[:2]
         for x0 in starts:
             x0 = x0.copy()
             x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 2.0)

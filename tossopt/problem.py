@@ -224,11 +224,15 @@ class ThrowProblem:
         warm: dict[str, np.ndarray] | None = None,
         free_reach: bool = False,
         newton: bool = True,
+        warm_params: np.ndarray | None = None,
+        continuation_steps: int = 4,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
         """Solve from ``x0``; returns (x, multipliers, success, status, iterations).
 
         With ``warm`` multipliers, Newton's method on the warm start's active set is tried first
-        (:mod:`tossopt.newton`); IPOPT, warm-started, takes over when the active set changes.
+        (:mod:`tossopt.newton`). If it does not converge and ``warm_params`` (the parameters the
+        warm start solved) are given, Newton follows the solution from those parameters to these
+        in ``continuation_steps`` steps. IPOPT, warm-started, takes over when the active set changes.
         """
         lbg, ubg = self._bounds(exact_angle)
         lbx, ubx = self.lbx, self.ubx
@@ -241,6 +245,18 @@ class ThrowProblem:
             if result.success:
                 mult = {"lam_x": result.lam_x, "lam_g": result.lam_g}
                 return result.x, mult, True, "Newton_Converged", result.iterations
+            if warm_params is not None:
+                x_c, lam_g, lam_x, total = x0, warm["lam_g"], warm["lam_x"], result.iterations
+                for k in range(1, continuation_steps + 1):
+                    t = k / continuation_steps
+                    step = self.newton.solve(x_c, lam_g, lam_x, (1 - t) * warm_params + t * params,
+                                             lbx, ubx, lbg, ubg, max_iter=6)
+                    total += step.iterations
+                    if not step.success:
+                        break
+                    x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
+                else:
+                    return x_c, {"lam_x": lam_x, "lam_g": lam_g}, True, "Newton_Continuation", total
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm is not None:
