@@ -39,6 +39,8 @@ METHODS = ("tossopt", "seed", "both")
 SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
 NEAR_DISTANCE = 3.0
 """Targets within this horizontal distance [m] of the base form the seed's "within 3 m" set."""
+RECONTACT = 1.5e-3
+"""A ball touching the robot this long [s] after leaving the fingers counts as a recontact."""
 REACH_RADII = (0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.0)
 REACH_HEADINGS_DEG = tuple(range(0, 360, 45))
 REACH_HEIGHTS = (-0.5, 0.0, 0.5)
@@ -93,7 +95,9 @@ class ThrowRecord:
     ``threshold_deg`` is the seed release controller's threshold (None for tossopt).
     ``refusal`` is the planner's message when it refused; ``error`` an unexpected exception text.
     ``release_slip_velocity``: ball velocity at separation minus the planned one at that instant
-    (tracking and slip without timing) [m/s]. ``within_datasheet``: the planned joint speeds are within the real iiwa's velocity limits.
+    (tracking and slip without timing) [m/s]. ``contact_after_separation``: how long the ball
+    still touched the robot after it left the fingers [s]. ``within_datasheet``: the planned
+    joint speeds are within the real iiwa's velocity limits.
     """
 
     index: int
@@ -117,6 +121,7 @@ class ThrowRecord:
     release_position_error: float = math.nan
     release_velocity_error: float = math.nan
     release_slip_velocity: float = math.nan
+    contact_after_separation: float = math.nan
     tracking_error: float = math.nan
     violations: list[str] = field(default_factory=list)
     max_speed_ratio: float = math.nan
@@ -135,6 +140,7 @@ def _fill(record: ThrowRecord, result: Any) -> ThrowRecord:
     record.release_position_error = float(np.linalg.norm(result.release_position_error))
     record.release_velocity_error = float(np.linalg.norm(result.release_velocity_error))
     record.release_slip_velocity = float(np.linalg.norm(result.release_slip_velocity))
+    record.contact_after_separation = float(result.free_flight_time - result.separation_time)
     record.tracking_error = float(result.tracking_error)
     record.violations = result.limit_violations()
     record.max_speed_ratio = float(np.max(result.max_speed_ratio))
@@ -279,6 +285,7 @@ class Row:
     mean_release_dt_ms: float
     mean_release_dp_mm: float
     mean_release_dv_mm_s: float
+    recontacts: int
     throws_with_violations: int
     within_datasheet: int
     errors: int
@@ -320,6 +327,7 @@ def summarize(records: list[ThrowRecord]) -> list[Row]:
                 if landed else math.nan,
                 mean_release_dv_mm_s=1e3 * float(np.mean([r.release_velocity_error for r in landed]))
                 if landed else math.nan,
+                recontacts=sum(r.contact_after_separation > RECONTACT for r in landed),
                 throws_with_violations=sum(bool(r.violations) for r in throws),
                 within_datasheet=sum(bool(r.within_datasheet) for r in throws),
                 errors=sum(r.error is not None for r in throws),
@@ -337,7 +345,7 @@ def markdown_table(rows: list[Row]) -> str:
     """The Fig. 5 table in Markdown (XY in cm, angles in degrees; "≤ 3 m" = within 3 m of the base)."""
     head = ("| method | release | planned | landed | RMS XY [cm] | RMS angle [°] | RMS φ [°] "
             "| ≤ 3 m: RMS XY [cm] | RMS angle [°] | RMS φ [°] | worst XY [cm] | short | release Δt [ms] "
-            "| release Δp [mm] | release Δv [mm/s] | limit/torque violations | within real iiwa speeds |")
+            "| release Δp [mm] | release Δv [mm/s] | recontact | limit/torque violations | within real iiwa speeds |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         lines.append(
@@ -345,7 +353,8 @@ def markdown_table(rows: list[Row]) -> str:
             f"| {_f(r.rms_angle_deg, 2)} | {_f(r.rms_phi_deg, 3)} | {_f(r.near_rms_xy_cm, 2)} "
             f"| {_f(r.near_rms_angle_deg, 2)} | {_f(r.near_rms_phi_deg, 3)} | {_f(r.worst_xy_cm, 1)} "
             f"| {_f(100 * r.short_fraction, 0)}% | {_f(r.mean_release_dt_ms, 1)} | {_f(r.mean_release_dp_mm, 1)} "
-            f"| {_f(r.mean_release_dv_mm_s, 0)} | {r.throws_with_violations} | {r.within_datasheet}/{r.planned} |"
+            f"| {_f(r.mean_release_dv_mm_s, 0)} | {r.recontacts} | {r.throws_with_violations} "
+            f"| {r.within_datasheet}/{r.planned} |"
         )
     return "\n".join(lines)
 
@@ -385,7 +394,9 @@ def markdown_report(data: dict[str, Any], rows: list[Row]) -> str:
         "",
         f"Approach request {data['approach_deg']}°; errors over the throws that landed; \"≤ 3 m\": targets "
         f"within {data['near_distance']:g} m of the base; \"short\": share of landed throws that fell short; "
-        f"release Δt, Δp, Δv: mean magnitudes of the ball state at separation minus the plan's release. Wall time on "
+        f"release Δt, Δp, Δv: mean magnitudes of the ball state at separation minus the plan's release; "
+        f"\"recontact\": landed throws whose ball touched the robot more than {1e3 * RECONTACT:g} ms after "
+        f"leaving the fingers. Wall time on "
         f"{data['workers']} worker(s): {times}.",
         "",
         markdown_table(rows),
