@@ -32,6 +32,8 @@ CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "i
 def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
     planner = Planner(load_robot(robot_name, limits), stroke=stroke, library=False)
     grid = GRIDS[f"{limits}-{stroke}"]
+    # The seed's stroke throws over the arm's back (A1 = heading − π): solve it at heading π.
+    heading = math.pi if stroke == "seed" else 0.0
     keys, xs, lg, lx = [], [], [], []
     total = len(grid["distance"]) * len(grid["height"]) * len(ANGLES_DEG)
     done, t0 = 0, time.perf_counter()
@@ -41,7 +43,8 @@ def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
                 done += 1
                 angle = math.radians(angle_deg)
                 try:
-                    plan = planner.plan((float(distance), 0.0, float(height)), angle, diagnose=False)
+                    target = (float(distance) * math.cos(heading), float(distance) * math.sin(heading), float(height))
+                    plan = planner.plan(target, angle, diagnose=False)
                 except TossoptError:
                     continue
                 keys.append([float(distance), float(height), angle])
@@ -51,7 +54,7 @@ def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
                 print(f"\r  {robot_name}-{limits}-{stroke}: {done}/{total}, {len(keys)} solved, "
                       f"{time.perf_counter() - t0:.0f} s", end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
-    return StartLibrary(np.array(keys), np.array(xs), np.array(lg), np.array(lx))
+    return StartLibrary(np.array(keys), np.array(xs), np.array(lg), np.array(lx), heading=heading)
 
 
 def main() -> None:

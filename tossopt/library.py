@@ -31,13 +31,15 @@ def library_path(robot: str, limits: str, stroke: str) -> str:
 
 @dataclass(frozen=True)
 class StartLibrary:
-    """Solved throws: ``keys`` (n, 3) of (distance [m], height [m], approach angle [rad]) at heading 0,
+    """Solved throws: ``keys`` (n, 3) of (distance [m], height [m], approach angle [rad]) at ``heading``,
     their solution vectors ``solutions`` (n, N_X) and multipliers ``lam_g``, ``lam_x``."""
 
     keys: np.ndarray
     solutions: np.ndarray
     lam_g: np.ndarray
     lam_x: np.ndarray
+    heading: float = 0.0
+    """The heading [rad] the throws were solved at (the seed's stroke throws over its back: π)."""
 
     def nearest(self, distance: float, height: float, angle: float, count: int = 2) -> list[int]:
         """Indices of the ``count`` entries nearest to a request, nearest first."""
@@ -49,7 +51,7 @@ class StartLibrary:
     def to_json(self) -> str:
         return json.dumps({
             "keys": self.keys.tolist(), "solutions": self.solutions.tolist(),
-            "lam_g": self.lam_g.tolist(), "lam_x": self.lam_x.tolist(),
+            "lam_g": self.lam_g.tolist(), "lam_x": self.lam_x.tolist(), "heading": self.heading,
         })
 
 
@@ -60,4 +62,5 @@ def load_library(robot: str, limits: str, stroke: str) -> StartLibrary | None:
     if not path.is_file():
         return None
     data = json.loads(path.read_text())
-    return StartLibrary(*(np.array(data[k], dtype=float) for k in ("keys", "solutions", "lam_g", "lam_x")))
+    arrays = (np.array(data[k], dtype=float) for k in ("keys", "solutions", "lam_g", "lam_x"))
+    return StartLibrary(*arrays, heading=float(data.get("heading", 0.0)))

@@ -255,7 +255,7 @@ class Planner:
         out: list[Start] = []
         lib = self.library
         for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
-            x = self._turned(lib.solutions[i], 0.0, heading)
+            x = self._turned(lib.solutions[i], lib.heading, heading)
             distance, height, lib_angle = lib.keys[i]
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
                                    math.tan(lib_angle), math.tan(lib_angle))
@@ -264,7 +264,7 @@ class Planner:
             else:
                 # Turned past A1's range: use the throw's mirror image about its vertical plane,
                 # which turns the other way (a primal start only: its multipliers differ).
-                mirrored = self._turned(pr.mirrored(lib.solutions[i]), 0.0, heading)
+                mirrored = self._turned(pr.mirrored(lib.solutions[i]), -lib.heading, heading)
                 start = Start(mirrored, None, None, "library, mirrored")
             start.x[pr.IDX_REACH] = distance  # used by the reach problem; fixed at 0 otherwise
             out.append(start)
