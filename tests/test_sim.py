@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import FrozenInstanceError, dataclass
 
@@ -11,8 +12,9 @@ import pytest
 
 from tossopt import load_robot
 from tossopt.ballistics import descending_crossing
+from tossopt.planner import Plan, Planner
 from tossopt.robot import Robot
-from tossopt.sim import SimResult, build_scene, measure_opening_delay, simulate
+from tossopt.sim import GraspMotion, SimResult, build_scene, measure_opening_delay, measure_release, simulate
 from tossopt.sim.gripper import Gripper
 from tossopt.sim.scene import SceneOptions
 from tossopt.trajectory import ThrowTrajectory
@@ -62,6 +64,13 @@ def result(plan: _Plan) -> SimResult:
     return simulate(plan)
 
 
+@pytest.fixture(scope="module")
+def planned() -> tuple[Plan, SimResult]:
+    """A real plan (clean-release constraints and all) to a reachable target, and its simulation."""
+    plan = Planner(load_robot("iiwa7", "datasheet")).plan(np.array([1.5, 0.8, 0.0]), approach_angle=math.radians(-45))
+    return plan, simulate(plan)
+
+
 def test_ball_site_sits_where_pinocchio_puts_the_object_frame() -> None:
     robot = load_robot()
     scene = build_scene(robot)
@@ -75,8 +84,9 @@ def test_ball_site_sits_where_pinocchio_puts_the_object_frame() -> None:
         np.testing.assert_allclose(data.site_xmat[scene.ball_site].reshape(3, 3), placement.rotation, atol=1e-9)
 
 
-def test_held_ball_does_not_drop_during_a_long_settle_under_real_gravity() -> None:
-    scene = build_scene(load_robot())
+@pytest.mark.parametrize("grip_lock", [True, False])
+def test_held_ball_does_not_drop_during_a_long_settle_under_real_gravity(grip_lock: bool) -> None:
+    scene = build_scene(load_robot(), SceneOptions(grip_lock=grip_lock))
     rng = np.random.default_rng(7)
     for _ in range(3):
         q = rng.uniform(-1.5, 1.5, size=7)
@@ -125,11 +135,73 @@ def test_seed_limits_leave_torques_unclipped() -> None:
     assert not np.any(scene.model.jnt_actfrclimited[: len(scene.arm_qpos)])
 
 
-def test_full_throw_lands_within_a_few_centimetres_of_the_plan(result: SimResult, plan: _Plan) -> None:
+def test_hand_built_throw_lands_on_the_target_height_within_a_decimetre(result: SimResult, plan: _Plan) -> None:
+    # This stroke is not a plan: its release pushes the ball sideways into a finger (see below).
     assert result.released and result.landed
-    assert result.xy_error < 0.08
-    assert abs(result.angle_error) < math.radians(3.0)
+    assert result.xy_error < 0.15
+    assert abs(result.angle_error) < math.radians(5.0)
     assert abs(result.landing[2] - plan.target[2]) < 1e-9
+
+
+def test_a_sideways_release_load_makes_the_ball_ride_a_finger(result: SimResult) -> None:
+    # 11 m/s² towards a finger pad, against the finger's 5 m/s²: the planner forbids this
+    # (max_finger_drift); the simulation must show the contact after separation.
+    assert abs(result.release_load[0]) > 5.0
+    assert result.free_flight_time - result.separation_time > 0.01
+
+
+def test_planned_throw_meets_the_issue_accuracy(planned: tuple[Plan, SimResult]) -> None:
+    plan, result = planned
+    assert result.released and result.landed
+    assert result.xy_error < 0.01
+    assert abs(result.angle_error) < math.radians(0.2)
+    assert abs(result.heading_error) < math.radians(0.05)
+    assert result.limit_violations() == []
+    # A clean release: the ball touches nothing after it has left the fingers.
+    assert result.free_flight_time - result.separation_time < 1e-3
+
+
+def test_planned_throw_release_state_error_is_not_the_arm(planned: tuple[Plan, SimResult]) -> None:
+    _, result = planned
+    # The arm's share of the release-velocity error (the midpoint-consistent tracking).
+    assert np.linalg.norm(result.release_tracking_velocity) < 5e-4
+    assert np.linalg.norm(result.release_tracking_position) < 2e-4
+
+
+def test_grip_lock_holds_the_ball_in_the_grasp_until_the_open_command(planned: tuple[Plan, SimResult]) -> None:
+    plan, result = planned
+    robot = plan.robot
+    k = int(np.searchsorted(result.times, result.open_command_time))
+    held = [j for j in range(result.joint_times.size) if 0.0 <= result.times[j] < result.times[k]]
+    for j in held[:: max(1, len(held) // 20)] + [k - 1]:
+        position, _ = robot.object_state(result.joint_positions[j], result.joint_velocities[j])
+        assert np.linalg.norm(result.ball_positions[j] - position) < 5e-5
+    assert 0.0 < result.grip_friction_use < 0.5  # the lock never asked more than friction can give
+    assert math.isnan(result.grip_slip_time)
+
+
+def test_release_window_steps_finely_and_hits_the_open_command(planned: tuple[Plan, SimResult]) -> None:
+    _, result = planned
+    steps = np.diff(result.joint_times)
+    assert steps.min() == pytest.approx(1e-4, rel=1e-6)
+    assert steps.max() == pytest.approx(1e-3, rel=1e-6)
+    assert np.min(np.abs(result.times - result.open_command_time)) < 1e-9
+    near = np.abs(result.joint_times[:-1] - result.open_command_time) < 4e-3
+    assert np.allclose(steps[near], 1e-4)
+
+
+def test_release_rig_delay_explains_the_exit_velocity() -> None:
+    scene = build_scene(load_robot())
+    load = np.array([0.0, 20.0, 0.0])
+    timing = measure_release(scene, load)
+    assert 0.0 < timing.delay <= timing.separation < 0.01
+    # A sharp release at the delay, then the load alone: the velocity the ball leaves with.
+    np.testing.assert_allclose(timing.exit_velocity[1], load[1] * (timing.separation - timing.delay), atol=1e-9)
+    # A symmetric grip pulled straight out: nothing sideways.
+    assert np.linalg.norm(timing.push) < 1e-4
+    # A turning gripper (7 rad/s about the finger normal) adds Coriolis and centrifugal forces.
+    turning = measure_release(scene, GraspMotion(load, angular_velocity=np.array([7.0, 0.0, 0.0])))
+    assert np.linalg.norm(turning.push) > np.linalg.norm(timing.push)
 
 
 def test_ball_separates_near_the_planned_release_instant(result: SimResult) -> None:
@@ -155,7 +227,9 @@ def test_free_flight_after_the_last_contact_is_a_projectile(result: SimResult) -
 
 
 def test_one_simulated_throw_takes_under_a_second_of_wall_time(plan: _Plan) -> None:
-    simulate(plan)  # warm caches (scene, delay rig)
+    # Cold: the release rig measures this plan's delay first (the scene is cached).
+    other = dataclasses.replace(plan, release=dataclasses.replace(plan.release, time=plan.release.time - 0.01))
+    assert simulate(other).wall_time < 1.0
     assert simulate(plan).wall_time < 1.0
 
 

@@ -7,25 +7,38 @@ ball lands, the way the seed measured it. MuJoCo is imported only here, never by
 from __future__ import annotations
 
 from .control import ArmController, ArmGains
-from .gripper import Gripper, GripperSettings, OpeningDelay, measure_opening_delay
+from .gripper import (
+    GraspMotion,
+    Gripper,
+    GripperSettings,
+    OpeningDelay,
+    ReleaseTiming,
+    measure_opening_delay,
+    measure_release,
+)
 from .release import CompensatedRelease, LaunchAngleRelease
 from .result import SimResult
 from .scene import Scene, SceneOptions, build_scene
-from .simulate import RELEASE_MODES, simulate
+from .simulate import RELEASE_MODES, grasp_motion, release_load, simulate
 
 __all__ = [
     "RELEASE_MODES",
     "ArmController",
     "ArmGains",
     "CompensatedRelease",
+    "GraspMotion",
     "Gripper",
     "GripperSettings",
     "LaunchAngleRelease",
     "OpeningDelay",
+    "ReleaseTiming",
     "Scene",
     "SceneOptions",
     "SimResult",
     "build_scene",
+    "grasp_motion",
     "measure_opening_delay",
+    "measure_release",
+    "release_load",
     "simulate",
 ]

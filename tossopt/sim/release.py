@@ -31,8 +31,9 @@ class CompensatedRelease:
 
     Args:
         release_time: planned release instant [s] from the start of the throw.
-        delay: the gripper's opening delay [s] (from :func:`tossopt.sim.gripper.measure_opening_delay`).
-        timestep: the control step [s]; the command goes out on the step nearest the open time.
+        delay: the gripper's effective release delay [s] (from :func:`tossopt.sim.gripper.measure_release`).
+        timestep: the control step [s] around the open time; the command goes out on the step
+            nearest it (:func:`tossopt.sim.simulate` puts a step exactly on it).
     """
 
     def __init__(self, release_time: float, delay: float, timestep: float) -> None:

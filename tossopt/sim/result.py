@@ -15,8 +15,10 @@ _ARRAYS = (
     "target", "landing", "release_position_error", "release_velocity_error", "release_slip_position",
     "release_slip_velocity", "times", "ball_positions", "ball_velocities", "joint_positions",
     "joint_velocities", "joint_references", "joint_torques", "commanded_torques", "finger_positions",
-    "finger_contact", "robot_contact",
+    "finger_contact", "robot_contact", "release_load", "rig_push", "release_tracking_position",
+    "release_tracking_velocity",
 )
+_NAN3 = (math.nan, math.nan, math.nan)
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,7 +41,9 @@ class SimResult:
         released: whether the ball left the fingers and flew free of the robot.
         landed: whether a landing was found (the path crosses the target height going down).
         release_mode: ``"compensated"`` or ``"seed"``. threshold: the seed controller's [rad].
-        opening_delay: the delay the compensated controller used [s] (NaN for ``"seed"``).
+        opening_delay: the delay the compensated controller used [s] (NaN for ``"seed"``): the
+            effective release delay measured by the release rig for this plan's release
+            (:func:`tossopt.sim.measure_release`), unless given.
         open_command_time: when the fingers started to open [s].
         separation_time: first sample after that with no ball–finger contact [s].
         free_flight_time: first sample after the ball's last contact with the robot [s].
@@ -49,7 +53,8 @@ class SimResult:
         release_slip_position, release_slip_velocity: (3,) ball state at separation minus the
             planned ball state at that same instant (tracking and slip, without timing).
         tracking_error: largest joint error during the motion [rad].
-        times: (N,) sample times [s]. ball_positions, ball_velocities: (N, 3) [m], [m/s];
+        times: (N,) sample times [s]: ``dt`` apart, ``release_timestep`` apart in the release
+            window (see :func:`tossopt.sim.simulate`). ball_positions, ball_velocities: (N, 3) [m], [m/s];
             MuJoCo's while the ball touches the robot, the closed-form flight after.
         joint_positions, joint_velocities, joint_references: (M, 7) for ``times[:M]`` (M <= N):
             measured and planned arm state [rad], [rad/s].
@@ -58,6 +63,18 @@ class SimResult:
         finger_contact, robot_contact: (M,) whether the ball touched a finger / any robot geom.
         limits: the limits the throw was simulated under.
         wall_time: seconds this simulation took.
+        release_timestep: the physics step in the release window [s] (``times`` are ``dt``
+            apart outside it and this far apart inside).
+        release_load: (3,) planned acceleration of the ball relative to the grasp frame just
+            after release, grasp frame (x finger normal, y out of the palm) [m/s²].
+        rig_push: (3,) sideways exit velocity the release rig measured under that load, grasp
+            frame [m/s] (NaN unless the delay was measured): what no timing can compensate.
+        release_tracking_position, release_tracking_velocity: (3,) grasp frame state from the
+            measured joints at separation minus the planned one at that instant [m], [m/s]:
+            the arm's share of ``release_slip_*``; the rest is the ball moving in the fingers.
+        grip_friction_use: largest share of the pads' friction the held ball needed [-] (above 1
+            the grip lock lets go and the ball slips; NaN/0 without a lock).
+        grip_slip_time: when the grip lock let go because friction could not hold [s], or NaN.
     """
 
     target: np.ndarray
@@ -95,6 +112,13 @@ class SimResult:
     robot_contact: np.ndarray
     limits: Limits
     wall_time: float
+    release_timestep: float = math.nan
+    release_load: np.ndarray = _NAN3  # type: ignore[assignment]
+    rig_push: np.ndarray = _NAN3  # type: ignore[assignment]
+    release_tracking_position: np.ndarray = _NAN3  # type: ignore[assignment]
+    release_tracking_velocity: np.ndarray = _NAN3  # type: ignore[assignment]
+    grip_friction_use: float = math.nan
+    grip_slip_time: float = math.nan
 
     def __post_init__(self) -> None:
         for name in _ARRAYS:
@@ -169,6 +193,8 @@ class SimResult:
         with np.load(Path(path), allow_pickle=False) as stored:
             values: dict[str, Any] = {}
             for f in fields(cls):
+                if f.name not in stored.files:  # written before the field existed
+                    continue
                 value = stored[f.name]
                 values[f.name] = value if f.name in _ARRAYS else value.item()
         values["limits"] = Limits.load(robot, str(values["limits"]))

@@ -8,10 +8,23 @@ free to fly down to a target below the robot's base.
 
 Only the ball collides with the robot (robot–robot contacts are switched off, as the planner
 does not reason about self-collision and the seed's ``iiwa7_no_collision`` had none either).
+
+**Stiction.** MuJoCo's friction is a velocity-level soft constraint: it has no memory of where
+the contact stuck, so a ball held by friction alone in a gripper that turns at several rad/s
+drifts by first-order integration error (about ``a·dt/2``: ~15 mm/s at 1 ms under the throw's
+30 m/s² centripetal acceleration; noslip iterations do not remove it, a 0.1 ms step shrinks it
+tenfold). A real ball in a 40 N grip with μ = 1 does not move: the throw asks for about 1 N of
+the 80 N the pads can hold. The scene therefore has a *grip lock*, a weld between the ball and
+the grasp frame, active while the gripper holds, standing for static friction; the contacts
+stay on (they carry the grip force and do all the work once the lock lets go). The lock is
+released when the gripper starts to open, or as soon as the throw needs more tangential force
+than ``μ × (sum of the pads' normal forces)`` (then the ball slips, in MuJoCo's own contact model).
 """
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -33,16 +46,25 @@ class SceneOptions:
         timestep: physics step [s]; the seed used 1 ms.
         friction: ball–finger sliding, torsional [m] and rolling [m] friction coefficients.
         condim: contact dimensionality of the ball (4: sliding plus torsional friction).
-        solref: contact time constant [s] and damping ratio; ``None`` uses twice the timestep,
-            the stiffest contact MuJoCo integrates stably, so a 40 N grip sinks under a millimetre.
+        solref: contact time constant [s] and damping ratio; ``None`` uses twice the finest
+            step (``fine_timestep``): the stiffest contact MuJoCo integrates stably there. At a
+            coarser step MuJoCo itself stretches the time constant to two steps (its ``refsafe``
+            rule), so the contact is as stiff as each step allows: a 40 N grip sinks 0.07 mm
+            at 1 ms, under 0.01 mm in the 0.1 ms release window, and the ball leaves the
+            fingers within 0.2 ms of the open command instead of floating loosely for ~3 ms.
+        fine_timestep: the finest step the simulation will take [s] (the release window's);
+            ``None``: ``timestep``.
         solimp: contact impedance (MuJoCo's five numbers).
         impratio: frictional-to-normal impedance ratio; above 1 it keeps the held ball from creeping.
         finger_kp: finger servo stiffness [N/m] (Drake's WSG 50 model uses 2000).
         finger_kv: finger servo damping [N·s/m]; 20 makes the 0.05 kg finger critically damped.
         finger_force: finger force limit [N] (the WSG 50's 40 N).
+        grip_lock: model static friction in the grip with a weld (see the module docstring);
+            ``False`` leaves the held ball to MuJoCo's velocity-level friction alone.
     """
 
     timestep: float = 1e-3
+    fine_timestep: float | None = None
     friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
     condim: int = 4
     solref: tuple[float, float] | None = None
@@ -51,10 +73,13 @@ class SceneOptions:
     finger_kp: float = 2000.0
     finger_kv: float = 20.0
     finger_force: float = 40.0
+    grip_lock: bool = True
 
     def __post_init__(self) -> None:
         if not 0 < self.timestep <= 0.01:
             raise ValueError(f"timestep must lie in (0, 0.01] s, got {self.timestep}")
+        if self.fine_timestep is not None and not 0 < self.fine_timestep <= self.timestep:
+            raise ValueError(f"fine_timestep must lie in (0, timestep] s, got {self.fine_timestep}")
         if self.condim not in (1, 3, 4, 6):
             raise ValueError(f"condim must be 1, 3, 4 or 6, got {self.condim}")
         for name in ("impratio", "finger_kp", "finger_force"):
@@ -64,7 +89,8 @@ class SceneOptions:
     @property
     def contact_solref(self) -> tuple[float, float]:
         """The contact ``solref`` in use: ``(time constant [s], damping ratio)``."""
-        return self.solref if self.solref is not None else (2 * self.timestep, 1.0)
+        fine = self.timestep if self.fine_timestep is None else self.fine_timestep
+        return self.solref if self.solref is not None else (2 * fine, 1.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +109,8 @@ class Scene:
         ball_geom: the ball's geom index. finger_geoms: the finger geoms' indices.
         ball_site: the site at the grasped ball's centre (the URDF's ``ball_center``).
         torque_limited: whether arm torques are clipped at ``robot.limits.effort``.
+        grip_lock: index of the ball–grasp weld (the stiction lock), or -1 if the scene has none.
+        grasp_body: the body of the grasp frame (the ball site's body).
     """
 
     robot: Robot
@@ -100,6 +128,8 @@ class Scene:
     finger_geoms: frozenset[int]
     ball_site: int
     torque_limited: bool
+    grip_lock: int = -1
+    grasp_body: int = -1
 
     @property
     def timestep(self) -> float:
@@ -125,8 +155,63 @@ class Scene:
         data.ctrl[self.finger_actuators] = opening
         mujoco.mj_kinematics(self.model, data)
         data.qpos[self.ball_qpos : self.ball_qpos + 3] = data.site_xpos[self.ball_site]
-        data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+        # Oriented like the grasp frame, so that the grip lock starts without error.
+        mujoco.mju_mat2Quat(data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7],
+                            data.site_xmat[self.ball_site])
         mujoco.mj_forward(self.model, data)
+
+    def private_model(self) -> mujoco.MjModel:
+        """A copy of the model for one simulation (the grip lock edits the ball's contact model)."""
+        return copy.copy(self.model)
+
+    def set_grip_lock(self, model: mujoco.MjModel, data: mujoco.MjData, locked: bool) -> None:
+        """Engage or release the stiction lock (no-op in a scene without one).
+
+        While locked the ball's contacts are frictionless (``condim`` 1): the weld carries the
+        tangential load, the contacts the normal one. Two constraints on the same motion would
+        fight, since the weld holds positions and MuJoCo's friction velocities, and their
+        first-order integration errors differ. Released, the contacts get their friction back.
+
+        Args:
+            model: the simulation's own model (from :meth:`private_model`), not ``self.model``.
+        """
+        if self.grip_lock < 0:
+            return
+        if model is self.model:
+            raise ValueError("set_grip_lock edits the model: pass a private_model() copy")
+        data.eq_active[self.grip_lock] = 1 if locked else 0
+        model.geom_condim[self.ball_geom] = 1 if locked else self.options.condim
+
+    def grip_locked(self, data: mujoco.MjData) -> bool:
+        """Whether the stiction lock holds the ball in ``data``."""
+        return self.grip_lock >= 0 and bool(data.eq_active[self.grip_lock])
+
+    def grip_friction_use(self, data: mujoco.MjData) -> float:
+        """Tangential force the held ball needs over what friction can give, after a step.
+
+        The ball's acceleration (``data.qacc``) times its mass, less gravity, is the force the
+        fingers exert on it; its part along the pads (the grasp frame's y and z, the pads'
+        normal being x) must stay within ``μ × (sum of the finger contacts' normal forces)``.
+
+        Returns:
+            The ratio (0 when the ball is free, ``inf`` if it needs a force with no grip).
+        """
+        model = self.model
+        normal = 0.0
+        force = np.zeros(6)
+        for i in range(data.ncon):
+            geoms = data.contact.geom[i]
+            if self.ball_geom in geoms and (int(geoms[0]) in self.finger_geoms or int(geoms[1]) in self.finger_geoms):
+                mujoco.mj_contactForce(model, data, i, force)
+                normal += force[0]
+        mass = float(model.body_mass[model.geom_bodyid[self.ball_geom]])
+        acc = data.qacc[self.ball_dof : self.ball_dof + 3] - model.opt.gravity
+        rotation = data.site_xmat[self.ball_site].reshape(3, 3)
+        tangential = mass * float(np.linalg.norm((rotation.T @ acc)[1:]))
+        capacity = self.options.friction[0] * normal
+        if tangential == 0.0:
+            return 0.0
+        return tangential / capacity if capacity > 0 else math.inf
 
     def ball_touches(self, data: mujoco.MjData) -> tuple[bool, bool]:
         """Whether the ball touches (a finger, any other robot geom) in the current state."""
@@ -213,7 +298,17 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         solimp=options.solimp,
         contype=_BALL_CONTYPE,
         conaffinity=_ROBOT_CONTYPE,
+        priority=1,  # its contact settings win, so the grip lock can switch friction on the ball alone
     )
+
+    if options.grip_lock:
+        # The ball's centre at the grasp frame's origin, same orientation (where place() puts
+        # it and where the fingers close on it); torquescale 1 locks its spin too.
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_WELD, name="grip_lock", name1="ball", name2=robot.object_frame,
+            objtype=mujoco.mjtObj.mjOBJ_BODY, data=[0.0] * 6 + [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            solref=solref, active=False,  # engaged by Gripper.grip on a private model
+        )
 
     model = spec.compile()
     arm_joints = [model.joint(n).id for n in ARM_JOINTS]
@@ -243,4 +338,6 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         finger_geoms=finger_geoms,
         ball_site=int(model.site(BALL_SITE).id),
         torque_limited=torque_limited,
+        grip_lock=int(model.equality("grip_lock").id) if options.grip_lock else -1,
+        grasp_body=int(model.site_bodyid[model.site(BALL_SITE).id]),
     )

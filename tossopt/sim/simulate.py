@@ -3,7 +3,8 @@
 Phases, on one clock whose zero is the start of the throw (so ``plan.release.time`` reads
 directly on it):
 
-1. settle (``t < 0``): the arm holds ``q_pre``, the fingers grip the ball;
+1. settle (``t < 0``): the arm holds ``q_pre``, the fingers grip the ball (grip lock engaged,
+   see :mod:`tossopt.sim.scene`);
 2. throw (``0 <= t <= duration``): the arm tracks the plan at every physics step; the release
    controller commands the gripper open; ``separation_time`` is the first sample at which the
    ball touches neither finger after the command;
@@ -12,6 +13,14 @@ directly on it):
 4. flight: from the ball's state just after its last contact with the robot, the path is the
    closed-form projectile (nothing but gravity acts on a free ball without drag; this is also
    what MuJoCo would integrate, less its first-order integration error), sampled on the same clock.
+
+**Release window.** The step is ``dt`` except around the release, where it is ``release_dt``
+(0.1 ms by default) from ``release_window[0]`` before the open command to ``release_window[1]``
+after it. Two first-order errors of the 1 ms step matter at the release: a held ball's
+velocity in semi-implicit Euler lags the grasp frame's by half a step of its acceleration
+(~15 mm/s for the throw's ~30 m/s²), and the open command can only fall on a step. In the
+window the step lands exactly on the compensated open instant and both errors shrink tenfold.
+The arm and gripper controllers run at every step.
 
 The landing is the seed's: the last sample at which the ball is still above the target height,
 here interpolated linearly to the crossing; the approach angle is that of the ball's velocity
@@ -28,11 +37,12 @@ from typing import Any, Protocol
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 from ..ballistics import GRAVITY, descending_crossing
 from ..robot import Robot
 from .control import ArmController, ArmGains
-from .gripper import Gripper, GripperSettings, opening_delay
+from .gripper import GraspMotion, Gripper, GripperSettings, release_timing
 from .release import CompensatedRelease, LaunchAngleRelease, ReleaseController
 from .result import SimResult
 from .scene import Scene, SceneOptions, build_scene
@@ -70,6 +80,74 @@ def scene_for(robot: Robot, options: SceneOptions) -> Scene:
     return build_scene(robot, options)
 
 
+def grasp_motion(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> GraspMotion:
+    """How the grasp frame moves at the joint state ``q``, ``dq``, ``ddq`` (7,), in its own axes.
+
+    Its ``load`` is ``R^T (g − a)``, with ``a`` the frame origin's acceleration and ``R`` its
+    rotation: the ball's acceleration relative to the gripper just after a sharp release (the
+    relative velocity is zero then, so there is no Coriolis term). x is the finger normal, y
+    points out of the palm.
+    """
+    model = robot.model
+    data = model.createData()
+    q, dq, ddq = (np.asarray(a, dtype=float) for a in (q, dq, ddq))
+    pin.forwardKinematics(model, data, q, dq, ddq)
+    pin.updateFramePlacements(model, data)
+    frame = robot.object_frame_id
+    local = pin.ReferenceFrame.LOCAL
+    acc = pin.getFrameClassicalAcceleration(model, data, frame, local)
+    velocity = pin.getFrameVelocity(model, data, frame, local)
+    rotation = data.oMf[frame].rotation
+    # LOCAL spatial acceleration: its angular part is the frame's α in its own axes (the
+    # angular velocity of a frame does not differ between the spatial and classical forms).
+    return GraspMotion(load=rotation.T @ np.array([0.0, 0.0, -GRAVITY]) - acc.linear,
+                       angular_velocity=np.asarray(velocity.angular),
+                       angular_acceleration=np.asarray(acc.angular))
+
+
+def release_load(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    """``grasp_motion(...).load``: the (3,) ball acceleration relative to the gripper after release [m/s²]."""
+    return np.asarray(grasp_motion(robot, q, dq, ddq).load)
+
+
+def _schedule(t0: float, t_end: float, dt: float, window: tuple[float, float] | None, h: float) -> np.ndarray:
+    """Sample times from ``t0`` to at least ``t_end``: steps of ``dt``, of ``h`` inside ``window``.
+
+    The fine steps lie on the grid ``window[0] + j h`` (so a window placed ``N h`` before an
+    instant hits it exactly); a coarse step shortens to land on ``window[0]``.
+    """
+    if window is None or window[1] <= t0:
+        n = max(1, math.ceil((t_end - t0) / dt - 1e-9))
+        return t0 + dt * np.arange(n + 1)
+    start, stop = window
+    parts = []
+    if start > t0 + 1e-12:
+        n = math.ceil((start - t0) / dt - 1e-9)
+        parts.append(t0 + dt * np.arange(n))  # the last coarse step lands on ``start``
+        first = 0
+    else:
+        parts.append(np.array([t0]))
+        first = math.floor((t0 - start) / h + 1e-6) + 1
+    last = math.ceil((stop - start) / h - 1e-6)
+    parts.append(start + h * np.arange(first, last + 1))
+    end = parts[-1][-1] if parts[-1].size else t0
+    if end < t_end:
+        n = math.ceil((t_end - end) / dt - 1e-9)
+        parts.append(end + dt * np.arange(1, n + 1))
+    return np.concatenate(parts)
+
+
+def _reference(trajectory: TrajectoryLike, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint reference at ``times``: ``q_pre`` at rest before 0, the plan, ``q_post`` at rest after."""
+    duration = trajectory.duration
+    q, dq, ddq = (np.asarray(a) for a in trajectory.sample(np.clip(times, 0.0, duration))[:3])
+    resting = (times < 0.0) | (times > duration)
+    dq, ddq = dq.copy(), ddq.copy()
+    dq[resting] = 0.0
+    ddq[resting] = 0.0
+    return q, dq, ddq
+
+
 def simulate(
     plan: PlanLike,
     *,
@@ -84,29 +162,37 @@ def simulate(
     gripper_period: float | None = None,
     gripper_settings: GripperSettings | None = None,
     opening_delay_s: float | None = None,
+    release_dt: float | None = 1e-4,
+    release_window: tuple[float, float] = (0.005, 0.02),
 ) -> SimResult:
     """Simulate a plan in MuJoCo with a contact gripper and report where the ball lands.
 
     Args:
         plan: a :class:`tossopt.Plan` (or anything with its ``target``, ``approach_angle``,
             ``release``, ``trajectory`` and ``robot``).
-        release: ``"compensated"`` (open early by the measured opening delay so the ball leaves
-            at the planned instant) or ``"seed"`` (the seed's launch-angle threshold controller).
+        release: ``"compensated"`` (open early by the measured effective release delay so the
+            ball leaves at the planned instant) or ``"seed"`` (the seed's launch-angle
+            threshold controller).
         threshold_deg: the seed controller's threshold [deg] (the seed tried −3, 0, +3, +6).
-        dt: physics and control step [s].
+        dt: physics and control step [s] outside the release window.
         settle: grip-and-hold time at ``q_pre`` before the throw [s].
         hold: how long the ball must be clear of the robot after the motion ends before the
             flight is taken over by the closed-form projectile [s].
         max_hold: stop simulating this long after the motion ends even if the ball is still in
             contact (then ``released`` is False) [s].
         gains: arm feedback gains; default :class:`ArmGains()`.
-        scene_options: contact and servo settings; its ``timestep`` is replaced by ``dt``.
+        scene_options: contact and servo settings; its ``timestep`` and ``fine_timestep`` are
+            replaced by ``dt`` and ``release_dt``.
         gripper_period: gripper command clock [s]; default 0.05 s (the seed's 20 Hz) for
             ``release="seed"`` and 0 (every step) for ``"compensated"``.
         gripper_settings: finger motion limits and grip; default: the robot's gripper facts
             (0.42 m/s, 5 m/s²). Its ``command_period`` is replaced by ``gripper_period``.
         opening_delay_s: the delay the compensated controller subtracts [s]; default: measured
-            in the rig of :func:`tossopt.sim.gripper.measure_opening_delay` on this scene.
+            by :func:`tossopt.sim.gripper.measure_release` on this scene, under this plan's
+            release load (:func:`release_load`).
+        release_dt: physics and control step in the release window [s]; ``None`` keeps ``dt``.
+        release_window: how long before and after the open command the window lasts [s]
+            (the ball normally leaves 1–4 ms after the command).
 
     Returns:
         A :class:`SimResult`.
@@ -120,10 +206,14 @@ def simulate(
     if dt <= 0 or settle < 0 or hold < 0 or max_hold < hold:
         raise ValueError(f"need dt > 0, settle >= 0 and 0 <= hold <= max_hold; got {dt}, {settle}, "
                          f"{hold}, {max_hold}")
+    fine = dt if release_dt is None else float(release_dt)
+    if not 0 < fine <= dt or min(release_window) < 0:
+        raise ValueError(f"need 0 < release_dt <= dt and a non-negative release_window; got "
+                         f"release_dt={release_dt}, dt={dt}, release_window={release_window}")
     robot = plan.robot
     options = scene_options or SceneOptions()
-    if options.timestep != dt:
-        options = dataclasses.replace(options, timestep=dt)
+    if options.timestep != dt or options.fine_timestep != fine:
+        options = dataclasses.replace(options, timestep=dt, fine_timestep=fine)
     scene = scene_for(robot, options)
     trajectory = plan.trajectory
     target = np.asarray(plan.target, dtype=float)
@@ -134,85 +224,123 @@ def simulate(
         gripper_period = 0.05 if release == "seed" else 0.0
     base = gripper_settings or GripperSettings.from_robot_facts(robot.gripper)
     settings = dataclasses.replace(base, command_period=gripper_period)
-    gripper = Gripper(scene, settings)
+    model = scene.private_model()
+    gripper = Gripper(scene, settings, model)
 
+    motion = grasp_motion(robot, *trajectory.at(min(max(release_time, 0.0), trajectory.duration)))
+    load = np.asarray(motion.load)
     delay = math.nan
+    rig_push = np.full(3, math.nan)
     controller: ReleaseController
+    open_time: float | None = None
     if release == "compensated":
         if opening_delay_s is None:
-            delay = opening_delay(scene, settings=dataclasses.replace(settings, command_period=0.0)).separation
+            timing = release_timing(scene, motion, dataclasses.replace(settings, command_period=0.0), fine)
+            delay, rig_push = timing.delay, np.asarray(timing.push)
         else:
             delay = float(opening_delay_s)
-        controller = CompensatedRelease(release_time, delay, dt)
+        controller = CompensatedRelease(release_time, delay, fine)
+        open_time = controller.open_time
     else:
         controller = LaunchAngleRelease.for_trajectory(robot, trajectory, planned_v,
                                                        math.radians(threshold_deg))
 
-    # Reference on the simulation clock: q_pre while settling, the plan, then q_post.
-    n_settle = round(settle / dt)
-    n_motion = math.ceil(trajectory.duration / dt - 1e-9) + 1
-    n_max = n_settle + n_motion + round(max_hold / dt)
-    times = (np.arange(n_max) - n_settle) * dt
-    q_ref, dq_ref, ddq_ref = (np.empty((n_max, 7)) for _ in range(3))
-    motion = slice(n_settle, n_settle + n_motion)
-    q_s, dq_s, ddq_s = trajectory.sample(np.clip(times[motion], 0.0, trajectory.duration))[:3]
-    q_ref[motion], dq_ref[motion], ddq_ref[motion] = q_s, dq_s, ddq_s
-    q_pre, q_post = q_s[0], trajectory.at(trajectory.duration)[0]
-    q_ref[:n_settle], q_ref[n_settle + n_motion :] = q_pre, q_post
-    dq_ref[:n_settle] = dq_ref[n_settle + n_motion :] = 0.0
-    ddq_ref[:n_settle] = ddq_ref[n_settle + n_motion :] = 0.0
+    pre, post = release_window
+    t_end = trajectory.duration + max_hold
+    t_start = -round(settle / dt) * dt
+
+    def window_at(anchor: float) -> tuple[float, float]:
+        n_pre = math.ceil(pre / fine - 1e-9)
+        return anchor - n_pre * fine, anchor + post
+
+    times = _schedule(t_start, t_end, dt, window_at(open_time) if open_time is not None else None, fine)
+    q_ref, dq_ref, _ = _reference(trajectory, times)
+    dq_mid = _reference(trajectory, 0.5 * (times[:-1] + times[1:]))[1]
 
     arm = ArmController(scene, gains)
-    data = scene.make_data()
-    scene.place(data, q_pre)
-    model = scene.model
+    data = mujoco.MjData(model)
+    scene.place(data, trajectory.at(0.0)[0])
+    gripper.grip(data)
     bq, bv = scene.ball_qpos, scene.ball_dof
-    ball_p, ball_v = np.empty((n_max, 3)), np.empty((n_max, 3))
-    joint_q, joint_dq = np.empty((n_max, 7)), np.empty((n_max, 7))
-    applied, commanded = np.empty((n_max, 7)), np.empty((n_max, 7))
-    fingers = np.empty((n_max, 2))
-    on_finger = np.zeros(n_max, dtype=bool)
-    on_robot = np.zeros(n_max, dtype=bool)
+    rec_t: list[float] = []
+    rec: dict[str, list[np.ndarray]] = {k: [] for k in ("ball_p", "ball_v", "q", "dq", "q_ref", "tau", "cmd",
+                                                      "fingers")}
+    on_finger_l: list[bool] = []
+    on_robot_l: list[bool] = []
     separation_k: int | None = None
-    clear_steps_needed = max(1, round(hold / dt))
-    motion_end = n_settle + n_motion
-    n = n_max
-    for k in range(n_max):
-        t = times[k]
+    last_contact_t = -math.inf
+    friction_use = 0.0
+    rescheduled = open_time is not None
+    k = 0
+    while k < len(times) - 1:
+        t = float(times[k])
         q = data.qpos[scene.arm_qpos].copy()
         dq = data.qvel[scene.arm_dof].copy()
-        joint_q[k], joint_dq[k] = q, dq
-        ball_p[k], ball_v[k] = data.qpos[bq : bq + 3], data.qvel[bv : bv + 3]
-        fingers[k] = data.qpos[scene.finger_qpos]
-        if gripper.requested_at is None and t >= 0 and controller.should_open(t, q, dq):
+        rec_t.append(t)
+        rec["q"].append(q)
+        rec["dq"].append(dq)
+        rec["q_ref"].append(q_ref[k])
+        rec["ball_p"].append(data.qpos[bq : bq + 3].copy())
+        rec["ball_v"].append(data.qvel[bv : bv + 3].copy())
+        rec["fingers"].append(data.qpos[scene.finger_qpos].copy())
+        if gripper.requested_at is None and t >= -1e-12 and controller.should_open(t, q, dq):
             gripper.request_open(t)
+            command = gripper.command_time
+            if not rescheduled and command is not None:
+                # Refine the steps from here on around the actual open command.
+                rescheduled = True
+                rest = _schedule(t, t_end, dt, window_at(command), fine)
+                times = np.concatenate([times[:k], rest])
+                q_ref, dq_ref = (np.concatenate([a[:k], b]) for a, b in
+                                 zip((q_ref, dq_ref), _reference(trajectory, rest)[:2]))
+                dq_mid = np.concatenate([dq_mid[:k], _reference(trajectory, 0.5 * (rest[:-1] + rest[1:]))[1]])
         gripper.update(t, data)
-        applied[k] = arm.apply(data, q_ref[k], dq_ref[k], ddq_ref[k], holding=separation_k is None)
-        commanded[k] = arm.last_command
+        h = float(times[k + 1] - t)
+        # Semi-implicit Euler: the measured velocity is the mean over the step just taken (the
+        # reference's at its midpoint), the position the one at t. Track the reference in that
+        # sense, so that the feedback does not fight a half-step lead of the positions (which
+        # cost ~3 mm/s of release speed, and jumps when the step changes).
+        v_before = dq_mid[k - 1] if k > 0 else dq_ref[0]
+        rec["tau"].append(arm.apply(data, q_ref[k], v_before, (dq_mid[k] - v_before) / h,
+                                    holding=separation_k is None))
+        rec["cmd"].append(arm.last_command)
+        model.opt.timestep = float(times[k + 1] - t)
         mujoco.mj_step(model, data)
-        on_finger[k], other = scene.ball_touches(data)
-        on_robot[k] = on_finger[k] or other
-        if separation_k is None and gripper.opened_at is not None and not on_finger[k]:
+        # From the start of the throw: while settling the grip is still building up.
+        use = gripper.check_stiction(t, data) if t >= 0.0 else math.nan
+        if math.isfinite(use):
+            friction_use = max(friction_use, use)
+        on_finger, other = scene.ball_touches(data)
+        on_finger_l.append(on_finger)
+        on_robot_l.append(on_finger or other)
+        if on_finger or other:
+            last_contact_t = t
+        if separation_k is None and gripper.opened_at is not None and not on_finger:
             separation_k = k
-        if k >= motion_end and separation_k is not None and k >= clear_steps_needed and \
-                not on_robot[k - clear_steps_needed + 1 : k + 1].any():
-            n = k + 1
+        k += 1
+        if t >= trajectory.duration and separation_k is not None and t - last_contact_t >= hold - 1e-9:
             break
 
-    contacts = np.flatnonzero(on_robot[:n])
+    n = len(rec_t)
+    times_rec = np.array(rec_t)
+    ball_p, ball_v = np.array(rec["ball_p"]), np.array(rec["ball_v"])
+    joint_q, joint_dq = np.array(rec["q"]), np.array(rec["dq"])
+    q_ref_rec = np.array(rec["q_ref"])
+    on_finger_a, on_robot_a = np.array(on_finger_l), np.array(on_robot_l)
+    contacts = np.flatnonzero(on_robot_a)
     free_k = int(contacts[-1]) + 1 if contacts.size else 0
     released = separation_k is not None and free_k < n
-    times_all, ball_p_all, ball_v_all = times[:n], ball_p[:n], ball_v[:n]
+    times_all, ball_p_all, ball_v_all = times_rec, ball_p, ball_v
     landing = np.full(3, math.nan)
     approach = math.nan
     if released:
         # From the first contact-free state on, the ball is a projectile: replace MuJoCo's
         # first-order integration with the exact path and extend it past the target height.
-        p0, v0, t0 = ball_p[free_k].copy(), ball_v[free_k].copy(), times[free_k]
+        p0, v0, t0 = ball_p[free_k].copy(), ball_v[free_k].copy(), times_rec[free_k]
         crossing = descending_crossing(p0, v0, float(target[2]))
         t_last = t0 + (crossing.time if crossing is not None else 0.0) + dt
-        t_end = max(times_all[-1], t_last)
-        extra = np.arange(1, math.ceil((t_end - times_all[-1]) / dt - 1e-9) + 1) * dt + times_all[-1]
+        t_end_flight = max(times_all[-1], t_last)
+        extra = np.arange(1, math.ceil((t_end_flight - times_all[-1]) / dt - 1e-9) + 1) * dt + times_all[-1]
         times_all = np.concatenate([times_all, extra])
         h = (times_all[free_k:] - t0)[:, None]
         gravity = np.array([0.0, 0.0, -GRAVITY])
@@ -223,18 +351,20 @@ def simulate(
         landing, approach = _crossing(times_all, ball_p_all, ball_v_all, float(target[2]))
 
     landed = bool(np.all(np.isfinite(landing)))
-    t_sep = times[separation_k] if separation_k is not None else math.nan
+    nan3 = np.full(3, math.nan)
+    t_sep = times_rec[separation_k] if separation_k is not None else math.nan
+    sep_p = sep_v = plan_p_at = plan_v_at = track_p = track_v = nan3
     if separation_k is not None:
         sep_p, sep_v = ball_p[separation_k], ball_v[separation_k]
         t_in_plan = min(max(t_sep, 0.0), trajectory.duration)
         q_at, dq_at, _ = trajectory.at(t_in_plan)
         plan_p_at, plan_v_at = robot.object_state(q_at, dq_at)
-    else:
-        sep_p = sep_v = plan_p_at = plan_v_at = np.full(3, math.nan)
+        frame_p, frame_v = robot.object_state(joint_q[separation_k], joint_dq[separation_k])
+        track_p, track_v = frame_p - plan_p_at, frame_v - plan_v_at
 
     release_xy = planned_p[:2]
     xy = landing[:2]
-    in_motion = slice(n_settle, min(motion_end, n))
+    in_motion = (times_rec >= 0.0) & (times_rec <= trajectory.duration)
     return SimResult(
         target=target,
         planned_approach_angle=float(plan.approach_angle),
@@ -251,26 +381,33 @@ def simulate(
         opening_delay=delay,
         open_command_time=gripper.opened_at if gripper.opened_at is not None else math.nan,
         separation_time=t_sep,
-        free_flight_time=times[free_k] if released else math.nan,
+        free_flight_time=times_rec[free_k] if released else math.nan,
         planned_release_time=release_time,
         release_position_error=sep_p - planned_p,
         release_velocity_error=sep_v - planned_v,
         release_slip_position=sep_p - plan_p_at,
         release_slip_velocity=sep_v - plan_v_at,
-        tracking_error=float(np.max(np.abs(joint_q[in_motion] - q_ref[in_motion]))),
+        tracking_error=float(np.max(np.abs(joint_q[in_motion] - q_ref_rec[in_motion]))) if in_motion.any() else 0.0,
         times=times_all,
         ball_positions=ball_p_all,
         ball_velocities=ball_v_all,
-        joint_positions=joint_q[:n],
-        joint_velocities=joint_dq[:n],
-        joint_references=q_ref[:n],
-        joint_torques=applied[:n],
-        commanded_torques=commanded[:n],
-        finger_positions=fingers[:n],
-        finger_contact=on_finger[:n],
-        robot_contact=on_robot[:n],
+        joint_positions=joint_q,
+        joint_velocities=joint_dq,
+        joint_references=q_ref_rec,
+        joint_torques=np.array(rec["tau"]),
+        commanded_torques=np.array(rec["cmd"]),
+        finger_positions=np.array(rec["fingers"]),
+        finger_contact=on_finger_a,
+        robot_contact=on_robot_a,
         limits=robot.limits,
         wall_time=_time.perf_counter() - started,
+        release_timestep=fine,
+        release_load=load,
+        rig_push=rig_push,
+        release_tracking_position=track_p,
+        release_tracking_velocity=track_v,
+        grip_friction_use=friction_use,
+        grip_slip_time=gripper.slipped_at if gripper.slipped_at is not None else math.nan,
     )
 
 
