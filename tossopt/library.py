@@ -62,5 +62,5 @@ def load_library(robot: str, limits: str, stroke: str) -> StartLibrary | None:
     if not path.is_file():
         return None
     data = json.loads(path.read_text())
-    arrays = (np.array(data[k], dtype=float) for k in ("keys", "solutions", "lam_g", "lam_x"))
-    return StartLibrary(*arrays, heading=float(data.get("heading", 0.0)))
+    keys, solutions, lam_g, lam_x = (np.array(data[k], dtype=float) for k in ("keys", "solutions", "lam_g", "lam_x"))
+    return StartLibrary(keys, solutions, lam_g, lam_x, heading=float(data.get("heading", 0.0)))
