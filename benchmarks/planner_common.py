@@ -1,0 +1,146 @@
+"""Shared helpers of the planner benchmarks (issue 2): targets, tables, result files.
+
+Not a public module: the ``benchmarks/planner_*.py`` scripts import it from their own folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+REPO = HERE.parent
+
+
+def git_state() -> dict[str, Any]:
+    """Which tossopt is measured: its folder, commit, and whether it differs from the commit.
+
+    Normally the repository's working tree as it is on disk (``tossopt_dirty`` says whether it has
+    uncommitted changes). To measure a fixed commit while others edit the tree, export it
+    (``git archive HEAD | tar -x -C SNAP``, ``git rev-parse HEAD > SNAP/.commit``) and run with
+    ``PYTHONPATH=SNAP``; the commit is then read from ``SNAP/.commit``.
+    """
+    import tossopt
+    source = Path(tossopt.__file__).resolve().parent.parent
+    if source != REPO:
+        stamp = source / ".commit"
+        commit = stamp.read_text().strip() if stamp.is_file() else ""
+        return {"tossopt_source": str(source), "commit": commit, "tossopt_dirty": False,
+                "dirty_files": [], "snapshot": True}
+    def run(*args: str) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True,
+                                  check=True).stdout.strip()
+        except (OSError, subprocess.CalledProcessError):
+            return ""
+    dirty = run("status", "--porcelain", "--untracked-files=no", "--", "tossopt")
+    return {"tossopt_source": str(source), "commit": run("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
+            "dirty_files": dirty.splitlines(), "snapshot": False}
+
+
+def environment() -> dict[str, Any]:
+    import casadi
+    import pinocchio
+    import scipy
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = (math.nan,) * 3
+    return {
+        "python": sys.version.split()[0], "platform": platform.platform(),
+        "cpu_count": os.cpu_count(), "load_average_at_start": list(load),
+        "numpy": np.__version__, "scipy": scipy.__version__, "casadi": casadi.__version__,
+        "pinocchio": pinocchio.__version__, **git_state(),
+        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+
+
+def random_targets(rng: np.random.Generator, n: int, distance: tuple[float, float],
+                   height: tuple[float, float], heading: tuple[float, float] = (-math.pi, math.pi)
+                   ) -> np.ndarray:
+    """``n`` targets [m] with uniform horizontal distance, heading and height: shape (n, 3)."""
+    d = rng.uniform(*distance, n)
+    h = rng.uniform(*heading, n)
+    z = rng.uniform(*height, n)
+    return np.column_stack([d * np.cos(h), d * np.sin(h), z])
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    def cell(v: Any) -> str:
+        if isinstance(v, float):
+            if math.isnan(v):
+                return "–"
+            return f"{v:.4g}"
+        return str(v)
+    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def percentile(values: Sequence[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values, float), q)) if len(values) else math.nan
+
+
+def jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def write_results(name: str, quick: bool, data: dict[str, Any], markdown: str) -> tuple[Path, Path]:
+    """Write ``results/<name>[_quick].json`` and ``.md``; return their paths."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    stem = name + ("_quick" if quick else "")
+    json_path, md_path = RESULTS / f"{stem}.json", RESULTS / f"{stem}.md"
+    json_path.write_text(json.dumps(jsonable(data), indent=1) + "\n")
+    md_path.write_text(markdown.rstrip() + "\n")
+    return json_path, md_path
+
+
+def header(title: str, command: str, env: dict[str, Any]) -> str:
+    dirty = " (tossopt/ had uncommitted changes)" if env.get("tossopt_dirty") else ""
+    if env.get("snapshot"):
+        dirty = " (exported snapshot of that commit)"
+    return (f"# {title}\n\n`{command}` — commit `{env.get('commit', '')[:10]}`{dirty}, "
+            f"{env['date_utc']}, Python {env['python']}, CasADi {env['casadi']}, "
+            f"Pinocchio {env['pinocchio']}, {env['cpu_count']} CPUs, load average at start "
+            f"{env['load_average_at_start'][0]:.2f}.\n")
+
+
+class Progress:
+    """Prints ``k/n`` with elapsed time every few seconds (long runs only)."""
+
+    def __init__(self, total: int, label: str, every: float = 10.0) -> None:
+        self.total, self.label, self.every = total, label, every
+        self.start = self.last = time.perf_counter()
+        self.done = 0
+
+    def step(self, note: str = "") -> None:
+        self.done += 1
+        now = time.perf_counter()
+        if now - self.last >= self.every or self.done == self.total:
+            self.last = now
+            print(f"  [{self.label}] {self.done}/{self.total} after {now - self.start:.0f} s {note}",
+                  flush=True)

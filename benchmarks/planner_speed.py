@@ -1,0 +1,217 @@
+"""Issue 2, speed: tossopt.plan cold and warm-started, next to the seed's DE baseline, in one run.
+
+Same targets, same model (iiwa 7, datasheet limits for both; the DE baseline ignores limits, as
+the seed did, and only reports how far over them it goes). One process, no parallel work, so
+the timings do not compete with each other. Per base target, in this order:
+
+1. ``seed_plan`` (the rebuilt seed: differential evolution over (τ, λ) on its A4/A6 stroke,
+   approach "at most −45°");
+2. ``tossopt.plan(target, −45°)`` cold (first call for the target; exact angle);
+3. ``tossopt.plan(target, (−89°, −45°))`` cold (the DE's own request: at most −45°);
+4. ``tossopt.plan(target, −45°, stroke="seed")`` cold (the DE's stroke, same limits);
+5. a chain of neighbouring targets, each 1–5 cm from the previous one, planned with
+   ``warm_start=`` the previous plan.
+
+``get_planner`` is called before timing (its construction is reported separately), and one
+throw-away plan on an unrelated target is made first. Reported: median / p90 wall time of each,
+the optimizer-only time ``plan.solver.solve_time`` against the whole ``plan()`` (with the
+trajectory and the checks), and the DE / ours ratio.
+
+    python benchmarks/planner_speed.py --quick    # 4 targets, 5 warm steps each, < 60 s
+    python benchmarks/planner_speed.py            # 40 targets, 10 warm steps each
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from planner_common import (  # noqa: E402
+    Progress,
+    environment,
+    header,
+    markdown_table,
+    percentile,
+    random_targets,
+    write_results,
+)
+
+RATIO_REQUIRED = 20.0
+WARM_REQUIRED = 2e-3  # s
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="4 targets, 5 warm steps (CI)")
+    parser.add_argument("-n", type=int, default=None, help="base targets (default 40, quick 4)")
+    parser.add_argument("--chain", type=int, default=None, help="warm steps per target (10, quick 5)")
+    parser.add_argument("--seed", type=int, default=4)
+    parser.add_argument("--no-seed-stroke", action="store_true", help="skip ours with stroke='seed'")
+    args = parser.parse_args()
+    n = args.n or (4 if args.quick else 40)
+    chain = args.chain or (5 if args.quick else 10)
+    env = environment()
+
+    t0 = time.perf_counter()
+    import tossopt
+    from tossopt.baselines import seed_plan
+    from tossopt.planner import get_planner
+    from tossopt.robot import load_robot
+    import_time = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    robot = load_robot("iiwa7", "datasheet")
+    load_time = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    get_planner("iiwa7", "datasheet", "free")
+    construct_free = time.perf_counter() - t0
+    construct_seed = math.nan
+    if not args.no_seed_stroke:
+        t0 = time.perf_counter()
+        get_planner("iiwa7", "datasheet", "seed")
+        construct_seed = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    tossopt.plan((1.5, -0.5, 0.1), math.radians(-40))
+    first_plan = time.perf_counter() - t0
+
+    rng = np.random.default_rng(args.seed)
+    targets = random_targets(rng, n, (1.0, 2.8), (-0.3, 0.3))
+    exact, bound = math.radians(-45.0), (math.radians(-89.0), math.radians(-45.0))
+    rec: dict[str, list] = {k: [] for k in ("de", "cold", "cold_bound", "cold_seed", "warm")}
+    print(f"planner speed: {n} targets, {chain} warm steps each, one process", flush=True)
+    progress = Progress(n, "speed", every=10.0)
+    start = time.perf_counter()
+
+    def timed(fn, *a, **kw):
+        t = time.perf_counter()
+        try:
+            result = fn(*a, **kw)
+        except tossopt.InfeasibleThrow as exc:
+            return None, time.perf_counter() - t, exc.reason
+        return result, time.perf_counter() - t, ""
+
+    for i, target in enumerate(targets):
+        s, _, _ = timed(seed_plan, target, robot=robot)
+        rec["de"].append({"index": i, "time": s.planning_time, "evaluations": s.evaluations,
+                          "reached": bool(s.reached_target), "within_limits": bool(s.within_limits),
+                          "max_speed_ratio": s.max_speed_ratio})
+        for key, angle, stroke in (("cold", exact, "free"), ("cold_bound", bound, "free"),
+                                   ("cold_seed", exact, "seed")):
+            if key == "cold_seed" and args.no_seed_stroke:
+                continue
+            p, wall, reason = timed(tossopt.plan, target, angle, stroke=stroke)
+            rec[key].append({"index": i, "time": wall, "found": p is not None, "reason": reason,
+                             "solve_time": p.solver.solve_time if p else math.nan,
+                             "total_time": p.solver.total_time if p else math.nan,
+                             "starts": p.solver.starts_tried if p else 0,
+                             "iterations": p.solver.iterations if p else 0})
+            if key == "cold":
+                previous = p
+        point = target.copy()
+        for k in range(chain):
+            direction = rng.normal(size=3)
+            direction[2] *= 0.3
+            point = point + direction / np.linalg.norm(direction) * rng.uniform(0.01, 0.05)
+            if previous is None:
+                p, wall, reason = timed(tossopt.plan, point, exact)
+                warm = False
+            else:
+                p, wall, reason = timed(tossopt.plan, point, exact, warm_start=previous)
+                warm = True
+            rec["warm"].append({"index": i, "step": k, "time": wall, "found": p is not None,
+                                "warm": warm, "reason": reason,
+                                "used_warm_start": bool(p and p.solver.warm_started),
+                                "solve_time": p.solver.solve_time if p else math.nan,
+                                "total_time": p.solver.total_time if p else math.nan,
+                                "starts": p.solver.starts_tried if p else 0,
+                                "iterations": p.solver.iterations if p else 0})
+            if p is not None:
+                previous = p
+        progress.step()
+    wall_total = time.perf_counter() - start
+
+    def stats(rows: list[dict], field: str = "time", only_found: bool = True) -> tuple[float, float]:
+        vals = [r[field] for r in rows if (r.get("found", True) or not only_found)]
+        return percentile(vals, 50), percentile(vals, 90)
+
+    warm_rows = [r for r in rec["warm"] if r["warm"]]
+    table_rows = []
+    de_med, de_p90 = stats(rec["de"])
+    table_rows.append(["seed DE baseline (`seed_plan`, at most −45°, seed stroke)",
+                       f"{len(rec['de'])}/{len(rec['de'])} returned ({sum(r['reached'] for r in rec['de'])} "
+                       f"reached cost < 1e-6, {sum(r['within_limits'] for r in rec['de'])} within speed limits)",
+                       de_med * 1e3, de_p90 * 1e3, "–", "–", "–", "–"])
+    labels = {"cold": "ours cold, exact −45°, free stroke",
+              "cold_bound": "ours cold, at most −45° (DE's request), free stroke",
+              "cold_seed": "ours cold, exact −45°, seed stroke", "warm": "ours warm-started, exact −45°, "
+              "free stroke, neighbour 1–5 cm away"}
+    for key in ("cold", "cold_bound", "cold_seed", "warm"):
+        rows = warm_rows if key == "warm" else rec[key]
+        if not rows:
+            continue
+        med, p90 = stats(rows)
+        smed, sp90 = stats(rows, "solve_time")
+        found = sum(r["found"] for r in rows)
+        inf_med = percentile([r["time"] for r in rows if not r["found"]], 50)
+        rest = percentile([r["time"] - r["solve_time"] for r in rows if r["found"]], 50)
+        table_rows.append([labels[key], f"{found}/{len(rows)} found", med * 1e3, p90 * 1e3,
+                           smed * 1e3, sp90 * 1e3, rest * 1e3,
+                           "–" if math.isnan(inf_med) else f"{inf_med * 1e3:.0f}"])
+    table = markdown_table(["planner", "result", "median [ms]", "p90 [ms]", "optimizer only median [ms]",
+                            "optimizer only p90 [ms]", "rest of plan() (trajectory, checks) median [ms]",
+                            "median time to InfeasibleThrow [ms]"], table_rows)
+    cold_med = stats(rec["cold"])[0]
+    bound_med = stats(rec["cold_bound"])[0]
+    warm_med = stats(warm_rows)[0]
+    per_target = [d["time"] / c["time"] for d, c in zip(rec["de"], rec["cold"]) if c["found"]]
+    ratio = de_med / cold_med
+    ratio_rows = [
+        ["median DE / median ours cold (exact −45°)", ratio, f"≥ {RATIO_REQUIRED:g}×",
+         "met" if ratio >= RATIO_REQUIRED else "NOT met"],
+        ["median DE / median ours cold (at most −45°)", de_med / bound_med, f"≥ {RATIO_REQUIRED:g}×",
+         "met" if de_med / bound_med >= RATIO_REQUIRED else "NOT met"],
+        ["median over targets of DE time / ours cold time", percentile(per_target, 50), "", ""],
+        ["ours warm-started median [ms]", warm_med * 1e3, f"≤ {WARM_REQUIRED * 1e3:g} ms",
+         "met" if warm_med <= WARM_REQUIRED else "NOT met"],
+        ["warm plans that actually used the warm start (first attempt succeeded)",
+         f"{sum(r['used_warm_start'] and r['starts'] == 1 for r in warm_rows)}/{len(warm_rows)}", "", ""],
+        ["median DE evaluations", percentile([r["evaluations"] for r in rec["de"]], 50), "", ""],
+    ]
+    ratio_table = markdown_table(["quantity", "value", "issue 2 target", ""], ratio_rows)
+    setup_rows = [["`import tossopt` + planner, baselines modules", import_time * 1e3],
+                  ["`load_robot('iiwa7', 'datasheet')`", load_time * 1e3],
+                  ["`get_planner('iiwa7', 'datasheet', 'free')` construction", construct_free * 1e3],
+                  ["`get_planner('iiwa7', 'datasheet', 'seed')` construction", construct_seed * 1e3],
+                  ["first `plan()` in the process (not in the statistics)", first_plan * 1e3]]
+    setup_table = markdown_table(["one-off cost", "time [ms]"], setup_rows)
+    command = "python benchmarks/planner_speed.py" + (" --quick" if args.quick else "")
+    md = header("Planner speed next to the seed's DE baseline (issue 2)", command, env)
+    md += (f"\n{n} random base targets (seed {args.seed}): 1.0–2.8 m from the base axis, any heading, "
+           f"height −0.3..0.3 m; {chain} warm-started neighbours each (1–5 cm steps). iiwa 7, datasheet "
+           f"limits for every planner (the DE ignores them; it only reports its speed ratio). One "
+           f"process; times are wall clock of the call. Optimizer only = `plan.solver.solve_time` (all "
+           f"IPOPT solves of the call); the rest of `plan()` is the trajectory and the checks. The "
+           f"machine is shared (see the load average): absolute times are noisy, the side-by-side "
+           f"ratios less so. Total {wall_total:.0f} s.\n\n")
+    md += table + "\n\n" + ratio_table + "\n\n" + setup_table + "\n"
+    print()
+    print(md)
+    data = {"benchmark": "planner_speed", "quick": args.quick, "seed": args.seed, "n": n, "chain": chain,
+            "environment": env, "wall_time": wall_total,
+            "setup": {"import": import_time, "load_robot": load_time, "construct_free": construct_free,
+                      "construct_seed": construct_seed, "first_plan": first_plan},
+            "summary": {"de_median": de_med, "de_p90": de_p90, "cold_median": cold_med,
+                        "cold_bound_median": bound_med, "warm_median": warm_med, "ratio": ratio,
+                        "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED},
+            "targets": targets, "records": rec}
+    paths = write_results("planner_speed", args.quick, data, md)
+    print("wrote", *paths)
+
+
+if __name__ == "__main__":
+    main()
