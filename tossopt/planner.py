@@ -337,7 +337,28 @@ class Planner:
             return _with_report(result, report)
         if not diagnose:
             raise InfeasibleThrow(f"no start converged: {', '.join(failures)}", reason="no start converged")
-        raise self.diagnose(target_arr, request, failures)
+        # Before giving up: the farthest throw at this heading and height is itself a start,
+        # and the best one near the edge of the reach.
+        heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument())
+        reach, x_reach = heading_reach
+        if reach >= math.hypot(target_arr[0], target_arr[1]):
+            x0 = x_reach.copy()
+            x0[pr.IDX_REACH] = 0.0
+            t0 = time.perf_counter()
+            x, mult, ok, status, iters = self.problem.solve(x0, params, exact_angle=request.exact)
+            solve_time += time.perf_counter() - t0
+            if ok:
+                try:
+                    result = self._finish(target_arr, request, x, mult)
+                except PlanCheckFailed as exc:
+                    failures.append(f"check failed: {exc}")
+                else:
+                    report = SolverReport(status, iters, len(failures) + 1, False, solve_time,
+                                          time.perf_counter() - t_start)
+                    return _with_report(result, report)
+            else:
+                failures.append(status)
+        raise self.diagnose(target_arr, request, failures, known_reach=heading_reach)
 
     def _finish(self, target: np.ndarray, request: AngleRequest, x: np.ndarray,
                 multipliers: dict[str, np.ndarray]) -> Plan:
@@ -407,11 +428,17 @@ class Planner:
                 ends.append(math.atan2(_landing_vz(self, x), _landing_horizontal(self, x)))
         return (min(ends), max(ends))
 
-    def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str]) -> InfeasibleThrow:
-        """An :class:`InfeasibleThrow` that says why the request cannot be met."""
+    def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str],
+                 known_reach: tuple[float, np.ndarray] | None = None) -> InfeasibleThrow:
+        """An :class:`InfeasibleThrow` that says why the request cannot be met.
+
+        ``known_reach``: the :meth:`max_reach` answer at this heading and height, if known.
+        """
         heading = math.atan2(target[1], target[0])
         distance = math.hypot(target[0], target[1])
-        reach, x = self.max_reach(heading, float(target[2]), request.as_argument())
+        if known_reach is None:
+            known_reach = self.max_reach(heading, float(target[2]), request.as_argument())
+        reach, x = known_reach
         reach_any, _ = self.max_reach(heading, float(target[2]), None) if distance > reach else (reach, x)
         angles = self.approach_range(target) if distance <= max(reach, reach_any) + 0.05 else None
         name = f"{self.robot.name} ({self.robot.limits.name} limits, {self.stroke} stroke)"
