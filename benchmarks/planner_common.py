@@ -36,7 +36,7 @@ def git_state() -> dict[str, Any]:
     if source != REPO:
         stamp = source / ".commit"
         commit = stamp.read_text().strip() if stamp.is_file() else ""
-        return {"tossopt_source": str(source), "commit": commit, "tossopt_dirty": False,
+        return {"tossopt_source": _where(source), "commit": commit, "tossopt_dirty": False,
                 "dirty_files": [], "snapshot": True}
     def run(*args: str) -> str:
         try:
@@ -45,7 +45,7 @@ def git_state() -> dict[str, Any]:
         except (OSError, subprocess.CalledProcessError):
             return ""
     dirty = run("status", "--porcelain", "--untracked-files=no", "--", "tossopt")
-    return {"tossopt_source": str(source), "commit": run("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
+    return {"tossopt_source": _where(source), "commit": run("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
             "dirty_files": dirty.splitlines(), "snapshot": False}
 
 
@@ -144,3 +144,8 @@ class Progress:
             self.last = now
             print(f"  [{self.label}] {self.done}/{self.total} after {now - self.start:.0f} s {note}",
                   flush=True)
+
+
+def _where(source: Path) -> str:
+    """Which tossopt was measured, without naming this machine's folders."""
+    return "this checkout" if source == REPO else "an exported snapshot"

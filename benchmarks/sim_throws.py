@@ -46,7 +46,7 @@ def git_state() -> dict[str, Any]:
     source = Path(tossopt.__file__).resolve().parent.parent
     if source != REPO:
         stamp = source / ".commit"
-        return {"tossopt_source": str(source), "commit": stamp.read_text().strip() if stamp.is_file() else "",
+        return {"tossopt_source": _where(source), "commit": stamp.read_text().strip() if stamp.is_file() else "",
                 "tossopt_dirty": False, "snapshot": True}
 
     def git(*args: str) -> str:
@@ -56,7 +56,7 @@ def git_state() -> dict[str, Any]:
             return ""
 
     dirty = git("status", "--porcelain", "--untracked-files=no", "--", "tossopt")
-    return {"tossopt_source": str(source), "commit": git("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
+    return {"tossopt_source": _where(source), "commit": git("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
             "dirty_files": dirty.splitlines(), "snapshot": False}
 
 
@@ -221,3 +221,8 @@ def _jsonable(value: Any) -> Any:
 
 if __name__ == "__main__":
     main()
+
+
+def _where(source: Path) -> str:
+    """Which tossopt was measured, without naming this machine's folders."""
+    return "this checkout" if source == REPO else "an exported snapshot"

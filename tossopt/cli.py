@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("eval", help="evaluate over a target grid in simulation")
     p.add_argument("--grid", default="seed", help="'seed' (the seed's 175 targets) or 'reach'")
     _add_robot(p)
-    p.add_argument("--method", default="tossopt", help="'tossopt' or 'seed'")
+    p.add_argument("--method", default="tossopt", help="'tossopt', 'seed' (the rebuilt seed method) or 'both'")
     p.add_argument("--json", default=None, help="write results as JSON here")
     p.add_argument("--markdown", default=None, help="write the table as Markdown here")
     p.add_argument("--png", default=None, help="write the XY error map here")
