@@ -130,3 +130,19 @@ def test_ball_heights_in_the_checks_equal_forward_kinematics(plan):
     expected = np.array([plan.robot.object_placement(qk).translation[2] for qk in q])
     assert np.allclose(heights, expected, atol=1e-12)
     assert np.allclose(torques, plan.robot.torques(q, dq, ddq), atol=1e-9)
+
+
+def test_ball_leaves_the_grasp_without_touching_the_hand(plan):
+    from tossopt.verify import release_exit_margin
+
+    margin = release_exit_margin(plan.robot, plan.trajectory, plan.release.position, plan.release.velocity)
+    assert margin >= 0
+    assert margin == pytest.approx(plan.checks.release_exit_margin)
+
+
+def test_exit_check_sees_a_ball_thrown_into_a_finger(plan):
+    from tossopt.verify import release_exit_margin
+
+    # The same hand motion, but the ball launched sideways, along the fingers' closing axis.
+    sideways = plan.robot.object_placement(plan.release.q).rotation[:, 0] * 2.0
+    assert release_exit_margin(plan.robot, plan.trajectory, plan.release.position, sideways) < 0

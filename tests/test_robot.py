@@ -78,3 +78,20 @@ def test_gravity_torque_at_the_horizontal_arm_is_within_the_effort_limits():
     tau = pin.rnea(robot.model, robot.model.createData(), q, np.zeros(7), np.zeros(7))
     assert np.all(np.abs(tau) <= robot.limits.effort)
     assert abs(tau[1]) > 50  # a real arm's weight, not a placeholder
+
+
+def test_gripper_geometry_in_limits_json_matches_the_urdf_generator():
+    import importlib.util
+
+    path = robots_dir().parent / "scripts" / "make_robots.py"
+    if not path.exists():
+        pytest.skip("generator not shipped with an installed package")
+    spec = importlib.util.spec_from_file_location("make_robots", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    gripper = load_robot().gripper
+    palm, finger = gripper["palm_box"], gripper["finger_box"]
+    assert palm["center"][1] == pytest.approx(-module.OBJECT_Y)
+    assert np.allclose(palm["half_size"], np.array(module.PALM_SIZE) / 2)
+    assert finger["center_y"] == pytest.approx(module.FINGER_BASE_Y + module.FINGER_SIZE[1] / 2 - module.OBJECT_Y)
+    assert np.allclose(finger["half_size"], np.array(module.FINGER_SIZE) / 2)

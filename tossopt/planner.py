@@ -15,7 +15,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -30,6 +30,8 @@ from .validation import AngleRequest, check_stroke, check_target, parse_approach
 from .verify import PlanChecks, verify_plan
 
 STROKES = ("free", "seed")
+RELEASE_TIGHTENING = (0.4, 0.12)
+"""Fractions of the finger-drift bound tried, in turn, when a ball would graze a finger."""
 
 
 def _readonly(values: Any) -> np.ndarray:
@@ -159,6 +161,11 @@ class Plan:
         return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]))
 
 
+class _ReleaseSettings(TypedDict):
+    finger_drift: float
+    clean_release_angle: float
+
+
 @dataclass
 class Start:
     """A start of the optimiser: variables, optional multipliers, the parameters it solved."""
@@ -258,7 +265,7 @@ class Planner:
             x = self._turned(lib.solutions[i], lib.heading, heading)
             distance, height, lib_angle = lib.keys[i]
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
-                                   math.tan(lib_angle), math.tan(lib_angle))
+                                   math.tan(lib_angle), math.tan(lib_angle), **self._release_settings)
             if self._a1_in_range(x):
                 start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
             else:
@@ -303,7 +310,7 @@ class Planner:
         t_start = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
-        params = pr.parameters(target_arr, request.tan_low, request.tan_high)
+        params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self._release_settings)
         heading = math.atan2(target_arr[1], target_arr[0])
         def attempts() -> Iterator[Start]:
             # Lazily: most requests are met by the first start.
@@ -331,7 +338,16 @@ class Planner:
                 result = self._finish(target_arr, request, x, mult)
             except PlanCheckFailed as exc:
                 failures.append(f"check failed: {exc}")
-                continue
+                if "after release" not in str(exc):
+                    continue
+                # The ball would graze a finger on its way out: the same throw with a tighter finger
+                # cone and drift bound at release usually leaves cleanly.
+                t0 = time.perf_counter()
+                tightened = self._tighten_release(target_arr, request, params, x)
+                solve_time += time.perf_counter() - t0
+                if tightened is None:
+                    continue
+                result = tightened
             report = SolverReport(status, iters, k + 1, multipliers is not None, solve_time,
                                   time.perf_counter() - t_start)
             return _with_report(result, report)
@@ -359,6 +375,27 @@ class Planner:
             else:
                 failures.append(status)
         raise self.diagnose(target_arr, request, failures, known_reach=heading_reach)
+
+    @property
+    def _release_settings(self) -> _ReleaseSettings:
+        st = self.problem.settings
+        return {"finger_drift": float(st.max_finger_drift), "clean_release_angle": float(st.clean_release_angle)}
+
+    def _tighten_release(self, target: np.ndarray, request: AngleRequest, params: np.ndarray,
+                         x: np.ndarray) -> Plan | None:
+        """Re-solve from ``x`` with a tighter finger cone and drift bound; the first plan that passes."""
+        for fraction in RELEASE_TIGHTENING:
+            tight = params.copy()
+            tight[pr.IDX_P_DRIFT] = fraction * self.problem.settings.max_finger_drift
+            tight[pr.IDX_P_CONE] = math.sin(fraction * self.problem.settings.clean_release_angle)
+            x_t, mult, ok, _, _ = self.problem.solve(x, tight, exact_angle=request.exact)
+            if not ok:
+                continue
+            try:
+                return self._finish(target, request, x_t, mult)
+            except PlanCheckFailed:
+                x = x_t
+        return None
 
     def _finish(self, target: np.ndarray, request: AngleRequest, x: np.ndarray,
                 multipliers: dict[str, np.ndarray]) -> Plan:
@@ -393,7 +430,7 @@ class Planner:
         """
         request = parse_approach_angle(approach_angle)
         base = np.array([0.0, 0.0, float(height)])
-        params = pr.parameters(base, request.tan_low, request.tan_high, heading=heading,
+        params = pr.parameters(base, request.tan_low, request.tan_high, heading=heading, **self._release_settings,
                                objective="reach")
         best, best_x = 0.0, np.zeros(pr.N_X)
         probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
@@ -422,7 +459,8 @@ class Planner:
             return None
         ends = [any_angle.approach_angle]
         for objective in ("steepest", "shallowest"):
-            params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective)
+            params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective,
+                                   **self._release_settings)
             x, _, ok, _, _ = self.problem.solve(any_angle.solution, params, exact_angle=False)
             if ok:
                 ends.append(math.atan2(_landing_vz(self, x), _landing_horizontal(self, x)))

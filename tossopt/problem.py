@@ -46,7 +46,9 @@ IDX_QREL = slice(21, 28)
 IDX_DQREL = slice(28, 35)
 IDX_QMID = (slice(35, 42), slice(42, 49))
 N_X = 49
-N_P = 9
+N_P = 11
+IDX_P_DRIFT = 9
+IDX_P_CONE = 10
 
 SEED_PRE = np.array([0.0, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
 SEED_POST = np.array([0.0, 0.0, 0.0, 0.4, 0.0, -0.4, 0.0])
@@ -104,8 +106,9 @@ class ThrowProblem:
     def _build(self) -> None:
         kin, lim, st = self.kinematics, self.limits, self.settings
         x = ca.SX.sym("x", N_X)
-        # p: target xyz [m], heading of the reach direction [rad], tan_low, tan_high, and the
-        # objective weights (gentle, reach, slope).
+        # p: target xyz [m], heading of the reach direction [rad], tan_low, tan_high, the
+        # objective weights (gentle, reach, slope), the finger-drift bound [m/s²] and the sine of
+        # the finger cone.
         p = ca.SX.sym("p", N_P)
         q_pre, q_post = x[IDX_PRE], x[IDX_POST]
         lam, tau, flight = x[IDX_LAM], x[IDX_TAU], x[IDX_FLIGHT]
@@ -143,7 +146,7 @@ class ThrowProblem:
         # Clean release: motion of the ball relative to the gripper, in the gripper frame.
         rot = kin.rotation(q_rel)
         rel_acc = gvec - kin.centripetal(q_rel, dq_rel)
-        sin_a = float(np.sin(st.clean_release_angle))
+        sin_a = p[IDX_P_CONE]
         sin_p = float(np.sin(st.palm_angle))
         for name, vec in (("release_velocity", vel), ("release_acceleration", rel_acc)):
             local = rot.T @ vec
@@ -153,7 +156,7 @@ class ThrowProblem:
         # After release the ball drifts towards a finger pad at the sideways part of its relative
         # acceleration; the opening finger must outrun it (the WSG 50 accelerates at 5 m/s²).
         side = (rot.T @ rel_acc)[0]
-        add("clean_release_finger_drift", side**2 - st.max_finger_drift**2, -ca.inf, 0.0)
+        add("clean_release_finger_drift", side**2 - p[IDX_P_DRIFT] ** 2, -ca.inf, 0.0)
         # Heights at the stroke's ends, release and two lifted checkpoints; the checks sample it all.
         q_mid_ramp, q_mid_stop = x[IDX_QMID[0]], x[IDX_QMID[1]]
         add("checkpoint_ramp", q_mid_ramp - (q_pre + 0.5 * lam * u), 0.0, 0.0)
@@ -293,6 +296,8 @@ def parameters(
     *,
     heading: float = 0.0,
     objective: str = "gentle",
+    finger_drift: float = ProblemSettings.max_finger_drift,
+    clean_release_angle: float = ProblemSettings.clean_release_angle,
 ) -> np.ndarray:
     """The parameter vector of a solve.
 
@@ -303,12 +308,18 @@ def parameters(
         heading: direction of the reach variable [rad].
         objective: ``"gentle"`` (lowest joint speeds relative to limits), ``"reach"`` (farthest
             target), ``"steepest"`` or ``"shallowest"`` (approach-angle range).
+        finger_drift: bound on the ball's sideways relative acceleration at release [m/s²]
+            (``ProblemSettings.max_finger_drift`` by default; the planner tightens it for a throw
+            whose ball would still touch a finger on its way out).
+        clean_release_angle: the finger cone [rad] (``ProblemSettings.clean_release_angle`` by
+            default; tightened likewise).
     """
     weights = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
                "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
     if objective not in weights:
         raise ValueError(f"objective must be one of {sorted(weights)}, got {objective!r}")
-    return np.r_[np.asarray(target, float), heading, tan_low, tan_high, weights[objective]]
+    return np.r_[np.asarray(target, float), heading, tan_low, tan_high, weights[objective], finger_drift,
+                 np.sin(clean_release_angle)]
 
 
 def complete(x: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from .ballistics import descending_crossing
+from .ballistics import position as ballistics_position
 from .errors import PlanCheckFailed
 from .trajectory import ThrowTrajectory, limit_violations
 
@@ -29,6 +30,10 @@ ANGLE_TOLERANCE = math.radians(0.1)
 """Largest accepted approach-angle error [rad] for an exact request."""
 CHECK_STEP = 1e-3
 """Sampling step [s] of the limit and torque checks."""
+EXIT_WINDOW = 0.25
+"""How long after release [s] the ball's way out of the open grasp is checked."""
+EXIT_CLEARANCE = 3e-4
+"""Smallest gap [m] the ball must keep from the hand on its way out of the grasp."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,8 @@ class PlanChecks:
         release_state_error: max |trajectory state at release − planned release state|.
         max_speed_ratio, max_acceleration_ratio, max_torque_ratio: largest |value|/limit over samples.
         min_ball_height: lowest ball-centre height over the stroke [m].
+        release_exit_margin: smallest room [m] the ball keeps from the opening fingers and the palm
+            on its way out of the grasp, beyond what is required (see :func:`release_exit_margin`).
         samples: number of 1 ms samples checked.
     """
 
@@ -55,6 +62,7 @@ class PlanChecks:
     max_acceleration_ratio: float
     max_torque_ratio: float
     min_ball_height: float
+    release_exit_margin: float
     samples: int
 
     def to_dict(self) -> dict[str, float | int | list[float]]:
@@ -104,6 +112,11 @@ def verify_plan(
     min_height = float(np.min(heights))
     if min_height < robot.ball.radius:
         raise PlanCheckFailed(f"the ball dips to {min_height:.3f} m, below the robot's base plane")
+    exit_margin = release_exit_margin(robot, trajectory, position, velocity)
+    if exit_margin < 0:
+        raise PlanCheckFailed(
+            f"after release the ball would pass within {EXIT_CLEARANCE * 1e3:.1f} mm of a finger or the palm "
+            f"(short by {-exit_margin * 1e3:.1f} mm)")
     return PlanChecks(
         landing=crossing.position,
         approach_angle=angle,
@@ -116,6 +129,7 @@ def verify_plan(
         max_acceleration_ratio=float(np.max(np.abs(ddq) / lim.acceleration)),
         max_torque_ratio=torque_ratio,
         min_ball_height=min_height,
+        release_exit_margin=exit_margin,
         samples=int(times.size),
     )
 
@@ -135,3 +149,51 @@ def _torques_and_ball_heights(robot: Robot, q: np.ndarray, dq: np.ndarray,
         fk(model, data, q[k])
         heights[k] = frame_placement(model, data, frame_id).translation[2]
     return torques, heights
+
+
+def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.ndarray,
+                        velocity: np.ndarray) -> float:
+    """The smallest gap [m] between the flying ball and the gripper's collision boxes after release.
+
+    After release the ball flies ballistically while the hand follows the rest of the stroke and
+    the fingers open at the gripper's acceleration and speed limits. In the moving gripper frame
+    the gap is the sphere-to-box distance to the palm and to each finger, over the first
+    :data:`EXIT_WINDOW` seconds. At release the fingers still touch the ball (gap 0); a negative
+    gap means the ball would strike the hand, which the simulation showed to spoil a throw.
+
+    Returns:
+        The smallest gap less the gap required at that instant (a fifth of the fingers' retreat, at most
+        :data:`EXIT_CLEARANCE`) [m]: negative when the ball would come too close.
+    """
+    grip, radius = robot.gripper, robot.ball.radius
+    after = np.arange(CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
+    q = trajectory.sample(np.minimum(trajectory.release_time + after, trajectory.duration))[0]
+    ball = ballistics_position(position, velocity, after)
+    acc, speed = grip["max_acceleration"], grip["max_speed"]
+    t_full = speed / acc
+    opened = np.where(after < t_full, 0.5 * acc * after**2, 0.5 * acc * t_full**2 + speed * (after - t_full))
+    face = np.minimum(radius + opened, grip["stroke_per_finger"])  # inner face of each finger
+    palm_c, palm_h = np.array(grip["palm_box"]["center"]), np.array(grip["palm_box"]["half_size"])
+    finger_h = np.array(grip["finger_box"]["half_size"])
+    model, frame = robot.model, robot.object_frame_id
+    data = model.createData()
+    local = np.empty((after.size, 3))
+    for k in range(after.size):
+        pin.forwardKinematics(model, data, q[k])
+        placement = pin.updateFramePlacement(model, data, frame)
+        local[k] = placement.rotation.T @ (ball[k] - placement.translation)
+    gaps = [_box_distance(local, palm_c, palm_h)]
+    for side in (-1.0, 1.0):
+        centre = np.stack([side * (face + finger_h[0]), np.full_like(face, grip["finger_box"]["center_y"]),
+                           np.zeros_like(face)], axis=1)
+        gaps.append(_box_distance(local, centre, finger_h))
+    # At release the fingers still touch the ball: the gap required grows with the fingers'
+    # own retreat, to EXIT_CLEARANCE.
+    required = np.minimum(EXIT_CLEARANCE, 0.2 * opened)
+    return float(np.min(np.minimum.reduce(gaps) - radius - required))
+
+
+def _box_distance(points: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Distance from each point (N, 3) to an axis-aligned box (0 inside)."""
+    excess = np.maximum(np.abs(points - centre) - half, 0.0)
+    return np.linalg.norm(excess, axis=-1)
