@@ -104,11 +104,21 @@ def chromium() -> str:
 
 def screenshot(url: str, out: Path) -> np.ndarray:
     """Render ``url`` in headless Chromium (WebGL through SwiftShader) and return its RGB pixels."""
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
-            [chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--screenshot={out}", url],
-            check=False, capture_output=True, timeout=120,
-        )
+    # Headless Chromium now and then hangs on exit, or before rendering: stop it after a while
+    # (its whole process group) and try again; a screenshot already written counts.
+    for _ in range(3):
+        with tempfile.TemporaryDirectory() as profile:
+            proc = subprocess.Popen(
+                [chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--screenshot={out}", url],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+            )
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        if out.is_file() and out.stat().st_size > 0:
+            break
     assert out.is_file(), f"chromium wrote no screenshot of {url}"
     return np.asarray(Image.open(out).convert("RGB"))
 
