@@ -41,6 +41,11 @@ RADII = (1.2, 1.8, 2.4)
 HEADINGS_DEG = tuple(range(0, 360, 45))
 
 
+def _where(source: Path) -> str:
+    """Which tossopt was measured, without naming this machine's folders."""
+    return "this checkout" if source == REPO else "an exported snapshot"
+
+
 def git_state() -> dict[str, Any]:
     """The tossopt measured: its folder, commit, and whether ``tossopt/`` differs from the commit."""
     source = Path(tossopt.__file__).resolve().parent.parent
@@ -222,7 +227,3 @@ def _jsonable(value: Any) -> Any:
 if __name__ == "__main__":
     main()
 
-
-def _where(source: Path) -> str:
-    """Which tossopt was measured, without naming this machine's folders."""
-    return "this checkout" if source == REPO else "an exported snapshot"

@@ -1,0 +1,69 @@
+"""Issue 4's playback numbers: size and write time of the self-contained HTML playback.
+
+Plans, simulates and exports one throw (the README's, (1.8, 0.6, 0) at −45°) several times and
+reports the HTML size and the time ``tossopt.viz.save_html`` takes (server start included), for
+the plan and for its simulation. Writes ``benchmarks/results/viz_export.{md,json}``.
+Usage: ``python benchmarks/viz_export.py [--repeats N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import subprocess
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import tossopt
+from tossopt.viz import save_html
+
+HERE = Path(__file__).resolve().parent
+TARGET = (1.8, 0.6, 0.0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    plan = tossopt.plan(TARGET, math.radians(-45))
+    result = tossopt.simulate(plan)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, what in (("plan", plan), ("simulation", result)):
+            times, sizes = [], []
+            for k in range(args.repeats):
+                path = Path(tmp) / f"{name}{k}.html"
+                t0 = time.perf_counter()
+                save_html(what, path, plan=plan)
+                times.append(time.perf_counter() - t0)
+                sizes.append(path.stat().st_size)
+            rows.append({"input": name, "size_mb": max(sizes) / 1e6, "median_s": statistics.median(times),
+                         "max_s": max(times)})
+    commit = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], capture_output=True, text=True,
+                            cwd=HERE).stdout.strip()
+    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    lines = [
+        "# Playback export (issue 4)",
+        "",
+        f"`python benchmarks/viz_export.py` — commit `{commit}`, {stamp}; throw to {TARGET} at −45°, "
+        f"{args.repeats} exports each. Issue 4 asks for ≤ 3 MB written in ≤ 2 s.",
+        "",
+        "| input | HTML size [MB] | write time median [s] | write time max [s] | ≤ 3 MB and ≤ 2 s |",
+        "|---|---|---|---|---|",
+    ]
+    for row in rows:
+        ok = "yes" if row["size_mb"] <= 3 and row["max_s"] <= 2 else "NO"
+        lines.append(f"| {row['input']} | {row['size_mb']:.2f} | {row['median_s']:.2f} | {row['max_s']:.2f} | {ok} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    out = HERE / "results"
+    (out / "viz_export.md").write_text(text)
+    (out / "viz_export.json").write_text(json.dumps({"commit": commit, "time": stamp, "rows": rows}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
