@@ -20,6 +20,7 @@ from typing import Any, TypedDict
 import numpy as np
 
 from . import problem as pr
+from .arrays import readonly as _readonly
 from .ballistics import GRAVITY
 from .errors import InfeasibleThrow, PlanCheckFailed
 from .kinematics import frame_kinematics
@@ -32,12 +33,6 @@ from .verify import PlanChecks, verify_plan
 STROKES = ("free", "seed")
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Fractions of the finger-drift bound tried, in turn, when a ball would graze a finger."""
-
-
-def _readonly(values: Any) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .arrays import readonly as _readonly
 from .errors import UnknownRobot
 
 ROBOT_NAMES = ("iiwa7", "iiwa14")
@@ -37,12 +38,6 @@ def robots_dir() -> Path:
 @functools.lru_cache(maxsize=1)
 def _facts() -> dict[str, Any]:
     return json.loads((robots_dir() / "limits.json").read_text())
-
-
-def _readonly(values: Any) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)

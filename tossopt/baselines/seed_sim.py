@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..arrays import readonly as _readonly
 from ..ballistics import descending_crossing
 from ..robot import Robot, load_robot
 from .seed import SeedPlan, seed_plan
@@ -31,12 +32,6 @@ if TYPE_CHECKING:
 
 SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
 """The launch-angle thresholds [deg] the seed's release controller was run with."""
-
-
-def _readonly(values: object) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,16 +15,11 @@ from typing import Any
 import numpy as np
 
 from .. import ballistics
+from ..arrays import readonly as _readonly
 from ..robot import Robot, load_robot
 
 HOLD_AFTER_LANDING = 0.5
 """Time [s] the scene stays still after the ball lands, so a looping playback reads as one throw."""
-
-
-def _readonly(values: Any) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 def is_sim_result(obj: Any) -> bool:
