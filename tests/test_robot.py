@@ -95,3 +95,23 @@ def test_gripper_geometry_in_limits_json_matches_the_urdf_generator():
     assert np.allclose(palm["half_size"], np.array(module.PALM_SIZE) / 2)
     assert finger["center_y"] == pytest.approx(module.FINGER_BASE_Y + module.FINGER_SIZE[1] / 2 - module.OBJECT_Y)
     assert np.allclose(finger["half_size"], np.array(module.FINGER_SIZE) / 2)
+
+
+def test_an_installed_package_finds_its_robot_files(tmp_path):
+    """Build a wheel-like install in a temporary folder and import it from elsewhere."""
+    import shutil
+    import subprocess
+    import sys
+
+    root = robots_dir().parent
+    if not (root / "pyproject.toml").exists():
+        pytest.skip("not a source checkout")
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q",
+                    "--target", str(target), str(root)], check=True, capture_output=True, timeout=300)
+    code = "import tossopt.robot as r; print(r.robots_dir()); r.load_robot('iiwa7')"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                         env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert str(target) in out.stdout
+    shutil.rmtree(target)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import functools
 import json
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -22,17 +21,14 @@ LIMIT_PROFILES = ("datasheet", "seed")
 def robots_dir() -> Path:
     """The folder holding the URDF files and ``limits.json``.
 
-    Installed, it is the package ``tossopt.robots`` (built from the top-level ``robots/``);
-    in a source checkout it is ``robots/`` beside the package.
+    Installed, it is ``tossopt/robots`` (the wheel maps the top-level ``robots/`` there); in a
+    source checkout it is ``robots/`` beside the package.
     """
-    try:
-        installed = resources.files("tossopt.robots")
-        path = Path(str(installed))
-        if (path / "limits.json").is_file():
-            return path
-    except ModuleNotFoundError:
-        pass
-    return Path(__file__).resolve().parent.parent / "robots"
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "robots", here.parent / "robots"):
+        if (candidate / "limits.json").is_file():
+            return candidate
+    raise FileNotFoundError(f"tossopt's robot files are missing: no limits.json in {here / 'robots'}")
 
 
 @functools.lru_cache(maxsize=1)
