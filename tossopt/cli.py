@@ -69,7 +69,7 @@ def _describe(p: Any) -> str:
         f"peak speed    {p.checks.max_speed_ratio * 100:.0f}% of the joint limit, peak torque "
         f"{p.checks.max_torque_ratio * 100:.0f}% of the effort limit",
         f"trajectory    {p.trajectory.duration:.3f} s; planned in {p.solver.total_time * 1e3:.1f} ms "
-        f"({p.solver.iterations} IPOPT iterations, {p.solver.starts_tried} start(s))",
+        f"({p.solver.iterations} iterations, {p.solver.status}, {p.solver.starts_tried} start(s))",
     ]
     return "\n".join(lines)
 
