@@ -70,7 +70,15 @@ class Release:
 
 @dataclass(frozen=True)
 class SolverReport:
-    """How the plan was found: IPOPT status, iterations, starts tried and timings [s]."""
+    """How the plan was found.
+
+    Attributes:
+        status: the solver's status (IPOPT's, or ``Newton_Converged`` / ``Newton_Continuation``).
+        iterations: of the successful solve. starts_tried: starts used, the successful one included.
+        warm_started: whether the caller's ``warm_start`` plan was the successful start.
+        solve_time, total_time: optimiser time and the whole call [s].
+        start: where the successful start came from (``"warm start"``, ``"library"``, ...).
+    """
 
     status: str
     iterations: int
@@ -78,6 +86,7 @@ class SolverReport:
     warm_started: bool
     solve_time: float
     total_time: float
+    start: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,6 +147,7 @@ class Plan:
             "checks": self.checks.to_dict(),
             "solver": {"status": self.solver.status, "iterations": self.solver.iterations,
                        "starts_tried": self.solver.starts_tried, "warm_started": self.solver.warm_started,
+                       "start": self.solver.start,
                        "solve_time": self.solver.solve_time, "total_time": self.solver.total_time},
             "solution": self.solution.tolist(),
         }
@@ -343,8 +353,8 @@ class Planner:
                 if tightened is None:
                     continue
                 result = tightened
-            report = SolverReport(status, iters, k + 1, multipliers is not None, solve_time,
-                                  time.perf_counter() - t_start)
+            report = SolverReport(status, iters, k + 1, start.source == "warm start", solve_time,
+                                  time.perf_counter() - t_start, start.source)
             return _with_report(result, report)
         if not diagnose:
             raise InfeasibleThrow(f"no start converged: {', '.join(failures)}", reason="no start converged")
@@ -365,7 +375,7 @@ class Planner:
                     failures.append(f"check failed: {exc}")
                 else:
                     report = SolverReport(status, iters, len(failures) + 1, False, solve_time,
-                                          time.perf_counter() - t_start)
+                                          time.perf_counter() - t_start, "farthest throw")
                     return _with_report(result, report)
             else:
                 failures.append(status)
