@@ -19,6 +19,7 @@ from typing import Any, TypedDict
 
 import numpy as np
 
+from . import diagnosis
 from . import problem as pr
 from .arrays import readonly as _readonly
 from .ballistics import GRAVITY
@@ -270,7 +271,7 @@ class Planner:
             x = self._turned(lib.solutions[i], lib.heading, heading)
             distance, height, lib_angle = lib.keys[i]
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
-                                   math.tan(lib_angle), math.tan(lib_angle), **self._release_settings)
+                                   math.tan(lib_angle), math.tan(lib_angle), **self.release_settings)
             if self._a1_in_range(x):
                 start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
             else:
@@ -315,7 +316,7 @@ class Planner:
         t_start = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
-        params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self._release_settings)
+        params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self.release_settings)
         heading = math.atan2(target_arr[1], target_arr[0])
         def attempts() -> Iterator[Start]:
             # Lazily: most requests are met by the first start.
@@ -382,7 +383,8 @@ class Planner:
         raise self.diagnose(target_arr, request, failures, known_reach=heading_reach)
 
     @property
-    def _release_settings(self) -> _ReleaseSettings:
+    def release_settings(self) -> _ReleaseSettings:
+        """The clean-release parameters of this planner's solves (finger drift bound and cone)."""
         st = self.problem.settings
         return {"finger_drift": float(st.max_finger_drift), "clean_release_angle": float(st.clean_release_angle)}
 
@@ -421,131 +423,20 @@ class Planner:
             multipliers={k: v.copy() for k, v in multipliers.items()},
         )
 
-    # -- what the robot can do ------------------------------------------------------------------
+    # -- what the robot can do (see tossopt.diagnosis) --------------------------------------------
     def max_reach(self, heading: float, height: float,
                   approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
-        """The farthest horizontal distance [m] from the base axis the robot can throw to.
-
-        Args:
-            heading: direction from the base [rad]. height: target height [m].
-            approach_angle: as in :func:`plan`.
-
-        Returns:
-            ``(distance, x)``: the distance (0.0 if nothing was found) and the solution vector.
-        """
-        request = parse_approach_angle(approach_angle)
-        base = np.array([0.0, 0.0, float(height)])
-        params = pr.parameters(base, request.tan_low, request.tan_high, heading=heading, **self._release_settings,
-                               objective="reach")
-        best, best_x = 0.0, np.zeros(pr.N_X)
-        probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
-        far = np.array([40.0 * math.cos(heading), 40.0 * math.sin(heading), float(height)])
-        # The farthest solved throws of the library first, then the pattern starts.
-        starts = [s.x for s in self.library_starts(far, request)] + self.starts(probe)[:2]
-        for x0 in starts:
-            x0 = x0.copy()
-            x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 2.0)
-            x, _, ok, _, _ = self.problem.solve(x0, params, exact_angle=request.exact, free_reach=True)
-            # The reach objective converges slowly; any feasible point is a valid (lower) figure.
-            ok = ok or self.problem.violation(x, params, exact_angle=request.exact) < 1e-8
-            if ok and x[pr.IDX_REACH] > best:
-                best, best_x = float(x[pr.IDX_REACH]), x
-        return best, best_x
+        """The farthest horizontal distance [m] the robot can throw to; see :func:`diagnosis.max_reach`."""
+        return diagnosis.max_reach(self, heading, height, approach_angle)
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
-        """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``.
-
-        Found from one throw at any angle, pushed to either end; ``None`` if no throw is found.
-        """
-        target_arr = check_target(target)
-        try:
-            any_angle = self.plan(target_arr, None, diagnose=False)
-        except InfeasibleThrow:
-            return None
-        ends = [any_angle.approach_angle]
-        for objective in ("steepest", "shallowest"):
-            params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective,
-                                   **self._release_settings)
-            x, _, ok, _, _ = self.problem.solve(any_angle.solution, params, exact_angle=False)
-            if ok:
-                ends.append(math.atan2(_landing_vz(self, x), _landing_horizontal(self, x)))
-        return (min(ends), max(ends))
+        """The approach angles [rad] that reach ``target``; see :func:`diagnosis.approach_range`."""
+        return diagnosis.approach_range(self, target)
 
     def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str],
                  known_reach: tuple[float, np.ndarray] | None = None) -> InfeasibleThrow:
-        """An :class:`InfeasibleThrow` that says why the request cannot be met.
-
-        ``known_reach``: the :meth:`max_reach` answer at this heading and height, if known.
-        """
-        heading = math.atan2(target[1], target[0])
-        distance = math.hypot(target[0], target[1])
-        if known_reach is None:
-            known_reach = self.max_reach(heading, float(target[2]), request.as_argument())
-        reach, x = known_reach
-        reach_any, _ = self.max_reach(heading, float(target[2]), None) if distance > reach else (reach, x)
-        angles = self.approach_range(target) if distance <= max(reach, reach_any) + 0.05 else None
-        name = f"{self.robot.name} ({self.robot.limits.name} limits, {self.stroke} stroke)"
-        binding = _binding_limits(self, x) if reach > 0 else (
-            f"no throw arrives at {request.describe()} at this heading and height")
-        if reach <= 0:
-            reason = binding
-        elif distance > reach:
-            reason = f"too far: at most {reach:.2f} m at this heading and height; binding: {binding}"
-        else:
-            reason = "the approach angle cannot be met at this distance" if angles is None or not (
-                angles[0] <= request.high and request.low <= angles[1]) else "no start converged"
-        parts = [
-            f"cannot throw to target ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m "
-            f"({distance:.2f} m from the base) at approach {request.describe()} with {name}: {reason}."
-        ]
-        if angles is not None:
-            parts.append(
-                f"Approach angles that reach this target: {math.degrees(angles[0]):.1f}° to "
-                f"{math.degrees(angles[1]):.1f}°."
-            )
-        else:
-            parts.append("No approach angle reaches this target.")
-        if angles is not None:
-            parts.append("Try an approach angle in that range.")
-        elif self.robot.limits.name == "datasheet":
-            parts.append("Try a closer target, or limits='seed' (not physical).")
-        else:
-            parts.append("Try a closer target.")
-        return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None,
-                               feasible_angles=angles)
-
-
-def _landing_vz(planner: Planner, x: np.ndarray) -> float:
-    _, _, _, vel = planner.problem.release_state(x)
-    return float(np.array(vel).ravel()[2] - GRAVITY * x[pr.IDX_FLIGHT])
-
-
-def _landing_horizontal(planner: Planner, x: np.ndarray) -> float:
-    _, _, _, vel = planner.problem.release_state(x)
-    v = np.array(vel).ravel()
-    return float(math.hypot(v[0], v[1]))
-
-
-def _binding_limits(planner: Planner, x: np.ndarray) -> str:
-    """Which limits are at their bound in a (reach) solution, in words."""
-    lim = planner.robot.limits
-    u = x[pr.IDX_POST] - x[pr.IDX_PRE]
-    speed = np.abs(u / x[pr.IDX_TAU]) / lim.velocity
-    acc = np.abs(u * x[pr.IDX_ACC]) / lim.acceleration
-    words = []
-    at_speed = [f"A{i + 1}" for i in np.flatnonzero(speed > 0.995)]
-    if at_speed:
-        words.append("joint speed of " + ", ".join(at_speed))
-    at_acc = [f"A{i + 1}" for i in np.flatnonzero(acc > 0.995)]
-    if at_acc:
-        words.append("joint acceleration of " + ", ".join(at_acc))
-    margin = planner.problem.settings.position_margin
-    ends = np.concatenate([x[pr.IDX_PRE], x[pr.IDX_POST]])
-    lo, hi = np.tile(lim.position_lower, 2) + margin, np.tile(lim.position_upper, 2) - margin
-    at_range = sorted({f"A{i % 7 + 1}" for i in np.flatnonzero((ends < lo + 1e-4) | (ends > hi - 1e-4))})
-    if at_range:
-        words.append("joint range of " + ", ".join(at_range))
-    return "; ".join(words) or "the combination of limits"
+        """Why a request cannot be met; see :func:`diagnosis.diagnose`."""
+        return diagnosis.diagnose(self, target, request, failures, known_reach)
 
 
 def _with_report(plan: Plan, report: SolverReport) -> Plan:
