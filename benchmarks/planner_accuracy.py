@@ -23,7 +23,6 @@ import argparse
 import math
 import sys
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +35,7 @@ from planner_common import (  # noqa: E402
     markdown_table,
     percentile,
     random_targets,
+    run_jobs,
     write_results,
 )
 
@@ -118,16 +118,7 @@ def main() -> None:
     print(f"planner accuracy: {n} targets, {workers} process(es)", flush=True)
     start = time.perf_counter()
     progress = Progress(n, "accuracy")
-    results = []
-    if workers > 1:
-        with Pool(workers) as pool:
-            for r in pool.imap_unordered(evaluate, jobs):
-                results.append(r)
-                progress.step()
-    else:
-        for job in jobs:
-            results.append(evaluate(job))
-            progress.step()
+    results = run_jobs(evaluate, jobs, workers, progress)
     wall = time.perf_counter() - start
     results.sort(key=lambda r: r["index"])
     found = [r for r in results if r["found"]]

@@ -149,3 +149,20 @@ class Progress:
 def _where(source: Path) -> str:
     """Which tossopt was measured, without naming this machine's folders."""
     return "this checkout" if source == REPO else "an exported snapshot"
+
+
+def run_jobs(function: Any, jobs: list[Any], workers: int, progress: Progress) -> list[Any]:
+    """``function`` over ``jobs`` on ``workers`` processes (in order of completion), stepping ``progress``."""
+    from multiprocessing import Pool
+
+    results = []
+    if workers > 1:
+        with Pool(workers) as pool:
+            for result in pool.imap_unordered(function, jobs):
+                results.append(result)
+                progress.step()
+    else:
+        for job in jobs:
+            results.append(function(job))
+            progress.step()
+    return results

@@ -26,13 +26,12 @@ import argparse
 import math
 import sys
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_common import Progress, environment, header, markdown_table, write_results  # noqa: E402
+from planner_common import Progress, environment, header, markdown_table, run_jobs, write_results  # noqa: E402
 
 REQUIRED = 0.95
 
@@ -131,16 +130,7 @@ def main() -> None:
           flush=True)
     start = time.perf_counter()
     progress = Progress(n, "coverage", every=15.0)
-    results = []
-    if workers > 1:
-        with Pool(workers) as pool:
-            for r in pool.imap_unordered(evaluate, jobs):
-                results.append(r)
-                progress.step()
-    else:
-        for job in jobs:
-            results.append(evaluate(job))
-            progress.step()
+    results = run_jobs(evaluate, jobs, workers, progress)
     wall = time.perf_counter() - start
     results.sort(key=lambda r: r["index"])
     hittable = [r for r in results if r["hittable"]]
