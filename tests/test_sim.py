@@ -266,3 +266,22 @@ def test_invalid_options_are_rejected(plan: _Plan) -> None:
 def test_finer_timestep_gives_a_similar_landing(plan: _Plan, result: SimResult) -> None:
     fine = simulate(plan, dt=5e-4)
     assert fine.released and np.linalg.norm(fine.landing - result.landing) < 0.05
+
+
+def test_simulate_refuses_what_is_not_a_plan_with_a_typed_error():
+    import tossopt
+
+    for bad in (None, 3, "throw"):
+        with pytest.raises(tossopt.InvalidRequest, match="takes a plan"):
+            tossopt.simulate(bad)
+
+
+def test_simulate_refuses_non_finite_settings_with_a_typed_error():
+    import math as _math
+
+    import tossopt
+
+    plan = tossopt.plan((1.8, 0.6, 0.0), approach_angle=_math.radians(-45))
+    for options in ({"dt": float("nan")}, {"threshold_deg": float("inf")}, {"release": "magic"}, {"dt": -1.0}):
+        with pytest.raises(tossopt.InvalidRequest):
+            tossopt.simulate(plan, **options)

@@ -40,6 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..ballistics import GRAVITY, descending_crossing
+from ..errors import InvalidRequest
 from ..robot import Robot
 from .control import ArmController, ArmGains
 from .gripper import GraspMotion, Gripper, GripperSettings, release_timing
@@ -198,18 +199,28 @@ def simulate(
         A :class:`SimResult`.
 
     Raises:
-        ValueError: for an unknown release mode or non-positive times.
+        InvalidRequest: (a ``ValueError`` too) for something that is not a plan, an unknown release
+            mode, or times and thresholds that are not finite or not positive.
     """
     started = _time.perf_counter()
+    missing = [name for name in ("robot", "trajectory", "target", "release") if not hasattr(plan, name)]
+    if missing:
+        raise InvalidRequest(
+            f"simulate() takes a plan from tossopt.plan(...) (or a seed throw), got {type(plan).__name__} "
+            f"without {', '.join(missing)}")
     if release not in RELEASE_MODES:
-        raise ValueError(f"release must be one of {RELEASE_MODES}, got {release!r}")
+        raise InvalidRequest(f"release must be one of {RELEASE_MODES}, got {release!r}")
+    for name, value in (("threshold_deg", threshold_deg), ("dt", dt), ("settle", settle), ("hold", hold),
+                        ("max_hold", max_hold)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InvalidRequest(f"{name} must be a finite number, got {value!r}")
     if dt <= 0 or settle < 0 or hold < 0 or max_hold < hold:
-        raise ValueError(f"need dt > 0, settle >= 0 and 0 <= hold <= max_hold; got {dt}, {settle}, "
-                         f"{hold}, {max_hold}")
+        raise InvalidRequest(f"need dt > 0, settle >= 0 and 0 <= hold <= max_hold; got {dt}, {settle}, "
+                             f"{hold}, {max_hold}")
     fine = dt if release_dt is None else float(release_dt)
     if not 0 < fine <= dt or min(release_window) < 0:
-        raise ValueError(f"need 0 < release_dt <= dt and a non-negative release_window; got "
-                         f"release_dt={release_dt}, dt={dt}, release_window={release_window}")
+        raise InvalidRequest(f"need 0 < release_dt <= dt and a non-negative release_window; got "
+                             f"release_dt={release_dt}, dt={dt}, release_window={release_window}")
     robot = plan.robot
     options = scene_options or SceneOptions()
     if options.timestep != dt or options.fine_timestep != fine:
