@@ -92,13 +92,14 @@ def test_the_seeds_slow_near_throw_lands_within_15_cm_of_its_target_in_simulatio
     assert abs(result.heading_error) < math.radians(1.0)  # the seed's planar stroke keeps its heading
 
 
-def test_the_seed_method_gives_one_record_per_release_threshold():
+def test_the_seed_method_gives_one_record_per_release_threshold_and_one_with_a_fast_gripper():
     records = evaluate_target((0, (-1.0, 1.0, -3.0), "seed", None, "iiwa7", "seed"))
-    assert [r.threshold_deg for r in records] == list(SEED_THRESHOLDS_DEG)
+    assert [r.threshold_deg for r in records] == [*SEED_THRESHOLDS_DEG, 0.0]
+    assert [r.gripper_period for r in records] == [None] * len(SEED_THRESHOLDS_DEG) + [1e-3]
     assert all(r.planned and r.landed and r.error is None for r in records)
     rows = summarize(records)
     assert [r.release for r in rows] == ["launch angle -3°", "launch angle +0°", "launch angle +3°",
-                                         "launch angle +6°"]
+                                         "launch angle +6°", "launch angle +0°, gripper commands every 1 ms"]
 
 
 def test_a_refused_target_is_counted_with_the_planners_reason():

@@ -37,6 +37,9 @@ from .errors import InvalidRequest, TossoptError
 GRIDS = ("seed", "reach")
 METHODS = ("tossopt", "seed", "both")
 SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
+FAST_GRIPPER_PERIOD = 1e-3
+"""Command period [s] of the extra seed row: its launch-angle release with the gripper taking
+commands every step instead of at the seed's 20 Hz (which alone costs it ~30 ms of release timing)."""
 NEAR_DISTANCE = 3.0
 """Targets within this horizontal distance [m] of the base form the seed's "within 3 m" set."""
 RECONTACT = 1.5e-3
@@ -92,7 +95,8 @@ def grid_targets(grid: str, small: bool = False) -> tuple[np.ndarray, float | tu
 class ThrowRecord:
     """One simulated throw (or one refused target), in SI units except where named ``_deg``.
 
-    ``threshold_deg`` is the seed release controller's threshold (None for tossopt).
+    ``threshold_deg`` is the seed release controller's threshold (None for tossopt);
+    ``gripper_period`` the gripper's command period [s] if not the release mode's default.
     ``refusal`` is the planner's message when it refused; ``error`` an unexpected exception text.
     ``release_slip_velocity``: ball velocity at separation minus the planned one at that instant
     (tracking and slip without timing) [m/s]. ``contact_after_separation``: how long the ball
@@ -106,6 +110,7 @@ class ThrowRecord:
     method: str
     threshold_deg: float | None
     planned: bool
+    gripper_period: float | None = None
     refusal: str | None = None
     error: str | None = None
     plan_time: float = math.nan
@@ -173,13 +178,14 @@ def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, f
     return SeedThrow.from_seed_plan(seed_plan(target, arm), arm)
 
 
-def simulate_throw(method: str, throw: Any, threshold_deg: float | None) -> Any:
+def simulate_throw(method: str, throw: Any, threshold_deg: float | None,
+                   gripper_period: float | None = None) -> Any:
     """Simulate a throw the way its method releases: compensated (tossopt) or launch angle (seed)."""
     from .sim import simulate
 
     if method == "tossopt":
         return simulate(throw)
-    return simulate(throw, release="seed", threshold_deg=float(threshold_deg or 0.0))
+    return simulate(throw, release="seed", threshold_deg=float(threshold_deg or 0.0), gripper_period=gripper_period)
 
 
 def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> list[ThrowRecord]:
@@ -192,7 +198,8 @@ def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> l
     index, target_t, method, approach, robot, limits = job
     target = np.asarray(target_t, dtype=float)
     distance = math.hypot(target[0], target[1])
-    thresholds: tuple[float | None, ...] = (None,) if method == "tossopt" else SEED_THRESHOLDS_DEG
+    variants: list[tuple[float | None, float | None]] = [(None, None)] if method == "tossopt" else [
+        *((t, None) for t in SEED_THRESHOLDS_DEG), (0.0, FAST_GRIPPER_PERIOD)]
     start = time.perf_counter()
     try:
         throw = make_throw(method, target, approach, robot, limits)
@@ -202,11 +209,12 @@ def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> l
     plan_time = time.perf_counter() - start
     within = _datasheet_speed_ratio(robot, throw.release.dq) <= 1.0 + 1e-6
     records = []
-    for threshold in thresholds:
-        record = ThrowRecord(index, target.tolist(), distance, method, threshold, True, plan_time=plan_time,
-                             planned_approach_deg=math.degrees(throw.approach_angle), within_datasheet=within)
+    for threshold, period in variants:
+        record = ThrowRecord(index, target.tolist(), distance, method, threshold, True, gripper_period=period,
+                             plan_time=plan_time, planned_approach_deg=math.degrees(throw.approach_angle),
+                             within_datasheet=within)
         try:
-            records.append(_fill(record, simulate_throw(method, throw, threshold)))
+            records.append(_fill(record, simulate_throw(method, throw, threshold, period)))
         except Exception as exc:  # noqa: BLE001 - one broken throw must not lose the grid; it is counted
             record.error = f"{type(exc).__name__}: {exc}"
             records.append(record)
@@ -295,20 +303,22 @@ class Row:
 
 def summarize(records: list[ThrowRecord]) -> list[Row]:
     """The table's rows: one per method and (for the seed's method) release threshold."""
-    keys = list(dict.fromkeys((r.method, r.threshold_deg) for r in records if r.planned))
+    keys = list(dict.fromkeys((r.method, r.threshold_deg, r.gripper_period) for r in records if r.planned))
     methods = list(dict.fromkeys(r.method for r in records))
     rows = []
     for method in methods:
         mine = [r for r in records if r.method == method]
         targets = {r.index: r for r in mine}
         near = {i for i, r in targets.items() if r.distance <= NEAR_DISTANCE + 1e-9}
-        for m, threshold in keys or [(method, None)]:
+        for m, threshold, period in keys or [(method, None, None)]:
             if m != method:
                 continue
-            throws = [r for r in mine if r.planned and r.threshold_deg == threshold]
+            throws = [r for r in mine if r.planned and r.threshold_deg == threshold and r.gripper_period == period]
             landed = [r for r in throws if r.landed]
             near_landed = [r for r in landed if r.index in near]
             release = "compensated" if threshold is None else f"launch angle {threshold:+g}°"
+            if period is not None:
+                release += f", gripper commands every {period * 1e3:g} ms"
             rows.append(Row(
                 method=method, release=release, targets=len(targets), planned=len(throws), landed=len(landed),
                 near_targets=len(near), near_landed=len(near_landed),
@@ -414,7 +424,8 @@ def _figures(png: str, records: list[ThrowRecord], targets: np.ndarray, approach
     path = Path(png)
     written: list[str] = []
     for method in dict.fromkeys(r.method for r in records):
-        mine = [r for r in records if r.method == method and r.threshold_deg in (None, 0.0)]
+        mine = [r for r in records if r.method == method and r.threshold_deg in (None, 0.0)
+                and r.gripper_period is None]
         errors = np.full(len(targets), math.nan)
         for r in mine:
             errors[r.index] = r.xy_error if r.landed else math.nan
