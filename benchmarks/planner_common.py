@@ -166,3 +166,12 @@ def run_jobs(function: Any, jobs: list[Any], workers: int, progress: Progress) -
             results.append(function(job))
             progress.step()
     return results
+
+
+def commit_and_time() -> tuple[str, str]:
+    """The checkout's short commit and the current UTC time, for a results file's header line."""
+    from datetime import datetime, timezone
+
+    commit = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], capture_output=True, text=True,
+                            cwd=HERE).stdout.strip()
+    return commit, datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

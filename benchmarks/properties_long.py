@@ -14,17 +14,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 import traceback
-from datetime import datetime, timezone
 from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from planner_common import commit_and_time  # noqa: E402
 
 
 def request(k: int, seed: int) -> dict:
@@ -116,9 +116,7 @@ def main() -> None:
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
     seconds = np.array([r["seconds"] for r in results])
     slow = int(np.sum(seconds > 1.0))
-    commit = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], capture_output=True, text=True,
-                            cwd=HERE).stdout.strip()
-    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    commit, stamp = commit_and_time()
     lines = [
         "# Long property run (issue 5)",
         "",

@@ -12,16 +12,18 @@ import argparse
 import json
 import math
 import statistics
-import subprocess
+import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import tossopt
 from tossopt.viz import save_html
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from planner_common import commit_and_time  # noqa: E402
+
 TARGET = (1.8, 0.6, 0.0)
 
 
@@ -43,9 +45,7 @@ def main() -> None:
                 sizes.append(path.stat().st_size)
             rows.append({"input": name, "size_mb": max(sizes) / 1e6, "median_s": statistics.median(times),
                          "max_s": max(times)})
-    commit = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], capture_output=True, text=True,
-                            cwd=HERE).stdout.strip()
-    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    commit, stamp = commit_and_time()
     lines = [
         "# Playback export (issue 4)",
         "",

@@ -31,7 +31,6 @@ from .trajectory import ThrowTrajectory
 from .validation import AngleRequest, check_stroke, check_target, parse_approach_angle
 from .verify import PlanChecks, verify_plan
 
-STROKES = ("free", "seed")
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Fractions of the finger-drift bound tried, in turn, when a ball would graze a finger."""
 
