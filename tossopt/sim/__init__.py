@@ -16,6 +16,7 @@ from .gripper import (
     measure_opening_delay,
     measure_release,
 )
+from .perturb import PERTURBATION_KINDS, JointSensor, Perturbation
 from .release import CompensatedRelease, LaunchAngleRelease
 from .result import SimResult
 from .scene import Scene, SceneOptions, build_scene
@@ -29,8 +30,11 @@ __all__ = [
     "GraspMotion",
     "Gripper",
     "GripperSettings",
+    "JointSensor",
     "LaunchAngleRelease",
     "OpeningDelay",
+    "PERTURBATION_KINDS",
+    "Perturbation",
     "ReleaseTiming",
     "Scene",
     "SceneOptions",

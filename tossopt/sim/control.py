@@ -82,15 +82,18 @@ class ArmController:
         return np.asarray(pin.rnea(self._without_ball, self._data_without, q, dq, acc))
 
     def apply(self, data: mujoco.MjData, q_ref: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray,
-              *, holding: bool) -> np.ndarray:
+              *, holding: bool, measured: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Compute the torque from the state in ``data``, clip it and write it to ``data.ctrl``.
+
+        Args:
+            measured: ``(q, dq)`` (7,) as the sensors read them [rad], [rad/s]; default the true
+                state in ``data``.
 
         Returns:
             The clipped torque (7,) [N·m]; the unclipped one is kept in ``last_command``.
         """
         scene = self.scene
-        q = data.qpos[scene.arm_qpos]
-        dq = data.qvel[scene.arm_dof]
+        q, dq = measured if measured is not None else (data.qpos[scene.arm_qpos], data.qvel[scene.arm_dof])
         command = self.torque(q, dq, q_ref, dq_ref, ddq_ref, holding=holding)
         self.last_command = command
         applied = command if self._limit is None else np.clip(command, -self._limit, self._limit)

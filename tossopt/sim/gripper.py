@@ -105,11 +105,16 @@ class Gripper:
         settings: motion limits; defaults to the robot's facts.
         model: the simulation's own model (:meth:`Scene.private_model`), needed to engage the
             grip lock; with the default (``scene.model``) the ball is held by contacts alone.
+        latency: how long after its clock tick the opening really starts [s] (>= 0): a gripper
+            slower than its controller believes (:class:`tossopt.sim.perturb.Perturbation`).
     """
 
     def __init__(self, scene: Scene, settings: GripperSettings | None = None,
-                 model: mujoco.MjModel | None = None) -> None:
+                 model: mujoco.MjModel | None = None, latency: float = 0.0) -> None:
+        if not latency >= 0:
+            raise ValueError(f"a gripper latency must be >= 0 s, got {latency}")
         self.scene = scene
+        self.latency = float(latency)
         self.model = scene.model if model is None else model
         self.settings = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
         self.grip_setpoint = scene.robot.ball.radius - self.settings.squeeze
@@ -140,7 +145,7 @@ class Gripper:
         """
         if not (self.can_lock and self.scene.grip_locked(data)):
             return math.nan
-        use = self.scene.grip_friction_use(data)
+        use = self.scene.grip_friction_use(data, self.model)
         if use > 1.0:
             self.slipped_at = t
             self.scene.set_grip_lock(self.model, data, False)
@@ -153,10 +158,10 @@ class Gripper:
 
     @property
     def command_time(self) -> float | None:
-        """When the opening actually starts [s] (the clock tick after the request), or ``None``."""
+        """When the opening actually starts [s] (the clock tick after the request, plus any latency), or ``None``."""
         if self.requested_at is None:
             return None
-        return self.settings.next_command_time(self.requested_at)
+        return self.settings.next_command_time(self.requested_at) + self.latency
 
     def update(self, t: float, data: mujoco.MjData) -> None:
         """Write the finger set-points for time ``t`` [s] into ``data.ctrl``."""

@@ -75,6 +75,8 @@ class SimResult:
         grip_friction_use: largest share of the pads' friction the held ball needed [-] (above 1
             the grip lock lets go and the ball slips; NaN/0 without a lock).
         grip_slip_time: when the grip lock let go because friction could not hold [s], or NaN.
+        perturbation: what the simulated cell did differently (:meth:`Perturbation.describe`);
+            joint positions and velocities are the true ones, not the noisy measurements.
     """
 
     target: np.ndarray
@@ -119,6 +121,7 @@ class SimResult:
     release_tracking_velocity: np.ndarray = _NAN3  # type: ignore[assignment]
     grip_friction_use: float = math.nan
     grip_slip_time: float = math.nan
+    perturbation: str = "none"
 
     def __post_init__(self) -> None:
         for name in _ARRAYS:

@@ -186,17 +186,20 @@ class Scene:
         """Whether the stiction lock holds the ball in ``data``."""
         return self.grip_lock >= 0 and bool(data.eq_active[self.grip_lock])
 
-    def grip_friction_use(self, data: mujoco.MjData) -> float:
+    def grip_friction_use(self, data: mujoco.MjData, model: mujoco.MjModel | None = None) -> float:
         """Tangential force the held ball needs over what friction can give, after a step.
 
         The ball's acceleration (``data.qacc``) times its mass, less gravity, is the force the
         fingers exert on it; its part along the pads (the grasp frame's y and z, the pads'
         normal being x) must stay within ``μ × (sum of the finger contacts' normal forces)``.
 
+        Args:
+            model: the simulation's own model (its ball mass and friction); default ``self.model``.
+
         Returns:
             The ratio (0 when the ball is free, ``inf`` if it needs a force with no grip).
         """
-        model = self.model
+        model = self.model if model is None else model
         normal = 0.0
         force = np.zeros(6)
         for i in range(data.ncon):
@@ -208,7 +211,7 @@ class Scene:
         acc = data.qacc[self.ball_dof : self.ball_dof + 3] - model.opt.gravity
         rotation = data.site_xmat[self.ball_site].reshape(3, 3)
         tangential = mass * float(np.linalg.norm((rotation.T @ acc)[1:]))
-        capacity = self.options.friction[0] * normal
+        capacity = float(model.geom_friction[self.ball_geom, 0]) * normal
         if tangential == 0.0:
             return 0.0
         return tangential / capacity if capacity > 0 else math.inf

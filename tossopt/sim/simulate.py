@@ -44,6 +44,7 @@ from ..errors import InvalidRequest
 from ..robot import Robot
 from .control import ArmController, ArmGains
 from .gripper import GraspMotion, Gripper, GripperSettings, release_timing
+from .perturb import JointSensor, Perturbation
 from .release import CompensatedRelease, LaunchAngleRelease, ReleaseController
 from .result import SimResult
 from .scene import Scene, SceneOptions, build_scene
@@ -165,6 +166,7 @@ def simulate(
     opening_delay_s: float | None = None,
     release_dt: float | None = 1e-4,
     release_window: tuple[float, float] = (0.005, 0.02),
+    perturbation: Perturbation | None = None,
 ) -> SimResult:
     """Simulate a plan in MuJoCo with a contact gripper and report where the ball lands.
 
@@ -194,6 +196,13 @@ def simulate(
         release_dt: physics and control step in the release window [s]; ``None`` keeps ``dt``.
         release_window: how long before and after the open command the window lasts [s]
             (the ball normally leaves 1–4 ms after the command).
+        perturbation: what the simulated cell does that the planner and controllers do not
+            know (:class:`tossopt.sim.perturb.Perturbation`): a slower or faster gripper, another
+            ball mass, an off-centre grasp, other friction, noisy joint sensors. The controllers
+            keep their beliefs (the compensated delay is measured in the nominal rig). A gripper
+            faster than the controller believes (negative delay) opens that long before the
+            command; for the seed controller, whose command time is not known in advance, the
+            throw is first run unperturbed in timing to find it. Default: none.
 
     Returns:
         A :class:`SimResult`.
@@ -203,6 +212,9 @@ def simulate(
             mode, or times and thresholds that are not finite or not positive.
     """
     started = _time.perf_counter()
+    if perturbation is not None and not isinstance(perturbation, Perturbation):
+        raise InvalidRequest(f"perturbation must be a tossopt.sim.Perturbation or None, got "
+                             f"{type(perturbation).__name__}")
     missing = [name for name in ("robot", "trajectory", "target", "release") if not hasattr(plan, name)]
     if missing:
         raise InvalidRequest(
@@ -221,6 +233,29 @@ def simulate(
     if not 0 < fine <= dt or min(release_window) < 0:
         raise InvalidRequest(f"need 0 < release_dt <= dt and a non-negative release_window; got "
                              f"release_dt={release_dt}, dt={dt}, release_window={release_window}")
+    options = dict(release=release, threshold_deg=threshold_deg, dt=dt, settle=settle, hold=hold,
+                   max_hold=max_hold, gains=gains, scene_options=scene_options, gripper_period=gripper_period,
+                   gripper_settings=gripper_settings, opening_delay_s=opening_delay_s, fine=fine,
+                   release_window=release_window)
+    perturbation = perturbation or Perturbation()
+    open_at = None
+    if release == "seed" and perturbation.opening_delay < 0:
+        # A gripper faster than the controller believes acts before the command: find when the
+        # controller commands (the arm's motion up to then does not depend on the gripper).
+        dry = _simulate(plan, started, perturbation=dataclasses.replace(perturbation, opening_delay=0.0),
+                        open_at=None, **options)  # type: ignore[arg-type]
+        if not math.isfinite(dry.open_command_time):
+            return dry
+        open_at = max(dry.open_command_time + perturbation.opening_delay, 0.0)
+    return _simulate(plan, started, perturbation=perturbation, open_at=open_at, **options)  # type: ignore[arg-type]
+
+
+def _simulate(plan: PlanLike, started: float, *, release: str, threshold_deg: float, dt: float, settle: float,
+              hold: float, max_hold: float, gains: ArmGains | None, scene_options: SceneOptions | None,
+              gripper_period: float | None, gripper_settings: GripperSettings | None,
+              opening_delay_s: float | None, fine: float, release_window: tuple[float, float],
+              perturbation: Perturbation, open_at: float | None) -> SimResult:
+    """:func:`simulate` after validation; ``open_at`` [s]: open then, whatever the controller says."""
     robot = plan.robot
     options = scene_options or SceneOptions()
     if options.timestep != dt or options.fine_timestep != fine:
@@ -236,7 +271,13 @@ def simulate(
     base = gripper_settings or GripperSettings.from_robot_facts(robot.gripper)
     settings = dataclasses.replace(base, command_period=gripper_period)
     model = scene.private_model()
-    gripper = Gripper(scene, settings, model)
+    perturbation.apply(scene, model)
+    delay_error = perturbation.opening_delay
+    if open_at is not None:
+        settings = dataclasses.replace(settings, command_period=0.0)
+    gripper = Gripper(scene, settings, model,
+                      latency=delay_error if release == "seed" and open_at is None and delay_error > 0 else 0.0)
+    sensor = JointSensor(perturbation)
 
     motion = grasp_motion(robot, *trajectory.at(min(max(release_time, 0.0), trajectory.duration)))
     load = np.asarray(motion.load)
@@ -250,7 +291,11 @@ def simulate(
             delay, rig_push = timing.delay, np.asarray(timing.push)
         else:
             delay = float(opening_delay_s)
-        controller = CompensatedRelease(release_time, delay, fine)
+        # The real gripper starts ``delay_error`` after the command the controller gives.
+        controller = CompensatedRelease(release_time + delay_error, delay, fine)
+        open_time = controller.open_time
+    elif open_at is not None:
+        controller = CompensatedRelease(open_at, 0.0, fine)
         open_time = controller.open_time
     else:
         controller = LaunchAngleRelease.for_trajectory(robot, trajectory, planned_v,
@@ -271,6 +316,7 @@ def simulate(
     arm = ArmController(scene, gains)
     data = mujoco.MjData(model)
     scene.place(data, trajectory.at(0.0)[0])
+    perturbation.place_ball(scene, model, data)
     gripper.grip(data)
     bq, bv = scene.ball_qpos, scene.ball_dof
     rec_t: list[float] = []
@@ -294,7 +340,8 @@ def simulate(
         rec["ball_p"].append(data.qpos[bq : bq + 3].copy())
         rec["ball_v"].append(data.qvel[bv : bv + 3].copy())
         rec["fingers"].append(data.qpos[scene.finger_qpos].copy())
-        if gripper.requested_at is None and t >= -1e-12 and controller.should_open(t, q, dq):
+        q_seen, dq_seen = sensor.read(q, dq)
+        if gripper.requested_at is None and t >= -1e-12 and controller.should_open(t, q_seen, dq_seen):
             gripper.request_open(t)
             command = gripper.command_time
             if not rescheduled and command is not None:
@@ -313,7 +360,8 @@ def simulate(
         # cost ~3 mm/s of release speed, and jumps when the step changes).
         v_before = dq_mid[k - 1] if k > 0 else dq_ref[0]
         rec["tau"].append(arm.apply(data, q_ref[k], v_before, (dq_mid[k] - v_before) / h,
-                                    holding=separation_k is None))
+                                    holding=separation_k is None,
+                                    measured=(q_seen, dq_seen) if perturbation.noisy else None))
         rec["cmd"].append(arm.last_command)
         model.opt.timestep = float(times[k + 1] - t)
         mujoco.mj_step(model, data)
@@ -419,6 +467,7 @@ def simulate(
         release_tracking_velocity=track_v,
         grip_friction_use=friction_use,
         grip_slip_time=gripper.slipped_at if gripper.slipped_at is not None else math.nan,
+        perturbation=perturbation.describe(),
     )
 
 
