@@ -1,0 +1,261 @@
+"""Robustness in simulation: perturbed throws, open loop and with a one-shot correction.
+
+Under a :class:`~tossopt.sim.Perturbation` most of the miss is systematic: a gripper slower or
+faster than the controller believes, another ball mass, an off-centre grasp and other friction
+are the same on every throw of the same cell. :func:`correct_once` closes the loop on that: it
+throws once, observes where the ball landed, re-plans for the target shifted by minus the
+horizontal miss (warm-started from the first plan) and throws again in the same cell (the
+sensor noise, being random, gets a fresh stream). It reports the second throw's miss of the
+*original* target.
+
+:func:`evaluate_robustness` runs one target under named scenarios (``none``, ``random`` or one
+kind of :data:`~tossopt.sim.PERTURBATION_KINDS` at an end of the issue's range) with the default
+compensated release, the seed's launch-angle release (``release="seed"``, 20 Hz gripper,
+threshold 0°) and, if asked, the corrected compensated throw. ``tossopt eval --perturb`` and
+``benchmarks/robustness.py`` are built on it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidRequest, TossoptError
+
+SCENARIOS = ("none", "random", "delay -20 ms", "delay +20 ms", "mass x0.5", "mass x2", "offset 1 cm",
+             "friction 0.3", "friction 1.0", "sensor noise")
+CONTROLLERS = ("compensated", "seed", "closed loop")
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectedThrow:
+    """A throw, its observed miss, and the throw re-planned to cancel it.
+
+    Attributes:
+        target: (3,) the original target [m].
+        first: the first (open-loop) :class:`~tossopt.sim.SimResult`.
+        aim: (3,) the target the second throw was planned for: ``target − miss`` [m], or NaN.
+        second: the second throw's result, or ``None`` if there was none (no landing, or the
+            shifted target was refused: ``refusal``).
+        refusal: the planner's message if it refused the shifted target.
+    """
+
+    target: np.ndarray
+    first: Any
+    aim: np.ndarray
+    second: Any | None
+    refusal: str | None = None
+
+    @property
+    def miss(self) -> np.ndarray:
+        """(2,) the first throw's horizontal landing minus the target [m]."""
+        return np.asarray(self.first.landing[:2] - self.target[:2])
+
+    @property
+    def xy_error(self) -> float:
+        """The second throw's horizontal distance to the original target [m] (NaN without one)."""
+        if self.second is None or not self.second.landed:
+            return math.nan
+        return float(np.linalg.norm(self.second.landing[:2] - self.target[:2]))
+
+
+def _request(plan: Any) -> float | tuple[float, float]:
+    request = getattr(plan, "requested_angle", None)
+    if request is None:
+        return float(plan.approach_angle)
+    return float(request.low) if request.exact else (float(request.low), float(request.high))
+
+
+def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compensated",
+                 planner: Any = None) -> CorrectedThrow:
+    """Throw, observe the miss, re-plan for ``target − miss`` and throw again in the same cell.
+
+    Args:
+        plan: a :class:`tossopt.Plan`.
+        perturbation: the cell's :class:`~tossopt.sim.Perturbation` (the same on both throws but
+            for the sensor noise's stream); ``None`` for none.
+        release: the release controller of both throws.
+        planner: the :class:`~tossopt.planner.Planner` to re-plan with; default the shared one
+            for the plan's robot, limits and stroke.
+
+    Returns:
+        The :class:`CorrectedThrow`.
+
+    Raises:
+        InvalidRequest: ``plan`` is not a tossopt plan (it has no ``robot``/``target``).
+    """
+    from .planner import get_planner
+    from .sim import Perturbation, simulate
+
+    if not hasattr(plan, "robot") or not hasattr(plan, "target"):
+        raise InvalidRequest(f"correct_once() takes a plan from tossopt.plan(...), got {type(plan).__name__}")
+    perturbation = perturbation or Perturbation()
+    target = np.asarray(plan.target, dtype=float)
+    first = simulate(plan, release=release, perturbation=perturbation)
+    nan3 = np.full(3, math.nan)
+    if not first.landed:
+        return CorrectedThrow(target, first, nan3, None)
+    aim = target.copy()
+    aim[:2] -= first.landing[:2] - target[:2]
+    planner = planner or get_planner(plan.robot.name, plan.robot.limits.name, getattr(plan, "stroke", "free"))
+    try:
+        corrected = planner.plan(aim, _request(plan), warm_start=plan, diagnose=False)
+    except TossoptError as exc:
+        return CorrectedThrow(target, first, aim, None, refusal=str(exc))
+    second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1))
+    return CorrectedThrow(target, first, aim, second)
+
+
+def scenario_perturbation(scenario: str, rng: np.random.Generator) -> Any:
+    """The perturbation of a named scenario (:data:`SCENARIOS`), its random parts drawn from ``rng``.
+
+    Raises:
+        InvalidRequest: an unknown scenario.
+    """
+    from .sim.perturb import Perturbation, extreme
+
+    if scenario == "none":
+        return Perturbation()
+    if scenario == "random":
+        return Perturbation.random(rng)
+    if scenario not in SCENARIOS:
+        raise InvalidRequest(f"perturbation scenario must be one of {SCENARIOS}, got {scenario!r}")
+    return extreme(scenario, rng)
+
+
+@dataclass
+class RobustRecord:
+    """One throw of one target under one scenario with one controller (SI units).
+
+    ``controller``: ``"compensated"``, ``"seed"`` or ``"closed loop"`` (compensated, corrected
+    once). ``xy_error`` is to the original target; ``first_xy_error`` for the closed loop is its
+    first throw's. ``refusal``: the planner's message; ``error``: an unexpected exception's text.
+    """
+
+    index: int
+    target: list[float]
+    distance: float
+    scenario: str
+    perturbation: str
+    controller: str
+    planned: bool
+    landed: bool = False
+    xy_error: float = math.nan
+    range_error: float = math.nan
+    release_time_error: float = math.nan
+    first_xy_error: float = math.nan
+    refusal: str | None = None
+    error: str | None = None
+    wall_time: float = math.nan
+    aim: list[float] = field(default_factory=list)
+
+
+def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], bool, int]
+                        ) -> list[RobustRecord]:
+    """Plan one target and throw it under each scenario with each controller.
+
+    Args:
+        job: ``(index, target, approach, robot, limits, scenarios, closed_loop, seed)``; the
+            scenarios' random parts come from ``default_rng([seed, index, k])`` for the k-th
+            scenario of :data:`SCENARIOS`, so a target's perturbations do not depend on which
+            others run or in which order.
+
+    Returns:
+        One record per scenario and controller (one per scenario if the target is refused).
+    """
+    from .planner import get_planner
+    from .sim import simulate
+
+    index, target_t, approach, robot, limits, scenarios, closed_loop, seed = job
+    target = np.asarray(target_t, dtype=float)
+    distance = math.hypot(target[0], target[1])
+    planner = get_planner(robot, limits)
+    try:
+        plan = planner.plan(target, approach, diagnose=False)
+    except TossoptError as exc:
+        return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
+                for s in scenarios for c in CONTROLLERS[: 3 if closed_loop else 2]]
+    records = []
+    for scenario in scenarios:
+        perturbation = scenario_perturbation(scenario, np.random.default_rng([seed, index, SCENARIOS.index(scenario)]))
+        label = perturbation.describe()
+        for controller in CONTROLLERS[: 3 if closed_loop else 2]:
+            record = RobustRecord(index, target.tolist(), distance, scenario, label, controller, True)
+            started = time.perf_counter()
+            try:
+                if controller == "closed loop":
+                    corrected = correct_once(plan, perturbation, planner=planner)
+                    record.first_xy_error = float(corrected.first.xy_error)
+                    record.aim = corrected.aim.tolist()
+                    record.refusal = corrected.refusal
+                    record.landed = corrected.second is not None and bool(corrected.second.landed)
+                    record.xy_error = corrected.xy_error
+                    if corrected.second is not None:
+                        record.release_time_error = float(corrected.second.release_time_error)
+                else:
+                    result = simulate(plan, release=controller, perturbation=perturbation)
+                    record.landed, record.xy_error = bool(result.landed), float(result.xy_error)
+                    record.range_error = float(result.range_error)
+                    record.release_time_error = float(result.release_time_error)
+            except Exception as exc:  # noqa: BLE001 - one broken throw must not lose the grid; it is counted
+                record.error = f"{type(exc).__name__}: {exc}"
+            record.wall_time = time.perf_counter() - started
+            records.append(record)
+    return records
+
+
+@dataclass(frozen=True)
+class RobustRow:
+    """RMS, median and worst XY error [cm] of one scenario and controller over the planned targets."""
+
+    scenario: str
+    controller: str
+    planned: int
+    landed: int
+    rms_xy_cm: float
+    median_xy_cm: float
+    worst_xy_cm: float
+    refused: int
+    errors: int
+
+
+def summarize_robustness(records: list[RobustRecord]) -> list[RobustRow]:
+    """One row per scenario and controller, in the order they first appear."""
+    rows = []
+    for scenario, controller in dict.fromkeys((r.scenario, r.controller) for r in records):
+        mine = [r for r in records if r.scenario == scenario and r.controller == controller and r.planned]
+        xy = [r.xy_error for r in mine if r.landed and math.isfinite(r.xy_error)]
+        rows.append(RobustRow(
+            scenario, controller, len(mine), len(xy),
+            100 * float(np.sqrt(np.mean(np.square(xy)))) if xy else math.nan,
+            100 * float(np.median(xy)) if xy else math.nan,
+            100 * max(xy, default=math.nan),
+            sum(r.refusal is not None for r in mine), sum(r.error is not None for r in mine)))
+    return rows
+
+
+def robustness_table(rows: list[RobustRow]) -> str:
+    """The rows as a Markdown table: one line per scenario, RMS XY [cm] per controller side by side."""
+    controllers = list(dict.fromkeys(r.controller for r in rows))
+    by = {(r.scenario, r.controller): r for r in rows}
+    head = "| perturbation | planned | " + " | ".join(f"{c}: RMS XY [cm] | median | worst | landed" for c in controllers)
+    lines = [head + " |", "|" + "---|" * (2 + 4 * len(controllers))]
+    for scenario in dict.fromkeys(r.scenario for r in rows):
+        cells = [scenario, str(by[(scenario, controllers[0])].planned)]
+        for c in controllers:
+            r = by.get((scenario, c))
+            if r is None:
+                cells += ["—"] * 4
+                continue
+            cells += [_f(r.rms_xy_cm, 2), _f(r.median_xy_cm, 2), _f(r.worst_xy_cm, 1),
+                      f"{r.landed}{f' ({r.refused} refused)' if r.refused else ''}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _f(value: float, digits: int) -> str:
+    return "—" if not math.isfinite(value) else f"{value:.{digits}f}"
