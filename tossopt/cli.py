@@ -173,6 +173,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, help="write the XY error map here")
     p.add_argument("--small", action="store_true", help="a small grid (for CI and notebooks)")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--perturb", default=None,
+                   help="throw under perturbations: 'random' (one per target), 'none', one kind at an end of "
+                        "the issue's range ('delay -20 ms', 'delay +20 ms', 'mass x0.5', 'mass x2', "
+                        "'offset 1 cm', 'friction 0.3', 'friction 1.0', 'sensor noise') or 'all'")
+    p.add_argument("--closed-loop", action="store_true",
+                   help="with --perturb: also re-plan once for the target minus the observed miss and throw again")
+    p.add_argument("--perturb-seed", type=int, default=0, help="seed of the random perturbations")
     p.set_defaults(func=cmd_eval)
     return parser
 

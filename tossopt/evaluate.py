@@ -233,6 +233,34 @@ def _progress(done: int, total: int, started: float, label: str) -> None:
           f"  eta {eta:4.0f} s", end="", file=sys.stderr, flush=True)
 
 
+def run_pool(function: Any, jobs: list[Any], *, workers: int = 2, label: str = "eval",
+             progress: bool = True) -> list[Any]:
+    """``function(job)`` (a list of records whose first has ``index``) over ``jobs`` in ``workers`` processes.
+
+    Returns:
+        The records, in job order.
+    """
+    started = time.perf_counter()
+    results: dict[int, list[Any]] = {}
+    if progress:
+        _progress(0, len(jobs), started, label)
+    if workers <= 1:
+        for job in jobs:
+            results[job[0]] = function(job)
+            if progress:
+                _progress(len(results), len(jobs), started, label)
+    else:
+        # Spawned workers: each imports tossopt afresh and builds its own planner and scene.
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            for records in pool.imap_unordered(function, jobs):
+                results[records[0].index] = records
+                if progress:
+                    _progress(len(results), len(jobs), started, label)
+    if progress:
+        print(file=sys.stderr)
+    return [r for i in sorted(results) for r in results[i]]
+
+
 def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, float], *, robot: str = "iiwa7",
              limits: str = "datasheet", workers: int = 2, progress: bool = True) -> list[ThrowRecord]:
     """Plan and simulate every target with one method, in a pool of ``workers`` processes.
@@ -241,26 +269,7 @@ def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, fl
         The records in target order (per target: one, or one per seed threshold).
     """
     jobs = [(i, tuple(map(float, t)), method, approach, robot, limits) for i, t in enumerate(targets)]
-    label = f"eval {method}"
-    started = time.perf_counter()
-    results: dict[int, list[ThrowRecord]] = {}
-    if progress:
-        _progress(0, len(jobs), started, label)
-    if workers <= 1:
-        for job in jobs:
-            results[job[0]] = evaluate_target(job)
-            if progress:
-                _progress(len(results), len(jobs), started, label)
-    else:
-        # Spawned workers: each imports tossopt afresh and builds its own planner and scene.
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
-            for records in pool.imap_unordered(evaluate_target, jobs):
-                results[records[0].index] = records
-                if progress:
-                    _progress(len(results), len(jobs), started, label)
-    if progress:
-        print(file=sys.stderr)
-    return [r for i in sorted(results) for r in results[i]]
+    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress)
 
 
 # --- the table ---------------------------------------------------------------------------------
@@ -466,6 +475,10 @@ def main(args: argparse.Namespace) -> int:
     if int(args.workers) < 1:
         raise InvalidRequest(f"workers must be at least 1, got {args.workers}")
     targets, approach = grid_targets(args.grid, bool(args.small))
+    if getattr(args, "perturb", None):
+        return perturbed_main(args, targets, approach)
+    if getattr(args, "closed_loop", False):
+        raise InvalidRequest("--closed-loop corrects perturbed throws: give --perturb too")
     methods = ("tossopt", "seed") if args.method == "both" else (args.method,)
     records: list[ThrowRecord] = []
     timings: dict[str, float] = {}
@@ -488,4 +501,43 @@ def main(args: argparse.Namespace) -> int:
     if args.png:
         for written in _figures(args.png, records, targets, approach, args.robot, args.limits):
             print(f"wrote {written}", file=sys.stderr)
+    return 0
+
+
+def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any) -> int:
+    """``tossopt eval --perturb``: the grid under perturbations (:mod:`tossopt.robustness`).
+
+    ``args.perturb``: a scenario of :data:`tossopt.robustness.SCENARIOS` or ``"all"``;
+    ``args.closed_loop``: also the once-corrected throw; ``args.perturb_seed``: the seed.
+    tossopt's plans only; the seed's launch-angle release runs on them beside the compensated one.
+
+    Raises:
+        InvalidRequest: an unknown scenario, or ``--method`` other than tossopt.
+    """
+    from .robustness import SCENARIOS, robustness_table, run_robustness, summarize_robustness
+
+    if args.method != "tossopt":
+        raise InvalidRequest(f"--perturb runs tossopt's plans (with its and the seed's release), "
+                             f"not --method {args.method}")
+    scenarios = SCENARIOS if args.perturb == "all" else (args.perturb,)
+    started = time.perf_counter()
+    records = run_robustness(targets, approach, tuple(scenarios), robot=args.robot, limits=args.limits,
+                             closed_loop=bool(args.closed_loop), seed=int(getattr(args, "perturb_seed", 0)),
+                             workers=int(args.workers))
+    rows = summarize_robustness(records)
+    text = (f"# tossopt eval: {args.grid} grid{' (small)' if args.small else ''} under perturbations, "
+            f"{args.robot}, {args.limits} limits\n\nXY error to the target over the landed throws; "
+            f"\"seed\": the seed's launch-angle release (0°, 20 Hz gripper) on the same plans; \"closed loop\": "
+            f"compensated, re-planned once for the target minus the first throw's miss. Wall time "
+            f"{time.perf_counter() - started:.0f} s on {args.workers} worker(s).\n\n{robustness_table(rows)}\n")
+    print(text)
+    if args.json:
+        data = {"grid": args.grid, "robot": args.robot, "limits": args.limits, "small": bool(args.small),
+                "scenarios": list(scenarios), "closed_loop": bool(args.closed_loop),
+                "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
+        Path(args.json).write_text(json.dumps(_jsonable(data), indent=1))
+        print(f"wrote {args.json}", file=sys.stderr)
+    if args.markdown:
+        Path(args.markdown).write_text(text)
+        print(f"wrote {args.markdown}", file=sys.stderr)
     return 0

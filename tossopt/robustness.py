@@ -175,7 +175,7 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
     distance = math.hypot(target[0], target[1])
     planner = get_planner(robot, limits)
     try:
-        plan = planner.plan(target, approach, diagnose=False)
+        plan: Any = planner.plan(target, approach, diagnose=False)
     except TossoptError as exc:
         return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
                 for s in scenarios for c in CONTROLLERS[: 3 if closed_loop else 2]]
@@ -242,7 +242,8 @@ def robustness_table(rows: list[RobustRow]) -> str:
     """The rows as a Markdown table: one line per scenario, RMS XY [cm] per controller side by side."""
     controllers = list(dict.fromkeys(r.controller for r in rows))
     by = {(r.scenario, r.controller): r for r in rows}
-    head = "| perturbation | planned | " + " | ".join(f"{c}: RMS XY [cm] | median | worst | landed" for c in controllers)
+    head = "| perturbation | planned | " + " | ".join(f"{c}: RMS XY [cm] | median | worst | landed"
+                                                   for c in controllers)
     lines = [head + " |", "|" + "---|" * (2 + 4 * len(controllers))]
     for scenario in dict.fromkeys(r.scenario for r in rows):
         cells = [scenario, str(by[(scenario, controllers[0])].planned)]
@@ -255,6 +256,24 @@ def robustness_table(rows: list[RobustRow]) -> str:
                       f"{r.landed}{f' ({r.refused} refused)' if r.refused else ''}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def run_robustness(targets: np.ndarray, approach: float | tuple[float, float], scenarios: tuple[str, ...], *,
+                   robot: str = "iiwa7", limits: str = "datasheet", closed_loop: bool = True, seed: int = 0,
+                   workers: int = 2, progress: bool = True) -> list[RobustRecord]:
+    """:func:`evaluate_robustness` over every target, in a pool of ``workers`` processes.
+
+    Raises:
+        InvalidRequest: an unknown scenario or fewer than one worker.
+    """
+    from .evaluate import run_pool
+
+    for scenario in scenarios:
+        if scenario not in SCENARIOS:
+            raise InvalidRequest(f"perturbation scenario must be one of {SCENARIOS}, got {scenario!r}")
+    jobs = [(i, tuple(map(float, t)), approach, robot, limits, tuple(scenarios), closed_loop, seed)
+            for i, t in enumerate(targets)]
+    return run_pool(evaluate_robustness, jobs, workers=workers, label="robustness", progress=progress)
 
 
 def _f(value: float, digits: int) -> str:
