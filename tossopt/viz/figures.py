@@ -327,3 +327,38 @@ def error_map(targets: Any, errors: Any, *, path: str | Path | None = None, titl
     ax.set_title(title or "landing error per target")
     figure.colorbar(scatter, ax=ax, label="XY error [mm]")
     return _save(figure, path)
+
+
+# --- robustness ---------------------------------------------------------------------------------
+
+
+def robustness_bars(rows: Any, *, path: str | Path | None = None, title: str = "") -> Figure:
+    """RMS XY error [cm] per perturbation scenario, one bar per controller, on a log scale.
+
+    Args:
+        rows: :class:`tossopt.robustness.RobustRow` (anything with ``scenario``, ``controller``
+            and ``rms_xy_cm``).
+        path: PNG to write, if any.
+        title: the figure's title.
+
+    Returns:
+        The figure.
+    """
+    rows = list(rows)
+    scenarios = list(dict.fromkeys(r.scenario for r in rows))
+    controllers = list(dict.fromkeys(r.controller for r in rows))
+    by = {(r.scenario, r.controller): r.rms_xy_cm for r in rows}
+    figure = _new_figure((max(6.0, 0.9 * len(scenarios) + 2.0), 4.2))
+    ax = figure.subplots()
+    width = 0.8 / max(len(controllers), 1)
+    x = np.arange(len(scenarios))
+    for k, controller in enumerate(controllers):
+        values = [by.get((s, controller), math.nan) for s in scenarios]
+        ax.bar(x + (k - (len(controllers) - 1) / 2) * width, values, width, label=controller)
+    ax.set_yscale("log")
+    ax.set_xticks(x, scenarios, rotation=30, ha="right")
+    ax.set_ylabel("RMS XY error [cm]")
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "Landing error under perturbations")
+    return _save(figure, path)
