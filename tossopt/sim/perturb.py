@@ -61,7 +61,7 @@ def _number(name: str, value: object) -> float:
     return number
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Perturbation:
     """What the simulated cell does differently from what the planner and controllers believe.
 
@@ -74,6 +74,8 @@ class Perturbation:
         position_noise: joint position sensor noise, standard deviation [rad], ``[0, 0.01]``.
         velocity_noise: joint velocity sensor noise, standard deviation [rad/s], ``[0, 1]``.
         seed: seed of the sensor noise (one stream per throw).
+
+    Compared by identity (it holds an array); compare ``repr`` for equal values.
 
     Raises:
         InvalidRequest: a value that is not a finite number or lies out of its range.

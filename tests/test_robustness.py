@@ -1,0 +1,153 @@
+"""Tests of the perturbations (tossopt.sim.perturb) and the closed-loop correction (tossopt.robustness)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import tossopt
+from tossopt.errors import InvalidRequest
+from tossopt.robustness import correct_once, scenario_perturbation
+from tossopt.sim import Perturbation, SimResult, simulate
+from tossopt.sim.perturb import PERTURBATION_KINDS, JointSensor, extreme, offset_towards
+from tossopt.sim.scene import SceneOptions
+from tossopt.sim.simulate import scene_for
+
+
+@pytest.fixture(scope="module")
+def plan() -> tossopt.Plan:
+    return tossopt.plan((1.2 * math.cos(0.8), 1.2 * math.sin(0.8), 0.0), math.radians(-45.0))
+
+
+@pytest.fixture(scope="module")
+def nominal(plan: tossopt.Plan) -> SimResult:
+    return simulate(plan)
+
+
+def _landing_shift(a: SimResult, b: SimResult) -> float:
+    return float(np.linalg.norm(a.landing[:2] - b.landing[:2]))
+
+
+def test_a_zero_perturbation_gives_exactly_the_unperturbed_throw(plan, nominal) -> None:
+    for release in ("compensated", "seed"):
+        plain = nominal if release == "compensated" else simulate(plan, release="seed")
+        zero = simulate(plan, release=release, perturbation=Perturbation())
+        np.testing.assert_array_equal(zero.landing, plain.landing)
+        np.testing.assert_array_equal(zero.joint_positions, plain.joint_positions)
+        assert zero.perturbation == "none"
+
+
+def test_a_gripper_20_ms_slower_releases_20_ms_late_and_misses_by_centimetres(plan, nominal) -> None:
+    slow = simulate(plan, perturbation=Perturbation(opening_delay=0.02))
+    assert slow.separation_time - nominal.separation_time == pytest.approx(0.02, abs=1e-3)
+    assert slow.opening_delay == nominal.opening_delay  # the controller keeps its belief
+    assert _landing_shift(slow, nominal) > 0.03
+
+
+@pytest.mark.parametrize("release", ["compensated", "seed"])
+def test_a_gripper_20_ms_faster_releases_20_ms_early_with_either_controller(plan, release) -> None:
+    plain = simulate(plan, release=release)
+    fast = simulate(plan, release=release, perturbation=Perturbation(opening_delay=-0.02))
+    assert fast.open_command_time - plain.open_command_time == pytest.approx(-0.02, abs=2e-4)
+    assert fast.separation_time - plain.separation_time == pytest.approx(-0.02, abs=1e-3)
+    assert _landing_shift(fast, plain) > 0.03
+
+
+def test_doubling_the_ball_mass_doubles_it_in_the_mujoco_model_and_in_the_grip_load(plan, nominal) -> None:
+    scene = scene_for(plan.robot, SceneOptions(timestep=1e-3, fine_timestep=1e-4))
+    model = scene.private_model()
+    body = int(model.geom_bodyid[scene.ball_geom])
+    Perturbation(mass_factor=2.0).apply(scene, model)
+    assert model.body_mass[body] == pytest.approx(2 * scene.model.body_mass[body])
+    np.testing.assert_allclose(model.body_inertia[body], 2 * scene.model.body_inertia[body])
+    heavy = simulate(plan, perturbation=Perturbation(mass_factor=2.0))
+    # The pads must hold a larger inertial force with the same grip (not quite twice: the grip's
+    # normal force also takes up part of the heavier ball's inertia across the pads).
+    assert heavy.grip_friction_use > 1.3 * nominal.grip_friction_use
+    assert not np.array_equal(heavy.landing, nominal.landing)
+
+
+def test_lower_friction_is_set_on_the_ball_contact_and_needs_a_larger_share_of_the_grip(plan, nominal) -> None:
+    scene = scene_for(plan.robot, SceneOptions(timestep=1e-3, fine_timestep=1e-4))
+    model = scene.private_model()
+    Perturbation(friction=0.3).apply(scene, model)
+    assert model.geom_friction[scene.ball_geom, 0] == 0.3
+    slippery = simulate(plan, perturbation=Perturbation(friction=0.5))
+    assert slippery.grip_friction_use == pytest.approx(2 * nominal.grip_friction_use, rel=0.15)
+
+
+def test_an_offset_grasp_holds_the_ball_a_centimetre_off_the_grasp_point_and_moves_the_landing(plan, nominal):
+    offset = offset_towards(math.pi / 2)  # along the pads' width
+    result = simulate(plan, perturbation=Perturbation(ball_offset=offset))
+    robot = plan.robot
+    data = robot.model.createData()
+    for t in (0.0, 0.2):  # at rest and mid-stroke, while the grip holds
+        k = int(np.searchsorted(result.times, t))
+        pin.framesForwardKinematics(robot.model, data, result.joint_positions[k])
+        frame = data.oMf[robot.object_frame_id]
+        in_grasp = frame.rotation.T @ (result.ball_positions[k] - frame.translation)
+        np.testing.assert_allclose(in_grasp, offset, atol=5e-4)
+    assert _landing_shift(result, nominal) > 0.005
+
+
+def test_sensor_noise_replays_from_its_seed_and_changes_the_throw(plan, nominal) -> None:
+    noisy = Perturbation(position_noise=1e-4, velocity_noise=1e-2, seed=3)
+    first, again = simulate(plan, perturbation=noisy), simulate(plan, perturbation=noisy)
+    other = simulate(plan, perturbation=noisy.with_seed(4))
+    np.testing.assert_array_equal(first.landing, again.landing)
+    assert not np.array_equal(first.landing, other.landing)
+    assert not np.array_equal(first.landing, nominal.landing)
+    q, dq = np.zeros(7), np.zeros(7)
+    reads = np.array([np.concatenate(JointSensor(noisy.with_seed(s)).read(q, dq)) for s in range(400)])
+    assert np.std(reads[:, :7]) == pytest.approx(1e-4, rel=0.1)
+    assert np.std(reads[:, 7:]) == pytest.approx(1e-2, rel=0.1)
+
+
+def test_the_one_shot_correction_removes_most_of_a_systematic_miss(plan) -> None:
+    cell = Perturbation(opening_delay=0.015, ball_offset=offset_towards(2.0), mass_factor=1.5, friction=0.6)
+    corrected = correct_once(plan, cell)
+    assert corrected.first.xy_error > 0.03
+    assert corrected.second is not None and corrected.refusal is None
+    assert corrected.xy_error < 0.2 * corrected.first.xy_error
+    np.testing.assert_allclose(corrected.aim[:2], plan.target[:2] - corrected.miss)
+
+
+def test_random_perturbations_stay_in_the_issues_ranges_and_replay_from_their_seed() -> None:
+    draws = [Perturbation.random(np.random.default_rng([7, k])) for k in range(300)]
+    delays = np.array([p.opening_delay for p in draws])
+    masses = np.array([p.mass_factor for p in draws])
+    assert np.all(np.abs(delays) <= 0.02) and delays.min() < -0.015 and delays.max() > 0.015
+    assert np.all((masses >= 0.5) & (masses <= 2.0))
+    assert np.mean(masses < 1.0) == pytest.approx(0.5, abs=0.1)  # log-uniform: half below ×1
+    assert all(np.linalg.norm(p.ball_offset) == pytest.approx(0.01) and p.ball_offset[0] == 0 for p in draws)
+    assert all(0.3 <= (p.friction or 0) <= 1.0 and p.noisy for p in draws)
+    assert repr(Perturbation.random(np.random.default_rng([7, 3]))) == repr(draws[3])
+
+
+def test_every_named_scenario_is_one_kind_alone_or_none() -> None:
+    rng = np.random.default_rng(0)
+    assert scenario_perturbation("none", rng).is_zero
+    assert not scenario_perturbation("random", rng).is_zero
+    for kind in PERTURBATION_KINDS:
+        assert not extreme(kind, rng).is_zero or kind == "friction 1.0"
+    with pytest.raises(InvalidRequest):
+        scenario_perturbation("gravity x2", rng)
+
+
+@pytest.mark.parametrize("values", [
+    {"opening_delay": 0.5}, {"opening_delay": math.nan}, {"mass_factor": 0.0}, {"mass_factor": math.inf},
+    {"friction": 0.0}, {"friction": math.nan}, {"position_noise": -1e-4}, {"velocity_noise": 5.0},
+    {"ball_offset": (0.01, 0.0, 0.0)}, {"ball_offset": (0.0, 0.02, 0.0)}, {"ball_offset": (0.0, math.nan, 0.0)},
+    {"ball_offset": (0.0, 0.01)}, {"seed": -1}, {"mass_factor": "2"},
+])
+def test_out_of_range_or_non_finite_perturbations_raise_a_typed_error(values) -> None:
+    with pytest.raises(InvalidRequest):
+        Perturbation(**values)
+
+
+def test_simulate_refuses_a_perturbation_that_is_not_one(plan) -> None:
+    with pytest.raises(InvalidRequest, match="perturbation"):
+        simulate(plan, perturbation={"opening_delay": 0.02})  # type: ignore[arg-type]
