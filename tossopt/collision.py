@@ -1,0 +1,402 @@
+"""Safety of a throw's motion: no self-collision, no ball strike after release, nothing below z = 0.
+
+Pinocchio's COLLISION geometry of the URDF (primitive cylinders and boxes, computed by coal) on the
+7-DOF planning model, fingers closed, plus the grasped ball on link 7, a free ball for the flight
+and the base plane z = 0. Pairs checked (:func:`self_pairs` documents the exclusions):
+
+* self: every pair of links that are neither one rigid body nor parent and child, the grasped
+  ball counting as part of the hand;
+* floor: every link from A2 on, the hand and the grasped ball against the halfspace z <= 0 (the
+  base link stands on it, link 1 turns upright on it);
+* ball: the flying ball against every link, the palm and fingers only after
+  :data:`GRIPPER_EXIT_WINDOW` (until then ``verify.release_exit_margin`` checks them with the
+  fingers opening; this model's fingers stay closed on the released ball).
+
+Continuity, not just samples: the stroke is the joint line ``q(s) = q_pre + s·u``, and a point of
+link b moves relative to link a by at most ``Σ |u_i| ρ_i`` per unit of ``s`` (joints between them;
+``ρ_i`` bounds the distance of the distal geometry from joint i). A distance is Lipschitz with that
+rate, so an interval between samples with distances ``d_a, d_b`` is safe when
+``(d_a − m) + (d_b − m) >= rate·Δs``; samples are placed by that rule (long steps where the robot is far
+from itself) and an interval is split until it is certified or shorter than ``2·RESOLUTION/rate``.
+The ball's rate is its speed plus the robot's fastest point, in time.
+"""
+
+from __future__ import annotations
+
+import bisect
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from .ballistics import GRAVITY
+from .errors import PlanCheckFailed
+from .robot import Robot
+from .trajectory import ThrowTrajectory
+
+SELF_MARGIN = 5e-3
+"""Smallest clearance [m] required between two links (and the grasped ball) along the stroke."""
+FLOOR_MARGIN = 5e-3
+"""Smallest height [m] required of every moving link above the base plane z = 0."""
+BALL_MARGIN = 5e-3
+"""Smallest gap [m] required between the flying ball and the robot."""
+RESOLUTION = 1e-3
+"""Slack [m] of the continuous certificate: an interval is not split below ``2·RESOLUTION/rate``."""
+BALL_WINDOW = 0.5
+"""How long after release [s] the ball is checked at most."""
+BALL_FAR = 0.5
+"""The ball check ends once the ball is this far [m] from every link it is checked against."""
+GRIPPER_EXIT_WINDOW = 0.25
+"""The palm and fingers are left to ``verify.release_exit_margin`` for this long after release [s]."""
+TWIST_JOINTS = (1, 3, 5, 7)
+"""Joints that turn the link cylinders on both sides of them about the cylinders' own axes."""
+TABLE_STEP = math.radians(0.5)
+"""Angle step [rad] of the tables of pairs that only one joint moves."""
+HAND_LINKS = ("iiwa_link_7", "wsg_body", "wsg_left_finger", "wsg_right_finger", "ball (grasped)")
+
+
+@dataclass(frozen=True)
+class SafetyReport:
+    """Clearances of one plan's motion; every one must be positive for the plan to be safe.
+
+    Attributes:
+        self_distance: smallest sampled distance [m] between two links along the stroke, and
+            ``self_pair`` (link names), at path fraction ``self_at`` of the stroke.
+        ball_distance: smallest sampled gap [m] between the flying ball and the robot, against
+            ``ball_link``, at ``ball_at`` [s] after release.
+        floor_height: lowest sampled height [m] of any moving link above z = 0 (``floor_link``,
+            at path fraction ``floor_at``).
+        samples: configurations evaluated. problems: what failed, in words (empty when safe).
+    """
+
+    self_distance: float
+    self_pair: tuple[str, str]
+    self_at: float
+    ball_distance: float
+    ball_link: str
+    ball_at: float
+    floor_height: float
+    floor_link: str
+    floor_at: float
+    samples: int
+    problems: tuple[str, ...] = ()
+
+    @property
+    def safe(self) -> bool:
+        return not self.problems
+
+    def raise_if_unsafe(self) -> None:
+        """Raise :class:`PlanCheckFailed` naming the links, if any check failed."""
+        if self.problems:
+            raise PlanCheckFailed("unsafe motion: " + "; ".join(self.problems))
+
+
+def _name(model: pin.Model, geometry: pin.GeometryObject) -> str:
+    return "ball (grasped)" if geometry.name == "ball_grasped" else str(model.frames[geometry.parentFrame].name)
+
+
+def self_pairs(model: pin.Model, geometry: pin.GeometryModel) -> tuple[list[tuple[int, int]], list[str]]:
+    """The self-collision pairs (geometry indices), and the excluded ones with the reason.
+
+    Excluded: two objects on one joint (link 7, the palm, the locked fingers and the grasped ball are
+    one rigid body); parent and child links (their cylinders meet at the shared joint by
+    construction, at every angle). Every other pair is checked, the grasped ball with every link the
+    palm is checked with.
+    """
+    keep, excluded = [], []
+    robot = [i for i, g in enumerate(geometry.geometryObjects) if g.name not in ("floor", "ball_free")]
+    for n, i in enumerate(robot):
+        for j in robot[n + 1:]:
+            a, b = geometry.geometryObjects[i], geometry.geometryObjects[j]
+            names = f"{_name(model, a)}–{_name(model, b)}"
+            if a.parentJoint == b.parentJoint:
+                excluded.append(f"{names}: one rigid body")
+            elif model.parents[max(a.parentJoint, b.parentJoint)] == min(a.parentJoint, b.parentJoint):
+                excluded.append(f"{names}: parent and child, touching at their joint")
+            else:
+                keep.append((i, j))
+    return keep, excluded
+
+
+def _moving_joints(a: int, b: int, distal_is_cylinder: bool) -> list[int]:
+    """The joints that change the distance between bodies on joints ``a < b``: a twist joint next to a
+    cylinder turns it about its own axis (the base cylinder stands on A1's axis)."""
+    joints = list(range(a + 1, b + 1))
+    if joints[0] in TWIST_JOINTS:
+        joints = joints[1:]
+    if distal_is_cylinder and joints and joints[-1] == b and b in TWIST_JOINTS:
+        joints = joints[:-1]
+    return joints
+
+
+@dataclass(frozen=True)
+class _JointTable:
+    """Distance [m] of a pair against the one joint that moves it, and the angle cells not certified."""
+
+    pair: int
+    joint: int
+    angles: list[float]
+    distances: list[float]
+    unsafe: tuple[tuple[float, float], ...]
+
+
+class _Group:
+    """Pairs evaluated together: one GeometryData with only them active, and the joints moving them."""
+
+    def __init__(self, geometry: pin.GeometryModel, pairs: list[int], joints: list[int]) -> None:
+        self.data = pin.GeometryData(geometry)
+        self.data.deactivateAllCollisionPairs()
+        for k in pairs:
+            self.data.activateCollisionPair(k)
+        self.joints = np.array(joints, dtype=int) - 1  # indices into q
+        self.size = len(pairs)
+
+
+class SafetyChecker:
+    """Collision and floor checks of a robot's throws; build with :func:`safety_checker` (cached)."""
+
+    def __init__(self, robot: Robot) -> None:
+        full = robot.full_model
+        full_geometry = pin.buildGeomFromUrdf(full, str(robot.urdf_path), pin.GeometryType.COLLISION)
+        finger_ids = [full.getJointId(j) for j in robot.gripper["finger_joints"]]
+        closed = pin.neutral(full)
+        for jid in finger_ids:
+            closed[full.joints[jid].idx_q] = robot.ball.radius
+        # The same reduction as robot.load_robot, with the geometry carried along.
+        self.model, self.geometry = pin.buildReducedModel(full, full_geometry, finger_ids, closed)
+        if self.model.nq != robot.model.nq or list(self.model.names) != list(robot.model.names):
+            raise RuntimeError("collision model disagrees with the planning model's joints")
+        gm, radius = self.geometry, robot.ball.radius
+        frame = self.model.frames[self.model.getFrameId(robot.object_frame)]
+        gm.addGeometryObject(pin.GeometryObject("ball_grasped", frame.parentJoint, self.model.getFrameId(
+            robot.object_frame), frame.placement, coal.Sphere(radius)))
+        floor = gm.addGeometryObject(pin.GeometryObject("floor", 0, 0, pin.SE3.Identity(),
+                                                        coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
+        self.ball = gm.addGeometryObject(pin.GeometryObject("ball_free", 0, 0, pin.SE3.Identity(),
+                                                            coal.Sphere(radius)))
+        self.names = [_name(self.model, g) for g in gm.geometryObjects]
+        joint_of = [int(g.parentJoint) for g in gm.geometryObjects]
+        self.reach = self._reach(joint_of)
+        pairs, self.excluded = self_pairs(self.model, gm)
+        # Self pairs grouped by the proximal link's joint: a twist joint turns a cylinder link about its
+        # own axis, so the twist next to the proximal link does not move the pair (A1 for the base).
+        by_first: dict[int, list[int]] = {}
+        one_joint: list[tuple[int, int]] = []
+        for i, j in pairs:
+            a, b = sorted((joint_of[i], joint_of[j]))
+            moving = _moving_joints(a, b, isinstance(gm.geometryObjects[max(i, j, key=joint_of.__getitem__)]
+                                                     .geometry, coal.Cylinder))
+            if len(moving) == 1:
+                one_joint.append((self._pair(i, j), moving[0]))
+            else:
+                by_first.setdefault(moving[0], []).append(self._pair(i, j))
+        movers = [i for i, j in enumerate(joint_of) if j >= 2 and i not in (floor, self.ball)]
+        floor_pairs = [self._pair(i, floor) for i in movers]
+        arm = [i for i in range(floor) if self.names[i] not in HAND_LINKS[1:]]
+        hand = [i for i in range(floor) if self.names[i] in HAND_LINKS[1:4]]
+        arm_pairs = [self._pair(i, self.ball) for i in arm]
+        hand_pairs = [self._pair(i, self.ball) for i in hand]
+        # Every pair is added before any GeometryData is made (each holds one result per pair).
+        self.self_groups = [_Group(gm, ks, list(range(first, 8))) for first, ks in sorted(by_first.items())]
+        self.floor_group = _Group(gm, floor_pairs, list(range(2, 8)))
+        self.ball_arm = _Group(gm, arm_pairs, list(range(1, 8)))
+        self.ball_all = _Group(gm, arm_pairs + hand_pairs, list(range(1, 8)))
+        self.data = self.model.createData()
+        self._placements = pin.updateGeometryPlacements
+        self.samples = 0
+        self.tables = [t for t in (self._table(k, joint) for k, joint in one_joint) if t.unsafe]
+        self.never_close = [f"{'–'.join(self._pair_name(k))}: moved by A{joint} alone, never within "
+                            f"{SELF_MARGIN * 1e3:.0f} mm in its range" for k, joint in one_joint
+                            if k not in {t.pair for t in self.tables}]
+
+    def _table(self, pair: int, joint: int) -> _JointTable:
+        """Sweep ``joint`` over its range for a pair only it moves; keep the cells that are not certified."""
+        lo, hi = self.model.lowerPositionLimit[joint - 1], self.model.upperPositionLimit[joint - 1]
+        angles = np.linspace(lo, hi, int(math.ceil((hi - lo) / TABLE_STEP)) + 1)
+        data = pin.GeometryData(self.geometry)
+        q = np.zeros(self.model.nq)
+        distances = np.empty(angles.size)
+        for n, angle in enumerate(angles):
+            q[joint - 1] = angle
+            pin.updateGeometryPlacements(self.model, self.data, self.geometry, data, q)
+            distances[n] = pin.computeDistance(self.geometry, data, pair).min_distance
+        slack = self.reach[joint - 1] * (angles[1] - angles[0])
+        bad = distances[:-1] + distances[1:] - 2 * SELF_MARGIN < slack
+        unsafe = tuple((float(angles[n]), float(angles[n + 1])) for n in np.flatnonzero(bad))
+        return _JointTable(pair, joint, angles.tolist(), distances.tolist(), unsafe)
+
+    def _pair(self, i: int, j: int) -> int:
+        self.geometry.addCollisionPair(pin.CollisionPair(i, j))
+        return len(self.geometry.collisionPairs) - 1
+
+    def _reach(self, joint_of: list[int]) -> np.ndarray:
+        """``ρ_i`` (7,): a bound [m] on the distance from joint i's origin to any geometry beyond it."""
+        model = self.model
+        extent = np.zeros(model.njoints)  # farthest geometry point from each joint's origin, own body
+        for g, joint in zip(self.geometry.geometryObjects, joint_of):
+            shape = g.geometry
+            if isinstance(shape, coal.Cylinder):
+                size = math.hypot(shape.halfLength, shape.radius)
+            elif isinstance(shape, coal.Box):
+                size = float(np.linalg.norm(shape.halfSide))
+            elif isinstance(shape, coal.Sphere):
+                size = shape.radius
+            else:
+                continue  # the floor and the free ball are not part of the arm
+            extent[joint] = max(extent[joint], np.linalg.norm(g.placement.translation) + size)
+        reach = extent.copy()
+        for joint in range(model.njoints - 1, 0, -1):
+            parent = model.parents[joint]
+            if parent > 0:
+                reach[parent] = max(reach[parent], np.linalg.norm(model.jointPlacements[joint].translation)
+                                    + reach[joint])
+        return reach[1:]
+
+    def _evaluate(self, group: _Group, q: np.ndarray) -> tuple[float, int]:
+        self.samples += 1
+        pin.forwardKinematics(self.model, self.data, q)
+        self._placements(self.model, self.data, self.geometry, group.data)
+        k = pin.computeDistances(self.geometry, group.data)
+        return float(group.data.distanceResults[k].min_distance), k
+
+    def _pair_name(self, k: int) -> tuple[str, str]:
+        pair = self.geometry.collisionPairs[k]
+        return self.names[pair.first], self.names[pair.second]
+
+    def check(self, trajectory: ThrowTrajectory, release_position: np.ndarray,
+              release_velocity: np.ndarray) -> SafetyReport:
+        """Check a throw's whole stroke and the ball's flight after release.
+
+        Args:
+            trajectory: the throw (the joint line from ``q_pre`` to ``q_post``).
+            release_position, release_velocity: (3,) the ball's state at release [m], [m/s].
+
+        Returns:
+            The clearances; ``report.raise_if_unsafe()`` raises if any is too small.
+        """
+        self.samples = 0
+        u = trajectory.stroke
+        extrema = [e for seg in trajectory.segments for e in seg.trajectory.position_extrema]
+        s_lo, s_hi = min(0.0, *(e.min for e in extrema)), max(1.0, *(e.max for e in extrema))
+        q_pre = trajectory.q_pre
+        problems = []
+        worst_self = (math.inf, ("", ""), 0.0)
+        for group in self.self_groups:
+            rate = float(np.abs(u[group.joints]) @ self.reach[group.joints])
+            d, k, s, ok, _ = _certify(lambda s, g=group: self._evaluate(g, q_pre + s * u), s_lo, s_hi, rate,
+                                   SELF_MARGIN)
+            if d < worst_self[0] or not ok:
+                worst_self = (d, self._pair_name(k), s)
+            if not ok:
+                problems.append(f"{' and '.join(worst_self[1])} come within {SELF_MARGIN * 1e3:.0f} mm "
+                                f"(sampled {d * 1e3:.1f} mm) at {s:.0%} of the stroke")
+        for table in self.tables:
+            ends = sorted(float(q_pre[table.joint - 1] + x * u[table.joint - 1]) for x in (s_lo, s_hi))
+            first, last = bisect.bisect_left(table.angles, ends[0]), bisect.bisect_right(table.angles, ends[1])
+            d = min([*table.distances[max(first - 1, 0):last + 1]])
+            if d < worst_self[0]:
+                worst_self = (d, self._pair_name(table.pair), float("nan"))
+            if any(a < ends[1] and b > ends[0] for a, b in table.unsafe):
+                worst_self = (d, self._pair_name(table.pair), float("nan"))
+                problems.append(f"{' and '.join(worst_self[1])} come within {SELF_MARGIN * 1e3:.0f} mm "
+                                f"(about {d * 1e3:.1f} mm) with A{table.joint} between {math.degrees(ends[0]):.0f}° "
+                                f"and {math.degrees(ends[1]):.0f}°")
+        rate = float(np.abs(u[1:]) @ self.reach[1:])
+        floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u), s_lo,
+                                         s_hi, rate, FLOOR_MARGIN)
+        floor_link = self._pair_name(k)[0]
+        if not ok:
+            problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
+                            f"(sampled {floor * 1e3:.1f} mm) at {s_floor:.0%} of the stroke")
+        ball, k, t_ball, ok = self._check_ball(trajectory, np.asarray(release_position, float),
+                                               np.asarray(release_velocity, float))
+        ball_link = self._pair_name(k)[0]
+        if not ok:
+            problems.append(f"the released ball comes within {BALL_MARGIN * 1e3:.0f} mm of {ball_link} "
+                            f"(sampled {ball * 1e3:.1f} mm) {t_ball * 1e3:.0f} ms after release")
+        return SafetyReport(worst_self[0], worst_self[1], worst_self[2], ball, ball_link, t_ball, floor,
+                            floor_link, s_floor, self.samples, tuple(problems))
+
+    def _check_ball(self, trajectory: ThrowTrajectory, p0: np.ndarray,
+                    v0: np.ndarray) -> tuple[float, int, float, bool]:
+        t_rel, u = trajectory.release_time, trajectory.stroke
+        path = trajectory.segments[1].trajectory  # release to rest; holds its end state past its duration
+        gravity = np.array([0.0, 0.0, -GRAVITY])
+        ball_speed = max(np.linalg.norm(v0), np.linalg.norm(v0 + gravity * BALL_WINDOW))
+        # After release the path speed only falls from the release speed 1/τ.
+        rate = float(ball_speed + np.abs(u) @ self.reach / trajectory.throw_time)
+        best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
+        for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
+                                  (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):
+            placement = group.data.oMg[self.ball]
+            def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int]:
+                s = path.at_time(t)[0][0]
+                pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s * u)
+                self._placements(self.model, self.data, self.geometry, group.data)
+                placement.translation = p0 + v0 * t + 0.5 * gravity * t * t
+                self.samples += 1
+                k = pin.computeDistances(self.geometry, group.data)
+                return float(group.data.distanceResults[k].min_distance), k
+            d, k, t, ok, last = _certify(evaluate, start, end, rate, BALL_MARGIN, stop_at=BALL_FAR)
+            if d < best[0] or not ok:
+                best = (d, k, t, ok)
+            if not ok or last < end:  # unsafe, or the ball is far from every link
+                break
+        return best
+
+
+def _certify(evaluate: Callable[[float], tuple[float, int]], x0: float, x1: float, rate: float,
+             margin: float, stop_at: float = math.inf) -> tuple[float, int, float, bool, float]:
+    """Certify ``distance(x) > margin`` on ``[x0, x1]`` for a distance changing at most ``rate`` per unit x.
+
+    Returns:
+        The smallest sampled distance, its pair index, where, whether the interval was certified, and
+        where the check ended: ``x1``, or earlier with ``stop_at`` at the first sample that far.
+    """
+    d, k = evaluate(x0)
+    best = (d, k, x0)
+    if d <= margin:
+        return d, k, x0, False, x0
+    if rate <= 0.0:
+        return d, k, x0, True, x1
+    shortest = 2.0 * RESOLUTION / rate
+    x = x0
+    while x < x1 and d < stop_at:
+        step = 2.0 * (d - margin) / rate  # covered if the next sample is as far as this one
+        while True:
+            if step < shortest:
+                return best[0], best[1], best[2], False, x
+            xn = min(x + step, x1)
+            dn, kn = evaluate(xn)
+            if dn < best[0]:
+                best = (dn, kn, xn)
+            if dn > margin and (d - margin) + (dn - margin) >= rate * (xn - x):
+                break
+            step = min(step / 2, (d - margin + max(dn - margin, 0.0)) / rate)
+        x, d = xn, dn
+    return best[0], best[1], best[2], True, x if d >= stop_at else x1
+
+
+@functools.lru_cache(maxsize=8)
+def safety_checker(robot: Robot) -> SafetyChecker:
+    """The :class:`SafetyChecker` of ``robot``, built once (about 10 ms) and cached."""
+    return SafetyChecker(robot)
+
+
+def check_motion(robot: Robot, trajectory: ThrowTrajectory, release_position: np.ndarray,
+                 release_velocity: np.ndarray) -> SafetyReport:
+    """Check a throw's stroke and the ball's flight against the robot and the base plane.
+
+    Args:
+        robot: the robot the throw was planned for.
+        trajectory: the throw. release_position, release_velocity: (3,) ball state at release [m], [m/s].
+
+    Returns:
+        A :class:`SafetyReport`; call ``raise_if_unsafe()`` to turn a failure into
+        :class:`PlanCheckFailed`.
+    """
+    return safety_checker(robot).check(trajectory, release_position, release_velocity)
