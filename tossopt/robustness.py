@@ -3,10 +3,11 @@
 Under a :class:`~tossopt.sim.Perturbation` most of the miss is systematic: a gripper slower or
 faster than the controller believes, another ball mass, an off-centre grasp and other friction
 are the same on every throw of the same cell. :func:`correct_once` closes the loop on that: it
-throws once, observes where the ball landed, re-plans for the target shifted by minus the
-horizontal miss (warm-started from the first plan) and throws again in the same cell (the
-sensor noise, being random, gets a fresh stream). It reports the second throw's miss of the
-*original* target.
+throws once, observes where the ball landed, puts as much of the miss as it can down to a
+release-time error (:func:`timing_fit`) and opens that much earlier next time, re-plans for
+the target shifted by minus the rest of the miss (warm-started from the first plan) and throws
+again in the same cell (the sensor noise, being random, gets a fresh stream). It reports the
+second throw's miss of the *original* target.
 
 :func:`evaluate_robustness` runs one target under named scenarios (``none``, ``random`` or one
 kind of :data:`~tossopt.sim.PERTURBATION_KINDS` at an end of the issue's range) with the default
@@ -28,7 +29,9 @@ from .errors import InvalidRequest, TossoptError
 
 SCENARIOS = ("none", "random", "delay -20 ms", "delay +20 ms", "mass x0.5", "mass x2", "offset 1 cm",
              "friction 0.3", "friction 1.0", "sensor noise")
-CONTROLLERS = ("compensated", "seed", "closed loop")
+CONTROLLERS = ("compensated", "seed", "closed loop", "closed loop, aim only")
+"""Open loop: tossopt's compensated release, the seed's launch-angle release. Closed loop
+(compensated, corrected once, :func:`correct_once`): timing and aim corrected, or aim only."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +45,8 @@ class CorrectedThrow:
         second: the second throw's result, or ``None`` if there was none (no landing, or the
             shifted target was refused: ``refusal``).
         refusal: the planner's message if it refused the shifted target.
+        timing_error: the release-time error the first miss was put down to [s] (0 without
+            the timing correction): the second throw's controller opens that much earlier.
     """
 
     target: np.ndarray
@@ -49,6 +54,7 @@ class CorrectedThrow:
     aim: np.ndarray
     second: Any | None
     refusal: str | None = None
+    timing_error: float = 0.0
 
     @property
     def miss(self) -> np.ndarray:
@@ -70,9 +76,53 @@ def _request(plan: Any) -> float | tuple[float, float]:
     return float(request.low) if request.exact else (float(request.low), float(request.high))
 
 
+def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[float, np.ndarray]:
+    """The release-time error that best explains a miss, and what it leaves unexplained.
+
+    The planned motion released sharply ``delta`` late lands ``landing(delta) − landing(0)`` off
+    (closed-form ballistics from the planned grasp-frame state); ``delta`` is the one nearest
+    the observed ``miss`` (2,) [m], within ``±bound`` [s].
+
+    Returns:
+        ``delta`` [s] and the (2,) residual miss it does not explain [m].
+    """
+    from scipy.optimize import minimize_scalar
+
+    from .ballistics import descending_crossing
+
+    trajectory, robot = plan.trajectory, plan.robot
+    height, t_release = float(plan.target[2]), float(plan.release.time)
+
+    def landing(delta: float) -> np.ndarray:
+        q, dq, _ = trajectory.at(min(max(t_release + delta, 0.0), trajectory.duration))
+        position, velocity = robot.object_state(q, dq)
+        crossing = descending_crossing(position, velocity, height)
+        return np.full(2, np.nan) if crossing is None else np.asarray(crossing.position[:2])
+
+    base = landing(0.0)
+
+    def cost(delta: float) -> float:
+        gap = landing(delta) - base - miss
+        return float(gap @ gap) if np.all(np.isfinite(gap)) else math.inf
+
+    grid = np.linspace(-bound, bound, 25)
+    start = float(grid[int(np.argmin([cost(d) for d in grid]))])
+    step = grid[1] - grid[0]
+    fit = minimize_scalar(cost, bounds=(max(start - step, -bound), min(start + step, bound)), method="bounded",
+                          options={"xatol": 1e-5})
+    delta = float(fit.x)
+    return delta, np.asarray(miss - (landing(delta) - base))
+
+
 def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compensated",
-                 planner: Any = None) -> CorrectedThrow:
-    """Throw, observe the miss, re-plan for ``target − miss`` and throw again in the same cell.
+                 planner: Any = None, timing: bool = True) -> CorrectedThrow:
+    """Throw, observe the miss, correct the release timing and the aim, and throw again in the same cell.
+
+    With ``timing`` (the default, compensated release only), the part of the miss a release-time
+    error explains (:func:`timing_fit`) is corrected by opening that much earlier, and only the
+    rest by aiming off: the second throw is planned for ``target − residual``. Without it the
+    whole miss is aimed off (``target − miss``), which leaves a few per cent of a large timing
+    miss (the shifted plan releases faster and is hurt more by the same delay).
 
     Args:
         plan: a :class:`tossopt.Plan`.
@@ -99,15 +149,20 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
     nan3 = np.full(3, math.nan)
     if not first.landed:
         return CorrectedThrow(target, first, nan3, None)
+    miss = first.landing[:2] - target[:2]
+    delta, rest = timing_fit(plan, miss) if timing and release == "compensated" else (0.0, miss)
     aim = target.copy()
-    aim[:2] -= first.landing[:2] - target[:2]
+    aim[:2] -= rest
     planner = planner or get_planner(plan.robot.name, plan.robot.limits.name, getattr(plan, "stroke", "free"))
     try:
         corrected = planner.plan(aim, _request(plan), warm_start=plan, diagnose=False)
     except TossoptError as exc:
         return CorrectedThrow(target, first, aim, None, refusal=str(exc))
-    second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1))
-    return CorrectedThrow(target, first, aim, second)
+    # The controller's delay measured for the first plan, plus the fitted release-time error.
+    belief = float(first.opening_delay) + delta if delta else None
+    second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1),
+                      opening_delay_s=belief)
+    return CorrectedThrow(target, first, aim, second, timing_error=delta)
 
 
 def scenario_perturbation(scenario: str, rng: np.random.Generator) -> Any:
@@ -131,9 +186,10 @@ def scenario_perturbation(scenario: str, rng: np.random.Generator) -> Any:
 class RobustRecord:
     """One throw of one target under one scenario with one controller (SI units).
 
-    ``controller``: ``"compensated"``, ``"seed"`` or ``"closed loop"`` (compensated, corrected
-    once). ``xy_error`` is to the original target; ``first_xy_error`` for the closed loop is its
-    first throw's. ``refusal``: the planner's message; ``error``: an unexpected exception's text.
+    ``controller``: one of :data:`CONTROLLERS`. ``xy_error`` is to the original target;
+    ``first_xy_error`` for the closed loop is its first throw's. ``refusal``: the planner's
+    message; ``error``: an unexpected exception's text; ``timing_error``: the fitted release-time
+    error of the closed loop [s].
     """
 
     index: int
@@ -152,6 +208,7 @@ class RobustRecord:
     error: str | None = None
     wall_time: float = math.nan
     aim: list[float] = field(default_factory=list)
+    timing_error: float = math.nan
 
 
 def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], bool, int]
@@ -178,19 +235,20 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
         plan: Any = planner.plan(target, approach, diagnose=False)
     except TossoptError as exc:
         return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
-                for s in scenarios for c in CONTROLLERS[: 3 if closed_loop else 2]]
+                for s in scenarios for c in (CONTROLLERS if closed_loop else CONTROLLERS[:2])]
     records = []
     for scenario in scenarios:
         perturbation = scenario_perturbation(scenario, np.random.default_rng([seed, index, SCENARIOS.index(scenario)]))
         label = perturbation.describe()
-        for controller in CONTROLLERS[: 3 if closed_loop else 2]:
+        for controller in CONTROLLERS if closed_loop else CONTROLLERS[:2]:
             record = RobustRecord(index, target.tolist(), distance, scenario, label, controller, True)
             started = time.perf_counter()
             try:
-                if controller == "closed loop":
-                    corrected = correct_once(plan, perturbation, planner=planner)
+                if controller.startswith("closed loop"):
+                    corrected = correct_once(plan, perturbation, planner=planner, timing=controller == "closed loop")
                     record.first_xy_error = float(corrected.first.xy_error)
                     record.aim = corrected.aim.tolist()
+                    record.timing_error = corrected.timing_error
                     record.refusal = corrected.refusal
                     record.landed = corrected.second is not None and bool(corrected.second.landed)
                     record.xy_error = corrected.xy_error

@@ -31,14 +31,16 @@ class CompensatedRelease:
 
     Args:
         release_time: planned release instant [s] from the start of the throw.
-        delay: the gripper's effective release delay [s] (from :func:`tossopt.sim.gripper.measure_release`).
+        delay: the gripper's effective release delay [s] (from :func:`tossopt.sim.gripper.measure_release`);
+            negative when a learned correction says the ball leaves before the command's effect
+            (:func:`tossopt.robustness.correct_once`).
         timestep: the control step [s] around the open time; the command goes out on the step
             nearest it (:func:`tossopt.sim.simulate` puts a step exactly on it).
     """
 
     def __init__(self, release_time: float, delay: float, timestep: float) -> None:
-        if delay < 0:
-            raise ValueError(f"an opening delay must be >= 0 s, got {delay}")
+        if not math.isfinite(delay):
+            raise ValueError(f"an opening delay must be finite [s], got {delay}")
         self.open_time = release_time - delay
         self._half_step = 0.5 * timestep
 

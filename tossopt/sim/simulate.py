@@ -222,8 +222,9 @@ def simulate(
             f"without {', '.join(missing)}")
     if release not in RELEASE_MODES:
         raise InvalidRequest(f"release must be one of {RELEASE_MODES}, got {release!r}")
+    believed = 0.0 if opening_delay_s is None else opening_delay_s
     for name, value in (("threshold_deg", threshold_deg), ("dt", dt), ("settle", settle), ("hold", hold),
-                        ("max_hold", max_hold)):
+                        ("max_hold", max_hold), ("opening_delay_s", believed)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise InvalidRequest(f"{name} must be a finite number, got {value!r}")
     if dt <= 0 or settle < 0 or hold < 0 or max_hold < hold:
