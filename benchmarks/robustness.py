@@ -27,6 +27,7 @@ from planner_common import RESULTS, Progress, environment, header, run_jobs, wri
 
 from tossopt.evaluate import REACH_APPROACH, reach_grid  # noqa: E402
 from tossopt.robustness import (  # noqa: E402
+    CONTROLLERS,
     SCENARIOS,
     evaluate_robustness,
     robustness_table,
@@ -43,10 +44,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="the 6-target small reach grid (CI)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random perturbations")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--timing-fit", action="store_true",
+                        help="also the closed loop that corrects a fitted release-time error first (slower)")
     args = parser.parse_args()
+    controllers = CONTROLLERS if args.timing_fit else CONTROLLERS[:3]
     env = environment()
     targets = reach_grid(small=args.quick)
-    jobs = [(i, tuple(map(float, t)), REACH_APPROACH, "iiwa7", "datasheet", SCENARIOS, True, args.seed)
+    jobs = [(i, tuple(map(float, t)), REACH_APPROACH, "iiwa7", "datasheet", SCENARIOS, controllers, args.seed)
             for i, t in enumerate(targets)]
     print(f"robustness: {len(jobs)} targets × {len(SCENARIOS)} scenarios, {args.workers} process(es)", flush=True)
     started = time.perf_counter()
@@ -58,8 +62,10 @@ def main() -> None:
     closed = by[("random", "closed loop")]
     planned = by[("none", "compensated")].planned
     command = "python benchmarks/robustness.py" + (" --quick" if args.quick else "") + (
-        f" --seed {args.seed}" if args.seed else "")
+        f" --seed {args.seed}" if args.seed else "") + (" --timing-fit" if args.timing_fit else "")
     md = header("Robustness in simulation (issue 5, part 5)", command, env)
+    timing = ("; \"closed loop, timing fit\": the same, but the part of the miss a release-time error "
+              "explains is put down to timing and the controller opens that much earlier") if args.timing_fit else ""
     md += (
         f"\nReach grid{' (small)' if args.quick else ''}: {len(targets)} targets, {planned} planned "
         f"(datasheet limits, approach −45°). Each planned target thrown under every scenario: "
@@ -72,7 +78,7 @@ def main() -> None:
         f"kind alone at an end of its range. \"compensated\": tossopt's release; \"seed\": the seed's "
         f"launch-angle release (threshold 0°, 20 Hz gripper) on the same plans; \"closed loop\": "
         f"compensated, re-planned once for the target minus the first throw's horizontal miss and thrown "
-        f"again in the same cell (fresh sensor noise). XY error to the original target over the landed "
+        f"again in the same cell (fresh sensor noise){timing}. XY error to the original target over the landed "
         f"throws. Wall time {wall:.0f} s on {args.workers} process(es).\n\n"
         f"**Random perturbations: RMS XY {closed.rms_xy_cm:.2f} cm closed loop (issue: ≤ {TARGET_CM:g} cm, "
         f"{'met' if closed.rms_xy_cm <= TARGET_CM else 'NOT met'}); open loop "

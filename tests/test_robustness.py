@@ -108,11 +108,17 @@ def test_sensor_noise_replays_from_its_seed_and_changes_the_throw(plan, nominal)
 
 def test_the_one_shot_correction_removes_most_of_a_systematic_miss(plan) -> None:
     cell = Perturbation(opening_delay=0.015, ball_offset=offset_towards(2.0), mass_factor=1.5, friction=0.6)
-    corrected = correct_once(plan, cell)
+    corrected = correct_once(plan, cell)  # aim off the whole miss
     assert corrected.first.xy_error > 0.03
     assert corrected.second is not None and corrected.refusal is None
     assert corrected.xy_error < 0.2 * corrected.first.xy_error
     np.testing.assert_allclose(corrected.aim[:2], plan.target[:2] - corrected.miss)
+
+
+def test_the_timing_fit_finds_an_early_release_and_cancels_it(plan) -> None:
+    corrected = correct_once(plan, Perturbation(opening_delay=-0.015), timing=True)
+    assert corrected.timing_error == pytest.approx(-0.015, abs=2e-3)
+    assert corrected.xy_error < 0.1 * corrected.first.xy_error
 
 
 def test_random_perturbations_stay_in_the_issues_ranges_and_replay_from_their_seed() -> None:

@@ -29,9 +29,10 @@ from .errors import InvalidRequest, TossoptError
 
 SCENARIOS = ("none", "random", "delay -20 ms", "delay +20 ms", "mass x0.5", "mass x2", "offset 1 cm",
              "friction 0.3", "friction 1.0", "sensor noise")
-CONTROLLERS = ("compensated", "seed", "closed loop", "closed loop, aim only")
+CONTROLLERS = ("compensated", "seed", "closed loop", "closed loop, timing fit")
 """Open loop: tossopt's compensated release, the seed's launch-angle release. Closed loop
-(compensated, corrected once, :func:`correct_once`): timing and aim corrected, or aim only."""
+(compensated, corrected once, :func:`correct_once`): aim only (the default), or the timing fit
+first and the aim for the rest (an experiment: its sharp-release model misreads some late releases)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,14 +116,17 @@ def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[flo
 
 
 def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compensated",
-                 planner: Any = None, timing: bool = True) -> CorrectedThrow:
+                 planner: Any = None, timing: bool = False) -> CorrectedThrow:
     """Throw, observe the miss, correct the release timing and the aim, and throw again in the same cell.
 
-    With ``timing`` (the default, compensated release only), the part of the miss a release-time
+    By default the whole miss is aimed off: the second throw is planned for ``target − miss``.
+    With ``timing`` (compensated release only; an experiment), the part of the miss a release-time
     error explains (:func:`timing_fit`) is corrected by opening that much earlier, and only the
-    rest by aiming off: the second throw is planned for ``target − residual``. Without it the
-    whole miss is aimed off (``target − miss``), which leaves a few per cent of a large timing
-    miss (the shifted plan releases faster and is hurt more by the same delay).
+    rest by aiming off (``target − residual``). It removes a timing miss almost entirely when the
+    release is early, but its sharp-release model misreads some late ones (the ball rides the
+    opening fingers while the arm brakes) and then does worse than aiming off. Aiming off leaves
+    a few per cent of a large timing miss (the shifted plan releases faster and is hurt more by
+    the same delay).
 
     Args:
         plan: a :class:`tossopt.Plan`.
@@ -162,7 +166,7 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
     belief = float(first.opening_delay) + delta if delta else None
     second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1),
                       opening_delay_s=belief)
-    return CorrectedThrow(target, first, aim, second, timing_error=delta)
+    return CorrectedThrow(target, first, aim, second, timing_error=delta)  # delta 0 without the fit
 
 
 def scenario_perturbation(scenario: str, rng: np.random.Generator) -> Any:
@@ -211,12 +215,13 @@ class RobustRecord:
     timing_error: float = math.nan
 
 
-def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], bool, int]
+def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], tuple[str, ...], int]
                         ) -> list[RobustRecord]:
     """Plan one target and throw it under each scenario with each controller.
 
     Args:
-        job: ``(index, target, approach, robot, limits, scenarios, closed_loop, seed)``; the
+        job: ``(index, target, approach, robot, limits, scenarios, controllers, seed)`` (controllers
+            from :data:`CONTROLLERS`); the
             scenarios' random parts come from ``default_rng([seed, index, k])`` for the k-th
             scenario of :data:`SCENARIOS`, so a target's perturbations do not depend on which
             others run or in which order.
@@ -227,7 +232,7 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
     from .planner import get_planner
     from .sim import simulate
 
-    index, target_t, approach, robot, limits, scenarios, closed_loop, seed = job
+    index, target_t, approach, robot, limits, scenarios, controllers, seed = job
     target = np.asarray(target_t, dtype=float)
     distance = math.hypot(target[0], target[1])
     planner = get_planner(robot, limits)
@@ -235,17 +240,18 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
         plan: Any = planner.plan(target, approach, diagnose=False)
     except TossoptError as exc:
         return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
-                for s in scenarios for c in (CONTROLLERS if closed_loop else CONTROLLERS[:2])]
+                for s in scenarios for c in controllers]
     records = []
     for scenario in scenarios:
         perturbation = scenario_perturbation(scenario, np.random.default_rng([seed, index, SCENARIOS.index(scenario)]))
         label = perturbation.describe()
-        for controller in CONTROLLERS if closed_loop else CONTROLLERS[:2]:
+        for controller in controllers:
             record = RobustRecord(index, target.tolist(), distance, scenario, label, controller, True)
             started = time.perf_counter()
             try:
                 if controller.startswith("closed loop"):
-                    corrected = correct_once(plan, perturbation, planner=planner, timing=controller == "closed loop")
+                    corrected = correct_once(plan, perturbation, planner=planner,
+                                             timing=controller.endswith("timing fit"))
                     record.first_xy_error = float(corrected.first.xy_error)
                     record.aim = corrected.aim.tolist()
                     record.timing_error = corrected.timing_error
@@ -329,7 +335,8 @@ def run_robustness(targets: np.ndarray, approach: float | tuple[float, float], s
     for scenario in scenarios:
         if scenario not in SCENARIOS:
             raise InvalidRequest(f"perturbation scenario must be one of {SCENARIOS}, got {scenario!r}")
-    jobs = [(i, tuple(map(float, t)), approach, robot, limits, tuple(scenarios), closed_loop, seed)
+    controllers = CONTROLLERS[:3] if closed_loop else CONTROLLERS[:2]
+    jobs = [(i, tuple(map(float, t)), approach, robot, limits, tuple(scenarios), controllers, seed)
             for i, t in enumerate(targets)]
     return run_pool(evaluate_robustness, jobs, workers=workers, label="robustness", progress=progress)
 
