@@ -4,8 +4,12 @@ Pinocchio's COLLISION geometry of the URDF (primitive cylinders and boxes, compu
 7-DOF planning model, fingers closed, plus the grasped ball on link 7, a free ball for the flight
 and the base plane z = 0. Pairs checked (:func:`self_pairs` documents the exclusions):
 
-* self: every pair of links that are neither one rigid body nor parent and child, the grasped
-  ball counting as part of the hand;
+* self: every pair of links that are neither one rigid body nor parent and child (those touch at
+  their joint at every angle), the grasped ball counting as part of the hand. A pair that only one
+  joint moves (the twist joints A1, A3, A5, A7 turn the link cylinders about their own axes: e.g.
+  link 5 and link 7, moved by A6 alone) is swept once over that joint's range; it is dropped if it
+  never comes near, otherwise the stroke's range of that joint is checked against the sweep (only
+  link 5–link 7 remains: the primitive wrist cylinders meet for |A6| beyond about 105°);
 * floor: every link from A2 on, the hand and the grasped ball against the halfspace z <= 0 (the
   base link stands on it, link 1 turns upright on it);
 * ball: the flying ball against every link, the palm and fingers only after
@@ -256,12 +260,37 @@ class SafetyChecker:
                                     + reach[joint])
         return reach[1:]
 
-    def _evaluate(self, group: _Group, q: np.ndarray) -> tuple[float, int]:
+    def _evaluate(self, group: _Group, q: np.ndarray, rate: float) -> tuple[float, int, float]:
         self.samples += 1
         pin.forwardKinematics(self.model, self.data, q)
         self._placements(self.model, self.data, self.geometry, group.data)
         k = pin.computeDistances(self.geometry, group.data)
-        return float(group.data.distanceResults[k].min_distance), k
+        return float(group.data.distanceResults[k].min_distance), k, rate
+
+    def self_distance(self, q: np.ndarray) -> tuple[float, tuple[str, str]]:
+        """Smallest distance [m] between two checked links at ``q`` (7,) [rad], and their names."""
+        q = np.asarray(q, dtype=float)
+        found = [self._evaluate(g, q, 0.0)[:2] for g in self.self_groups]
+        best = min((d, self._pair_name(k)) for d, k in found)
+        for table in self.tables:
+            pin.updateGeometryPlacements(self.model, self.data, self.geometry, self.self_groups[0].data, q)
+            d = pin.computeDistance(self.geometry, self.self_groups[0].data, table.pair).min_distance
+            best = min(best, (d, self._pair_name(table.pair)))
+        return best
+
+    def floor_height(self, q: np.ndarray) -> tuple[float, str]:
+        """Lowest height [m] of any moving link above z = 0 at ``q`` (7,) [rad], and the link."""
+        d, k, _ = self._evaluate(self.floor_group, np.asarray(q, dtype=float), 0.0)
+        return d, self._pair_name(k)[0]
+
+    def ball_distance(self, q: np.ndarray, position: np.ndarray, *, hand: bool = True) -> tuple[float, str]:
+        """Gap [m] between a free ball centred at ``position`` (3,) and the robot at ``q``, and the link;
+        the palm and fingers count only with ``hand``."""
+        group = self.ball_all if hand else self.ball_arm
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry, group.data, np.asarray(q, float))
+        group.data.oMg[self.ball].translation = np.asarray(position, dtype=float)
+        k = pin.computeDistances(self.geometry, group.data)
+        return float(group.data.distanceResults[k].min_distance), self._pair_name(k)[0]
 
     def _pair_name(self, k: int) -> tuple[str, str]:
         pair = self.geometry.collisionPairs[k]
@@ -287,8 +316,10 @@ class SafetyChecker:
         worst_self = (math.inf, ("", ""), 0.0)
         for group in self.self_groups:
             rate = float(np.abs(u[group.joints]) @ self.reach[group.joints])
-            d, k, s, ok, _ = _certify(lambda s, g=group: self._evaluate(g, q_pre + s * u), s_lo, s_hi, rate,
-                                   SELF_MARGIN)
+            def along(s: float, group: _Group = group, rate: float = rate) -> tuple[float, int, float]:
+                return self._evaluate(group, q_pre + s * u, rate)
+
+            d, k, s, ok, _ = _certify(along, s_lo, s_hi, SELF_MARGIN)
             if d < worst_self[0] or not ok:
                 worst_self = (d, self._pair_name(k), s)
             if not ok:
@@ -306,8 +337,8 @@ class SafetyChecker:
                                 f"(about {d * 1e3:.1f} mm) with A{table.joint} between {math.degrees(ends[0]):.0f}° "
                                 f"and {math.degrees(ends[1]):.0f}°")
         rate = float(np.abs(u[1:]) @ self.reach[1:])
-        floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u), s_lo,
-                                         s_hi, rate, FLOOR_MARGIN)
+        floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u, rate),
+                                            s_lo, s_hi, FLOOR_MARGIN)
         floor_link = self._pair_name(k)[0]
         if not ok:
             problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
@@ -323,25 +354,27 @@ class SafetyChecker:
 
     def _check_ball(self, trajectory: ThrowTrajectory, p0: np.ndarray,
                     v0: np.ndarray) -> tuple[float, int, float, bool]:
-        t_rel, u = trajectory.release_time, trajectory.stroke
+        u = trajectory.stroke
         path = trajectory.segments[1].trajectory  # release to rest; holds its end state past its duration
         gravity = np.array([0.0, 0.0, -GRAVITY])
         ball_speed = max(np.linalg.norm(v0), np.linalg.norm(v0 + gravity * BALL_WINDOW))
-        # After release the path speed only falls from the release speed 1/τ.
-        rate = float(ball_speed + np.abs(u) @ self.reach / trajectory.throw_time)
+        # After release the path speed ṡ never rises, so the robot's speed bound at t holds after t.
+        robot_speed = float(np.abs(u) @ self.reach)
         best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
         for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
                                   (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):
             placement = group.data.oMg[self.ball]
-            def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int]:
-                s = path.at_time(t)[0][0]
-                pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s * u)
+
+            def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int, float]:
+                s, ds, _ = path.at_time(t)
+                pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s[0] * u)
                 self._placements(self.model, self.data, self.geometry, group.data)
-                placement.translation = p0 + v0 * t + 0.5 * gravity * t * t
+                placement.translation = p0 + t * (v0 + (0.5 * t) * gravity)
                 self.samples += 1
                 k = pin.computeDistances(self.geometry, group.data)
-                return float(group.data.distanceResults[k].min_distance), k
-            d, k, t, ok, last = _certify(evaluate, start, end, rate, BALL_MARGIN, stop_at=BALL_FAR)
+                return float(group.data.distanceResults[k].min_distance), k, ball_speed + abs(ds[0]) * robot_speed
+
+            d, k, t, ok, last = _certify(evaluate, start, end, BALL_MARGIN, stop_at=BALL_FAR)
             if d < best[0] or not ok:
                 best = (d, k, t, ok)
             if not ok or last < end:  # unsafe, or the ball is far from every link
@@ -349,35 +382,42 @@ class SafetyChecker:
         return best
 
 
-def _certify(evaluate: Callable[[float], tuple[float, int]], x0: float, x1: float, rate: float,
-             margin: float, stop_at: float = math.inf) -> tuple[float, int, float, bool, float]:
-    """Certify ``distance(x) > margin`` on ``[x0, x1]`` for a distance changing at most ``rate`` per unit x.
+def _certify(evaluate: Callable[[float], tuple[float, int, float]], x0: float, x1: float, margin: float,
+             stop_at: float = math.inf) -> tuple[float, int, float, bool, float]:
+    """Certify ``distance(x) > margin`` on ``[x0, x1]``.
+
+    ``evaluate(x)`` gives the distance, its pair index and a rate bound on ``|d distance/dx|`` valid from
+    ``x`` to ``x1``. An interval between samples ``a, b`` is certified when
+    ``(d_a − m) + (d_b − m) >= rate_a·(b − a)``; the next sample is placed where that is expected to
+    hold (the distance extrapolated from the last two samples), and pulled back until it does.
 
     Returns:
         The smallest sampled distance, its pair index, where, whether the interval was certified, and
         where the check ended: ``x1``, or earlier with ``stop_at`` at the first sample that far.
     """
-    d, k = evaluate(x0)
+    d, k, rate = evaluate(x0)
     best = (d, k, x0)
     if d <= margin:
         return d, k, x0, False, x0
-    if rate <= 0.0:
-        return d, k, x0, True, x1
-    shortest = 2.0 * RESOLUTION / rate
-    x = x0
+    x, slope = x0, 0.0
     while x < x1 and d < stop_at:
-        step = 2.0 * (d - margin) / rate  # covered if the next sample is as far as this one
+        if rate <= 0.0:
+            return best[0], best[1], best[2], True, x1
+        shortest = 2.0 * RESOLUTION / rate
+        # Covered if the next sample follows the last slope: (d − m) + (d + slope·step − m) = rate·step.
+        step = 2.0 * (d - margin) / max(rate - min(slope, 0.5 * rate), 1e-12)
         while True:
             if step < shortest:
                 return best[0], best[1], best[2], False, x
             xn = min(x + step, x1)
-            dn, kn = evaluate(xn)
+            dn, kn, rate_n = evaluate(xn)
             if dn < best[0]:
                 best = (dn, kn, xn)
             if dn > margin and (d - margin) + (dn - margin) >= rate * (xn - x):
                 break
             step = min(step / 2, (d - margin + max(dn - margin, 0.0)) / rate)
-        x, d = xn, dn
+        slope = (dn - d) / (xn - x)
+        x, d, rate = xn, dn, rate_n
     return best[0], best[1], best[2], True, x if d >= stop_at else x1
 
 

@@ -1,0 +1,173 @@
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import tossopt
+from tossopt import verify
+from tossopt.collision import (
+    BALL_MARGIN,
+    GRIPPER_EXIT_WINDOW,
+    SELF_MARGIN,
+    check_motion,
+    safety_checker,
+)
+from tossopt.robot import load_robot
+from tossopt.trajectory import ThrowTrajectory
+
+HOME = np.zeros(7)
+FOLDED = np.array([0.0, 1.0, 0.0, -2.0, 0.0, 1.5, 0.0])  # the hand folded back onto the base
+HAND_DOWN = np.array([0.0, 1.57, 0.0, -1.0, 0.0, 0.0, 0.0])  # arm out level, the hand pointing at the floor
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("iiwa7")
+
+
+@pytest.fixture(scope="module")
+def checker(robot):
+    return safety_checker(robot)
+
+
+@pytest.fixture(scope="module")
+def typical_plan():
+    return tossopt.plan((1.8, 0.6, 0.0), -0.785)
+
+
+def stroke(robot, q_pre, q_post):
+    return ThrowTrajectory.build(q_pre, q_post, 0.6, 0.5, robot.limits)
+
+
+def test_the_arm_folded_back_on_itself_is_a_self_collision(checker):
+    distance, pair = checker.self_distance(FOLDED)
+    assert distance < -0.02
+    assert "iiwa_link_0" in pair
+
+
+def test_the_home_pose_is_clear_of_itself_and_the_floor(checker):
+    distance, _ = checker.self_distance(HOME)
+    assert distance > 0.05
+    assert checker.floor_height(HOME)[0] > 0.3
+
+
+def test_exclusions_are_rigid_bodies_and_parent_child_links_only(checker):
+    rigid = [e for e in checker.excluded if e.endswith("one rigid body")]
+    joined = [e for e in checker.excluded if e.endswith("touching at their joint")]
+    assert len(rigid) + len(joined) == len(checker.excluded)
+    # Link 7, the palm, two closed fingers and the grasped ball: C(5, 2) pairs on one body.
+    assert len(rigid) == 10
+    # A1..A7 parent/child cylinders, and link 6 with each of the four other objects on link 7.
+    assert len(joined) == 6 + 5
+    assert all("iiwa_link_6" in e for e in joined if "wsg" in e or "ball" in e)
+
+
+def test_pairs_moved_by_one_joint_depend_on_that_joint_alone(checker, robot):
+    """The twist joints turn link cylinders about their own axes: other joints leave such a pair's distance."""
+    rng = np.random.default_rng(5)
+    data = pin.GeometryData(checker.geometry)
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    swept = checker.tables
+    assert [checker._pair_name(t.pair) for t in swept] == [("iiwa_link_5", "iiwa_link_7")]
+    assert len(checker.never_close) == 8
+    for table in swept:
+        for _ in range(20):
+            q = rng.uniform(lo, hi)
+            pin.updateGeometryPlacements(checker.model, checker.model.createData(), checker.geometry, data, q)
+            d = pin.computeDistance(checker.geometry, data, table.pair).min_distance
+            assert d == pytest.approx(np.interp(q[table.joint - 1], table.angles, table.distances), abs=2e-3)
+
+
+def test_the_wrist_pair_meets_only_near_the_ends_of_a6(checker):
+    (table,) = checker.tables
+    worst = max(abs(a) for cell in table.unsafe for a in cell)
+    closest_safe = min(min(abs(a), abs(b)) for a, b in table.unsafe)
+    assert math.degrees(worst) == pytest.approx(120, abs=0.1)
+    assert 95 < math.degrees(closest_safe) < 115
+
+
+def test_distances_agree_with_hand_computed_primitives(checker):
+    # Home pose: base cylinder top at 0.1575 m; link 4's cylinder starts at A4, 0.1575 + 0.183 + 0.184 +
+    # 0.2155 m, on the same axis: the gap between the two discs.
+    data = pin.GeometryData(checker.geometry)
+    names = [(checker.names[p.first], checker.names[p.second]) for p in checker.geometry.collisionPairs]
+    pin.updateGeometryPlacements(checker.model, checker.model.createData(), checker.geometry, data, HOME)
+    k = names.index(("iiwa_link_0", "iiwa_link_4"))
+    assert pin.computeDistance(checker.geometry, data, k).min_distance == pytest.approx(0.7400 - 0.1575, abs=1e-9)
+    # The palm box's lowest face: A7 at 1.2205 m, 0.114 m to the palm centre, half depth 0.036 m.
+    height, link = checker.floor_height(HOME)
+    assert link == "iiwa_link_2"  # link 2 starts lowest, at A2
+    assert height == pytest.approx(0.1575 + 0.183, abs=1e-9)
+    # A ball 0.3 m beside link 3's axis at mid-height: 0.3 − radius 0.065 − ball radius 0.04.
+    gap, link = checker.ball_distance(HOME, np.array([0.3, 0.0, 0.5235 + 0.10775]))
+    assert link == "iiwa_link_3"
+    assert gap == pytest.approx(0.3 - 0.065 - 0.04, abs=1e-9)
+
+
+def test_a_ball_thrown_straight_at_the_arm_is_caught(checker, robot, typical_plan):
+    trajectory = typical_plan.trajectory
+    position = typical_plan.release.position
+    q_rel = trajectory.at(trajectory.release_time)[0]
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q_rel)
+    elbow = data.oMf[robot.model.getFrameId("iiwa_link_4")].translation
+    velocity = 6.0 * (elbow - position) / np.linalg.norm(elbow - position)
+    report = checker.check(trajectory, position, velocity)
+    assert not report.safe  # refused: the gap could not be certified above the margin
+    assert report.ball_distance < 4 * BALL_MARGIN
+    with pytest.raises(tossopt.PlanCheckFailed, match="released ball comes within .* of iiwa_link"):
+        report.raise_if_unsafe()
+
+
+def test_a_hand_driven_below_the_base_plane_is_caught(checker, robot):
+    assert checker.floor_height(HAND_DOWN)[0] < 0
+    report = checker.check(stroke(robot, HOME, HAND_DOWN), np.array([2.0, 0, 2.0]), np.array([1.0, 0, 0]))
+    assert report.floor_height < 0
+    with pytest.raises(tossopt.PlanCheckFailed, match="of the base plane z = 0"):
+        report.raise_if_unsafe()
+
+
+def test_a_stroke_through_a_self_collision_is_caught(checker, robot):
+    q_pre = FOLDED.copy()
+    q_pre[1] = -0.5
+    report = checker.check(stroke(robot, q_pre, FOLDED), np.array([2.0, 0, 2.0]), np.array([1.0, 0, 0]))
+    assert not report.safe
+    assert "iiwa_link_0" in report.self_pair
+    with pytest.raises(tossopt.PlanCheckFailed, match="iiwa_link_0 and"):
+        report.raise_if_unsafe()
+
+
+def test_a_typical_plan_is_safe(typical_plan):
+    report = check_motion(typical_plan.robot, typical_plan.trajectory, typical_plan.release.position,
+                          typical_plan.release.velocity)
+    assert report.safe, report.problems
+    report.raise_if_unsafe()
+    assert report.self_distance > SELF_MARGIN and report.floor_height > 0 and report.ball_distance > BALL_MARGIN
+
+
+def test_a_safe_verdict_holds_between_the_samples(checker, typical_plan):
+    """Dense 1 ms resampling never finds what the sparse certified check let through."""
+    trajectory = typical_plan.trajectory
+    report = checker.check(trajectory, typical_plan.release.position, typical_plan.release.velocity)
+    q = trajectory.sample(trajectory.times(1e-3))[0]
+    dense = min(checker.self_distance(qk)[0] for qk in q)
+    floor = min(checker.floor_height(qk)[0] for qk in q)
+    assert report.safe and dense > SELF_MARGIN and floor > 0
+    assert report.samples < q.shape[0] / 5
+
+
+def test_the_hand_is_left_to_the_exit_check_exactly_as_long_as_it_looks(checker):
+    assert GRIPPER_EXIT_WINDOW == verify.EXIT_WINDOW
+
+
+def test_the_check_is_fast(checker, typical_plan):
+    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
+    checker.check(*args)
+    runs = []
+    for _ in range(20):
+        start = time.perf_counter()
+        checker.check(*args)
+        runs.append(time.perf_counter() - start)
+    assert np.median(runs) < 3e-3
