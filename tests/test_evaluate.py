@@ -160,3 +160,16 @@ def test_eval_command_rejects_an_unknown_method_with_a_typed_error():
                               markdown=None, png=None, small=True, workers=1)
     with pytest.raises(InvalidRequest, match="method must be one of"):
         main(args)
+
+
+@pytest.mark.parametrize(("method", "perturb", "closed_loop", "match"), [
+    ("tossopt", None, True, "give --perturb too"),
+    ("tossopt", "gravity x2", False, "scenario must be one of"),
+    ("seed", "random", False, "runs tossopt's plans"),
+])
+def test_eval_command_rejects_bad_perturbation_options_with_a_typed_error(method, perturb, closed_loop, match):
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method=method, json=None,
+                              markdown=None, png=None, small=True, workers=1, perturb=perturb,
+                              closed_loop=closed_loop, perturb_seed=0)
+    with pytest.raises(InvalidRequest, match=match):
+        main(args)
