@@ -1,9 +1,11 @@
-"""Issue 5, part 4: how many of the planner's throws would the motion safety check refuse, and why?
+"""Issue 5, part 4: the motion safety check on the planner's throws: clearances, cost, refusals.
 
 Plans random targets (horizontal distance 0.8–3.0 m, any heading, height −0.5..0.5 m, approach
-angle −30..−75°) with ``tossopt.plan`` (refusals are counted and skipped), runs
-``tossopt.collision.check_motion`` on every returned plan, and reports how many would be unsafe,
-by which pair, with the clearances and the check's time (best of 5 runs per plan, one process).
+angle −30..−75°) with ``tossopt.plan`` (refusals are counted and skipped). ``plan()`` runs the
+check itself, so every returned plan is safe; reported are how many solutions the check refused
+on the way (``plan.solver.rejected``: the planner then went on to its next start), by which
+pair, the returned plans' clearances, and the check's time, re-run on every returned plan
+(``tossopt.collision.check_motion``, best of 5 runs per plan, one process).
 
     python benchmarks/collision_survey.py --quick    # 20 targets
     python benchmarks/collision_survey.py            # 200 targets
@@ -75,9 +77,12 @@ def main() -> None:
                      "time": min(runs), "samples": report.samples, "self": report.self_distance,
                      "pair": " – ".join(report.self_pair), "floor": report.floor_height,
                      "floor_link": report.floor_link, "ball": report.ball_distance, "ball_link": report.ball_link,
-                     "problems": list(report.problems)})
-    unsafe = [r for r in rows if r["problems"]]
-    by_kind = Counter(kind(p) for r in unsafe for p in r["problems"])
+                     "problems": list(report.problems),
+                     "rejected_unsafe": [r for r in plan.solver.rejected if "unsafe motion" in r]})
+    unsafe = [r for r in rows if r["problems"]]  # none, unless plan() let an unsafe throw through
+    caught = [r for r in rows if r["rejected_unsafe"]]
+    by_kind = Counter(kind(p.split("unsafe motion: ", 1)[1].split("; ")[0]) for r in caught
+                      for p in r["rejected_unsafe"])
     times = [r["time"] * 1e3 for r in rows]
     closest = Counter(r["pair"] for r in rows)
     commit = env.get("commit", "")[:10]
@@ -86,10 +91,12 @@ def main() -> None:
     md.append(f"{n} random targets (0.8–3.0 m, any heading, height −0.5..0.5 m, angle −30..−75°), seed "
               f"{args.seed}: **{len(rows)} planned**, {sum(refused.values())} refused by the planner "
               f"({', '.join(f'{v} {k}' for k, v in refused.items()) or 'none'}). Commit `{commit}`.\n")
-    md.append(f"**{len(unsafe)} of {len(rows)} plans ({100 * len(unsafe) / max(len(rows), 1):.1f}%) would be "
-              "refused** by the check (margins 5 mm; the certificate covers the motion between samples).\n")
-    md.append(markdown_table(["failed check", "plans"], sorted(by_kind.items(), key=lambda kv: -kv[1]) or
-                             [("none", 0)]))
+    md.append(f"**Returned plans that fail the check when re-run: {len(unsafe)} of {len(rows)}.** "
+              f"Plans for which the check refused an earlier solution (the planner then found this one): "
+              f"{len(caught)} ({100 * len(caught) / max(len(rows), 1):.1f}%). Margins 5 mm; the certificate "
+              "covers the motion between samples.\n")
+    md.append(markdown_table(["check that refused a solution on the way", "times"],
+                             sorted(by_kind.items(), key=lambda kv: -kv[1]) or [("none", 0)]))
     md.append("\nClosest self pair per plan: " + ", ".join(f"{k} {v}" for k, v in closest.most_common()) + ".\n")
     md.append(markdown_table(
         ["quantity", "min", "median", "max"],
@@ -109,7 +116,7 @@ def main() -> None:
                                  [[np.array2string(r["target"], precision=2), f"{math.degrees(r['angle']):.1f}",
                                    "; ".join(r["problems"])] for r in unsafe]))
     data = {"environment": env, "n": n, "planned": len(rows), "refused": dict(refused), "rows": rows,
-            "unsafe": len(unsafe), "by_kind": dict(by_kind)}
+            "unsafe": len(unsafe), "caught": len(caught), "by_kind": dict(by_kind)}
     json_path, md_path = write_results("collision_survey", args.quick, data, "\n".join(md))
     print("\n".join(md))
     print("wrote", json_path, md_path)

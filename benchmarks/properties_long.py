@@ -3,7 +3,8 @@
 Random targets (0.3–8 m out, any heading, heights −3..3 m, sometimes malformed), random approach
 requests (exact, ranges, None, sometimes out of range), random robot and limits names. Every
 returned plan is re-checked independently (numeric Pinocchio and closed-form ballistics for the
-landing and angle; 1 ms samples for joint limits; RNEA torques); every refusal must be a
+landing and angle; 1 ms samples for joint limits; ``pinocchio.rnea`` torques at every sample; the
+motion safety check re-run); every refusal must be a
 ``TossoptError``; the same request is planned twice and must give the same plan; the time of every
 call is recorded. Writes ``benchmarks/results/properties_long.{md,json}``.
 Usage: ``python benchmarks/properties_long.py [-n 10000] [--workers 2] [--seed 5]``.
@@ -54,6 +55,7 @@ def request(k: int, seed: int) -> dict:
 def check(req: dict) -> dict:
     import tossopt
     from tossopt.ballistics import descending_crossing
+    from tossopt.collision import check_motion
 
     angle = tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
     out = {"k": req["k"], "outcome": "", "seconds": 0.0, "problem": ""}
@@ -87,6 +89,8 @@ def check(req: dict) -> dict:
         problems.append("joint limits")
     if np.any(np.abs(plan.robot.torques(q, dq, ddq)) > lim.effort * (1 + 1e-9)):
         problems.append("torque")
+    if not check_motion(plan.robot, plan.trajectory, p, v).safe:
+        problems.append("unsafe motion")
     again = tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"])
     if not np.allclose(again.solution, plan.solution, atol=1e-9, rtol=0):
         problems.append("not repeatable")

@@ -140,13 +140,13 @@
       <inertia ixx="0.0147788" ixy="0" ixz="0" iyy="0.0147788" iyz="0" izz="0.0063375"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.10775" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.065" length="0.2155"/></geometry>
+      <origin xyz="0 0 0.06275" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.065" length="0.1255"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.10775" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.065" length="0.2155"/></geometry>
+      <origin xyz="0 0 0.06275" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.065" length="0.1255"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -181,6 +181,10 @@
       <geometry><sphere radius="0.055"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.055"/></geometry>
+    </collision>
   </link>
   <joint name="iiwa_joint_6" type="revolute">
     <parent link="iiwa_link_5"/>

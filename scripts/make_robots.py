@@ -35,6 +35,12 @@ AXES = ["0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 1 0", "0 0 1"]
 # by the test that checks the two agree.
 RANGES_DEG = [170, 120, 170, 120, 170, 120, 175]
 
+# The link-5 shell stops this far [m] short of the A6 axis, where the real link narrows into
+# the A6 fork; a sphere on link 6 stands for the joint housing. A full cylinder up to the axis
+# would make link 7 meet link 5 beyond |A6| ≈ 105°, well inside the datasheet's ±120°, which
+# the real wrist reaches.
+WRIST_NECK = 0.09
+
 BASE_MASS = 5.0
 # Gripper (WSG 50-like). Gripper frame: +y is the approach axis (towards the
 # fingertips), the fingers close along x.
@@ -114,14 +120,18 @@ def arm_urdf(name: str, spec: dict) -> str:
         out.append(f'  <link name="{link}">\n')
         out.append(inertial(m, f"0 0 {f(length / 2)}", cylinder_inertia(m, r, length)))
         color = "orange" if i % 2 else "grey"
+        shell = length - (WRIST_NECK if i == 4 else 0.0)
         out.append(
             visual_and_collision(
-                f"0 0 {f(length / 2)}",
-                f'<cylinder radius="{f(r)}" length="{f(length)}"/>',
+                f"0 0 {f(shell / 2)}",
+                f'<cylinder radius="{f(r)}" length="{f(shell)}"/>',
                 color,
             )
         )
-        out.append(shape("visual", "0 0 0", f'<sphere radius="{f(r)}"/>', color))
+        if i == 5:  # the A6 housing
+            out.append(visual_and_collision("0 0 0", f'<sphere radius="{f(r)}"/>', color))
+        else:
+            out.append(shape("visual", "0 0 0", f'<sphere radius="{f(r)}"/>', color))
         out.append("  </link>\n")
         parent = f"iiwa_link_{i}"
         lo = math.radians(RANGES_DEG[i])

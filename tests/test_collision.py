@@ -57,10 +57,12 @@ def test_exclusions_are_rigid_bodies_and_parent_child_links_only(checker):
     rigid = [e for e in checker.excluded if e.endswith("one rigid body")]
     joined = [e for e in checker.excluded if e.endswith("touching at their joint")]
     assert len(rigid) + len(joined) == len(checker.excluded)
-    # Link 7, the palm, two closed fingers and the grasped ball: C(5, 2) pairs on one body.
-    assert len(rigid) == 10
-    # A1..A7 parent/child cylinders, and link 6 with each of the four other objects on link 7.
-    assert len(joined) == 6 + 5
+    # Link 7, the palm, two closed fingers and the grasped ball: C(5, 2) pairs on one body; and
+    # link 6's shell with its A6 housing sphere.
+    assert len(rigid) == 10 + 1
+    # A1..A7 parent/child cylinders (link 6's sphere adds link 5–link 6 once more), and link 6's
+    # shell and sphere each with the five objects on link 7.
+    assert len(joined) == 6 + 1 + 2 * 5
     assert all("iiwa_link_6" in e for e in joined if "wsg" in e or "ball" in e)
 
 
@@ -71,7 +73,7 @@ def test_pairs_moved_by_one_joint_depend_on_that_joint_alone(checker, robot):
     lo, hi = robot.limits.position_lower, robot.limits.position_upper
     swept = checker.tables
     assert [checker._pair_name(t.pair) for t in swept] == [("iiwa_link_5", "iiwa_link_7")]
-    assert len(checker.never_close) == 8
+    assert len(checker.never_close) == 9  # link 6's sphere adds one pair about A6
     for table in swept:
         for _ in range(20):
             q = rng.uniform(lo, hi)
@@ -85,7 +87,8 @@ def test_the_wrist_pair_meets_only_near_the_ends_of_a6(checker):
     worst = max(abs(a) for cell in table.unsafe for a in cell)
     closest_safe = min(min(abs(a), abs(b)) for a, b in table.unsafe)
     assert math.degrees(worst) == pytest.approx(120, abs=0.1)
-    assert 95 < math.degrees(closest_safe) < 115
+    # The link-5 shell stops short of the A6 axis (the A6 fork): the wrist clears to about ±118°.
+    assert 115 < math.degrees(closest_safe) < 120
 
 
 def test_distances_agree_with_hand_computed_primitives(checker):

@@ -121,15 +121,17 @@ def test_plan_saves_and_replays(tmp_path, plan):
     assert np.allclose(again.release.q, plan.release.q, atol=1e-6)
 
 
-def test_ball_heights_in_the_checks_equal_forward_kinematics(plan):
-    from tossopt.verify import _torques_and_ball_heights
+def test_torques_and_ball_heights_in_the_checks_equal_pinocchio_along_the_plan(plan):
+    from tossopt.dynamics import sampled_dynamics
 
     times = plan.trajectory.times(5e-3)
     q, dq, ddq, _ = plan.trajectory.sample(times)
-    torques, heights = _torques_and_ball_heights(plan.robot, q, dq, ddq)
+    torques, positions, _ = sampled_dynamics(plan.robot.model, plan.robot.object_frame).evaluate(q, dq, ddq)
     expected = np.array([plan.robot.object_placement(qk).translation[2] for qk in q])
-    assert np.allclose(heights, expected, atol=1e-12)
+    assert np.allclose(positions[:, 2], expected, atol=1e-12)
     assert np.allclose(torques, plan.robot.torques(q, dq, ddq), atol=1e-9)
+    assert plan.checks.max_torque_ratio == pytest.approx(
+        np.max(np.abs(plan.robot.torques(*plan.trajectory.sample(plan.trajectory.times())[:3])) / plan.robot.limits.effort))
 
 
 def test_ball_leaves_the_grasp_without_touching_the_hand(plan):

@@ -1,6 +1,7 @@
 """Property tests: any request gives a plan that passes independent checks, or a typed error."""
 
 import math
+import time
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -40,14 +41,19 @@ def _independent_checks(plan, target, request):
     height=st.floats(-0.8, 0.8),
     request=angles,
 )
-def test_every_request_gives_a_checked_plan_or_a_typed_error(distance, heading, height, request):
+def test_every_request_gives_a_checked_plan_or_a_typed_error_within_a_second(distance, heading, height, request):
     target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
+    start = time.perf_counter()
     try:
         plan = tossopt.plan(target, approach_angle=request)
     except tossopt.TossoptError as err:
         assert str(err)
+        assert time.perf_counter() - start < 1.0
         return
+    assert time.perf_counter() - start < 1.0
     _independent_checks(plan, target, request)
+    again = tossopt.plan(target, approach_angle=request)
+    assert np.array_equal(again.solution, plan.solution)  # the same request, the same plan
 
 
 @settings(max_examples=30, deadline=None, derandomize=True)

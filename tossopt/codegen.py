@@ -34,17 +34,21 @@ class CompiledFunction:
         function: the function (SX or MX).
         name: a readable stem for the cache file.
         background: compile in a thread (default) or block until compiled.
+        optimisation: gcc's optimisation flag: ``-O1`` compiles the large derivative functions in
+            about a minute; small, hot functions gain from ``-O3``.
     """
 
-    def __init__(self, function: ca.Function, name: str, *, background: bool = True) -> None:
+    def __init__(self, function: ca.Function, name: str, *, background: bool = True,
+                 optimisation: str = "-O1") -> None:
         self._function = function
         self._compiled: ca.Function | None = None
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._bound: tuple[object, Callable[[], None]] = (None, lambda: None)
         self._bound_key: tuple[int, ...] = ()
+        self._optimisation = optimisation
         source = self._source(function)
-        digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+        digest = hashlib.sha256((optimisation + source).encode()).hexdigest()[:16]
         self.library = cache_dir() / f"{name}-{digest}.so"
         if self.library.is_file():
             self._load()
@@ -76,7 +80,7 @@ class CompiledFunction:
                 c_file = Path(tmp) / "f.c"
                 c_file.write_text(source)
                 out = Path(tmp) / "f.so"
-                subprocess.run(["gcc", "-fPIC", "-shared", "-O1", str(c_file), "-o", str(out)],
+                subprocess.run(["gcc", "-fPIC", "-shared", self._optimisation, str(c_file), "-o", str(out)],
                                check=True, capture_output=True, timeout=900)
                 # Atomic rename: a concurrent process never loads a half-written file.
                 part = self.library.with_suffix(f".{os.getpid()}.part")

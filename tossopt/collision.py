@@ -233,6 +233,24 @@ class SafetyChecker:
         unsafe = tuple((float(angles[n]), float(angles[n + 1])) for n in np.flatnonzero(bad))
         return _JointTable(pair, joint, angles.tolist(), distances.tolist(), unsafe)
 
+    def joint_ranges(self) -> dict[int, tuple[float, float]]:
+        """Per joint (0-based index), the widest range ``(lower, upper)`` [rad] about 0 in which
+        every pair that joint alone moves keeps :data:`SELF_MARGIN` (from the sweeps): a bound
+        the planner can put on the stroke, so that the check after it seldom refuses a throw.
+        Joints that no pair narrows are absent."""
+        ranges: dict[int, tuple[float, float]] = {}
+        for table in self.tables:
+            lower, upper = ranges.get(table.joint - 1, (-math.inf, math.inf))
+            for a, b in table.unsafe:
+                if a < 0.0 < b:
+                    raise RuntimeError(f"{'–'.join(self._pair_name(table.pair))} collide at A{table.joint} = 0")
+                if b <= 0.0:
+                    lower = max(lower, b)
+                else:
+                    upper = min(upper, a)
+            ranges[table.joint - 1] = (lower, upper)
+        return ranges
+
     def _pair(self, i: int, j: int) -> int:
         self.geometry.addCollisionPair(pin.CollisionPair(i, j))
         return len(self.geometry.collisionPairs) - 1

@@ -17,10 +17,19 @@ from .validation import AngleRequest, check_target, parse_approach_angle
 if TYPE_CHECKING:
     from .planner import Planner
 
+REACH_MAX_ITER = 100
+"""IPOPT's iteration cap for each reach solve of a quick (``thorough=False``) :func:`max_reach`."""
+
 
 def max_reach(planner: Planner, heading: float, height: float,
-              approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
+              approach_angle: float | tuple[float, float] | None = -math.pi / 4, *,
+              thorough: bool = True) -> tuple[float, np.ndarray]:
     """The farthest horizontal distance [m] from the base axis the robot can throw to.
+
+    The reach problem is local: the answer is the farthest of the solves from the library's
+    farthest throws near this height and angle and (``thorough``, or without a library) two
+    pattern starts, a lower bound of the true reach. ``thorough=False`` (the planner's own
+    diagnosis) also caps IPOPT's iterations of each solve.
 
     Args:
         heading: direction from the base [rad]. height: target height [m].
@@ -37,11 +46,18 @@ def max_reach(planner: Planner, heading: float, height: float,
     probe = np.array([2.0 * math.cos(heading), 2.0 * math.sin(heading), float(height)])
     far = np.array([40.0 * math.cos(heading), 40.0 * math.sin(heading), float(height)])
     # The farthest solved throws of the library first, then the pattern starts.
-    starts = [s.x for s in planner.library_starts(far, request)] + planner.starts(probe)[:2]
+    starts = []
+    if planner.library is not None:
+        indices = planner.library.farthest(float(height), request.typical)
+        starts = [s.x for s in planner.library_starts(far, request, indices)]
+    if thorough or not starts:
+        starts += planner.starts(probe)[:2]
+    max_iter = None if thorough else REACH_MAX_ITER
     for x0 in starts:
         x0 = x0.copy()
-        x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 2.0)
-        x, _, ok, _, _ = planner.problem.solve(x0, params, exact_angle=request.exact, free_reach=True)
+        x0[pr.IDX_REACH] = max(float(x0[pr.IDX_REACH]), 1.0)
+        x, _, ok, _, _ = planner.problem.solve(x0, params, exact_angle=request.exact, free_reach=True,
+                                               max_iter=max_iter)
         # The reach objective converges slowly; any feasible point is a valid (lower) figure.
         ok = ok or planner.problem.violation(x, params, exact_angle=request.exact) < 1e-8
         if ok and x[pr.IDX_REACH] > best:
@@ -51,7 +67,9 @@ def max_reach(planner: Planner, heading: float, height: float,
 def approach_range(planner: Planner, target: Any) -> tuple[float, float] | None:
     """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``.
 
-    Found from one throw at any angle, pushed to either end; ``None`` if no throw is found.
+    Found from one throw at any angle, pushed to either end (each push capped at
+    :data:`REACH_MAX_ITER` IPOPT iterations, so the range may come out a little narrow);
+    ``None`` if no throw is found.
     """
     target_arr = check_target(target)
     try:
@@ -62,8 +80,10 @@ def approach_range(planner: Planner, target: Any) -> tuple[float, float] | None:
     for objective in ("steepest", "shallowest"):
         params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective,
                                **planner.release_settings)
-        x, _, ok, _, _ = planner.problem.solve(any_angle.solution, params, exact_angle=False)
-        if ok:
+        x, _, ok, _, _ = planner.problem.solve(any_angle.solution, params, exact_angle=False,
+                                               max_iter=REACH_MAX_ITER)
+        # Capped: a feasible point short of the end still reaches the target at its angle.
+        if ok or planner.problem.violation(x, params, exact_angle=False) < 1e-8:
             ends.append(math.atan2(_landing_vz(planner, x), _landing_horizontal(planner, x)))
     return (min(ends), max(ends))
 
@@ -76,9 +96,10 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     heading = math.atan2(target[1], target[0])
     distance = math.hypot(target[0], target[1])
     if known_reach is None:
-        known_reach = max_reach(planner, heading, float(target[2]), request.as_argument())
+        known_reach = max_reach(planner, heading, float(target[2]), request.as_argument(), thorough=False)
     reach, x = known_reach
-    reach_any, _ = max_reach(planner, heading, float(target[2]), None) if distance > reach else (reach, x)
+    reach_any, _ = (max_reach(planner, heading, float(target[2]), None, thorough=False) if distance > reach
+                    else (reach, x))
     angles = approach_range(planner, target) if distance <= max(reach, reach_any) + 0.05 else None
     name = f"{planner.robot.name} ({planner.robot.limits.name} limits, {planner.stroke} stroke)"
     binding = binding_limits(planner, x) if reach > 0 else (
@@ -86,7 +107,8 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     if reach <= 0:
         reason = binding
     elif distance > reach:
-        reason = f"too far: at most {reach:.2f} m at this heading and height; binding: {binding}"
+        reason = (f"too far: at most {reach:.2f} m at this heading and height (the farthest throw found); "
+                  f"binding: {binding}")
     else:
         reason = "the approach angle cannot be met at this distance" if angles is None or not (
             angles[0] <= request.high and request.low <= angles[1]) else "no start converged"

@@ -1,18 +1,20 @@
 """A library of solved throws, used to warm-start new requests.
 
 Solving the throw problem from a rough start takes IPOPT 40–200 iterations; from the solution
-of a nearby request it takes a handful. The library holds solutions on a grid of (distance,
-height, approach angle) at heading 0, made by ``scripts/make_start_library.py`` with the
-planner's own multi-start; the robot is symmetric about its base axis, so a solution is turned
-to any heading by adding the heading to A1. Files live beside the robot files
-(``robots/starts-<robot>-<limits>-<stroke>.json``); a configuration without one plans from the
+of a nearby request Newton's method on the KKT conditions takes a handful (:mod:`tossopt.newton`).
+The library holds solutions, with their multipliers, on a grid of (distance, height, approach
+angle) at one heading, made by ``scripts/make_start_library.py``. The robot is symmetric about
+its base axis, so a solution is turned to any heading by adding the heading to A1; where that
+would take A1 out of its range, the throw's mirror image (which turns the other way) is used,
+and the library keeps that image's own multipliers too. Files live beside the robot files
+(``robots/starts-<robot>-<limits>-<stroke>.npz``); a configuration without one plans from the
 pattern starts alone.
 """
 
 from __future__ import annotations
 
 import functools
-import json
+import io
 import math
 from dataclasses import dataclass
 
@@ -23,23 +25,42 @@ from .robot import robots_dir
 # Scale of each grid coordinate when looking for the nearest entry: 1 m of distance counts as
 # much as 0.5 m of height or 30° of approach angle.
 _SCALE = np.array([1.0, 2.0, 1.0 / math.radians(30.0)])
+_FIELDS = ("keys", "solutions", "lam_g", "lam_x", "mirrored", "mirrored_lam_g", "mirrored_lam_x")
 
 
 def library_path(robot: str, limits: str, stroke: str) -> str:
-    return f"starts-{robot}-{limits}-{stroke}.json"
+    return f"starts-{robot}-{limits}-{stroke}.npz"
 
 
 @dataclass(frozen=True)
 class StartLibrary:
-    """Solved throws: ``keys`` (n, 3) of (distance [m], height [m], approach angle [rad]) at ``heading``,
-    their solution vectors ``solutions`` (n, N_X) and multipliers ``lam_g``, ``lam_x``."""
+    """Solved throws at ``heading``.
+
+    Attributes:
+        keys: (n, 3) distance [m], height [m] and approach angle [rad] of each throw.
+        solutions, lam_g, lam_x: (n, ·) solution vectors and their constraint and bound multipliers.
+        mirrored, mirrored_lam_g, mirrored_lam_x: the same for each throw's mirror image about its
+            vertical plane (rows of NaN where the image was not solved).
+        heading: the heading [rad] the throws were solved at (the seed's stroke throws over its back: π).
+    """
 
     keys: np.ndarray
     solutions: np.ndarray
     lam_g: np.ndarray
     lam_x: np.ndarray
+    mirrored: np.ndarray
+    mirrored_lam_g: np.ndarray
+    mirrored_lam_x: np.ndarray
     heading: float = 0.0
-    """The heading [rad] the throws were solved at (the seed's stroke throws over its back: π)."""
+
+    def __post_init__(self) -> None:
+        n = self.keys.shape[0]
+        for name in _FIELDS:
+            if getattr(self, name).shape[0] != n:
+                raise ValueError(f"library field {name} has {getattr(self, name).shape[0]} rows, keys have {n}")
+
+    def __len__(self) -> int:
+        return int(self.keys.shape[0])
 
     def nearest(self, distance: float, height: float, angle: float, count: int = 2) -> list[int]:
         """Indices of the ``count`` entries nearest to a request, nearest first."""
@@ -48,11 +69,48 @@ class StartLibrary:
         d = np.linalg.norm((self.keys - np.array([distance, height, angle])) * _SCALE, axis=1)
         return [int(i) for i in np.argsort(d, kind="stable")[:count]]
 
-    def to_json(self) -> str:
-        return json.dumps({
-            "keys": self.keys.tolist(), "solutions": self.solutions.tolist(),
-            "lam_g": self.lam_g.tolist(), "lam_x": self.lam_x.tolist(), "heading": self.heading,
-        })
+    def farthest(self, height: float, angle: float, count: int = 2) -> list[int]:
+        """Indices of the ``count`` farthest throws of the grid cell (height, angle) nearest to
+        the request, farthest first."""
+        if self.keys.shape[0] == 0:
+            return []
+        cell = np.linalg.norm((self.keys[:, 1:] - np.array([height, angle])) * _SCALE[1:], axis=1)
+        members = np.flatnonzero(cell <= cell.min() + 1e-9)
+        order = members[np.argsort(-self.keys[members, 0], kind="stable")]
+        return [int(i) for i in order[:count]]
+
+    def covers(self, distance: float, height: float, angle: float, *, beyond: float = 0.15,
+               off_height: float = 0.15, off_angle: float = math.radians(5.0)) -> bool:
+        """Whether a request lies inside the region the library's throws span: a grid cell within
+        ``off_height`` [m] and ``off_angle`` [rad] of it, and no more than ``beyond`` [m] past that
+        cell's farthest throw."""
+        if self.keys.shape[0] == 0:
+            return False
+        far = self.farthest(height, angle, count=1)[0]
+        d, h, a = self.keys[far]
+        return abs(h - height) <= off_height and abs(a - angle) <= off_angle and distance <= d + beyond
+
+    def gentlest(self, distance: float, height: float, low: float, high: float, peak_index: int,
+                 count: int = 2) -> list[int]:
+        """Indices of the ``count`` gentlest throws (lowest ``solutions[:, peak_index]``, the peak
+        joint-speed ratio) of the (distance, height) cell nearest to a request, among those whose
+        approach angle lies in ``[low, high]`` [rad]; empty if none does."""
+        inside = np.flatnonzero((self.keys[:, 2] >= low - 1e-9) & (self.keys[:, 2] <= high + 1e-9))
+        if inside.size == 0:
+            return []
+        cell = np.linalg.norm((self.keys[inside, :2] - np.array([distance, height])) * _SCALE[:2], axis=1)
+        members = inside[cell <= cell.min() + 1e-9]
+        order = members[np.argsort(self.solutions[members, peak_index], kind="stable")]
+        return [int(i) for i in order[:count]]
+
+    def has_mirrored(self, index: int) -> bool:
+        return bool(np.all(np.isfinite(self.mirrored[index])))
+
+    def to_bytes(self) -> bytes:
+        """The library as a compressed ``.npz`` file's contents."""
+        out = io.BytesIO()
+        np.savez_compressed(out, heading=np.array(self.heading), **{k: getattr(self, k) for k in _FIELDS})
+        return out.getvalue()
 
 
 @functools.lru_cache(maxsize=16)
@@ -61,6 +119,6 @@ def load_library(robot: str, limits: str, stroke: str) -> StartLibrary | None:
     path = robots_dir() / library_path(robot, limits, stroke)
     if not path.is_file():
         return None
-    data = json.loads(path.read_text())
-    keys, solutions, lam_g, lam_x = (np.array(data[k], dtype=float) for k in ("keys", "solutions", "lam_g", "lam_x"))
-    return StartLibrary(keys, solutions, lam_g, lam_x, heading=float(data.get("heading", 0.0)))
+    with np.load(path) as data:
+        fields = {k: np.array(data[k], dtype=float) for k in _FIELDS}
+        return StartLibrary(**fields, heading=float(data["heading"]))

@@ -48,6 +48,8 @@ class KKTNewton:
         self.n_x, self.n_g = x.numel(), g.numel()
         self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
         self._out = np.zeros(kkt.nnz_out(0))
+        cuts = np.cumsum([0, self.n_g, self.n_g * self.n_x, self.n_x, self.n_x * self.n_x])
+        self._slices = [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._kkt.wait(timeout)
@@ -57,15 +59,13 @@ class KKTNewton:
             buffer[:] = value
         self._kkt.evaluate(self._in, self._out)
         packed = self._out.copy()
-        n_x, n_g = self.n_x, self.n_g
-        cuts = np.cumsum([n_g, n_g * n_x, n_x])
-        g, jac, grad, hess = np.split(packed, cuts)
+        g, jac, grad, hess = (packed[cut] for cut in self._slices)
         # CasADi stores matrices column-major.
-        return g, jac.reshape(n_x, n_g).T, grad, hess.reshape(n_x, n_x).T
+        return g, jac.reshape(self.n_x, self.n_g).T, grad, hess.reshape(self.n_x, self.n_x).T
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-              *, max_iter: int = 8, tol: float = 1e-9, max_changes: int = 4) -> NewtonResult:
+              *, max_iter: int = 15, tol: float = 1e-9, max_changes: int = 6) -> NewtonResult:
         """Refine a warm start; ``success`` only for a verified KKT point of the full problem.
 
         Newton's method runs on the warm start's active set. When it converges to a point that
@@ -92,11 +92,11 @@ class KKTNewton:
             if np.any(~np.isfinite(target_g[act_g])) or np.any(~np.isfinite(bound_x[fixed])):
                 return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
             x[fixed] = bound_x[fixed]
-            converged, lam, iters, reason = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol)
+            converged, lam, iters, reason, last = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol)
             total += iters
             if not converged:
                 return NewtonResult(x, lam, lam_x0, False, total, reason)
-            g, jac, grad, _ = self._evaluate(x, p, lam)
+            g, jac, grad, _ = last  # evaluated at the converged (x, lam)
             lam_x = np.zeros(self.n_x)
             lam_x[fixed] = -(grad + jac.T @ lam)[fixed]
             # Constraints and bounds that the point violates join the active set ...
@@ -121,33 +121,51 @@ class KKTNewton:
         return NewtonResult(x, lam, lam_x0, False, total, "the active set kept changing")
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
-                fixed: np.ndarray, max_iter: int, tol: float) -> tuple[bool, np.ndarray, int, str]:
-        """Newton on the KKT system of one active set; updates ``x`` in place."""
+                fixed: np.ndarray, max_iter: int, tol: float
+                ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
+        """Newton on the KKT system of one active set; updates ``x`` in place. Returns
+        (converged, multipliers, iterations, reason, the last evaluation of g, ∂g/∂x, ∇f, ∇²L)."""
         free = ~fixed
         free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
         n_f, n_a = free_idx.size, rows.size
         kkt = np.zeros((n_f + n_a, n_f + n_a))
         for it in range(1, max_iter + 1):
-            g, jac, grad, hess = self._evaluate(x, p, lam)
+            last = self._evaluate(x, p, lam)
+            g, jac, grad, hess = last
             j_a = jac[np.ix_(rows, free_idx)]
+            if it == 1:
+                # An active constraint on fixed variables only (a joint at its bound at both ends of
+                # the stroke: its lifted release and checkpoint rows) has an empty row here; it holds
+                # or not whatever the step, and would make the KKT matrix singular. Leave it out.
+                empty = ~np.any(j_a != 0.0, axis=1)
+                if np.any(empty):
+                    if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
+                        return False, lam, it, "an active constraint on fixed variables is violated", last
+                    lam = lam.copy()
+                    lam[rows[empty]] = 0.0
+                    rows, j_a = rows[~empty], j_a[~empty]
+                    n_a = rows.size
+                    kkt = np.zeros((n_f + n_a, n_f + n_a))
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverging step: caught just below
+                rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
+            if not np.all(np.isfinite(rhs)):
+                return False, lam, it, "diverged", last
+            if np.max(np.abs(rhs), initial=0.0) < tol:
+                return True, lam, it - 1, "converged", last
+            rhs[:n_f] = -grad[free]
             # A little primal regularisation, as IPOPT's inertia correction: the objective is
             # flat along some directions of the stroke, which makes the plain KKT matrix singular.
             kkt[:n_f, :n_f] = hess[np.ix_(free_idx, free_idx)] + REGULARISATION * np.eye(n_f)
             kkt[:n_f, n_f:] = j_a.T
             kkt[n_f:, :n_f] = j_a
-            kkt[n_f:, n_f:] = 0.0
-            rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
-            if np.max(np.abs(rhs), initial=0.0) < tol:
-                return True, lam, it - 1, "converged"
-            rhs[:n_f] = -grad[free]
             try:
                 sol = np.linalg.solve(kkt, rhs)
             except np.linalg.LinAlgError:
-                return False, lam, it, "singular KKT matrix"
+                return False, lam, it, "singular KKT matrix", last
             step = sol[:n_f]
             x[free] += step
             lam = np.zeros(self.n_g)
             lam[rows] = sol[n_f:]
             if not np.all(np.isfinite(x)):
-                return False, lam, it, "diverged"
-        return False, lam, max_iter, "no convergence"
+                return False, lam, it, "diverged", last
+        return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)

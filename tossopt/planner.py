@@ -9,12 +9,10 @@ angles work at a target (:meth:`Planner.approach_range`).
 from __future__ import annotations
 
 import functools
-import json
 import math
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Any, TypedDict
 
 import numpy as np
@@ -23,147 +21,18 @@ from . import diagnosis
 from . import problem as pr
 from .arrays import readonly as _readonly
 from .ballistics import GRAVITY
+from .collision import safety_checker
 from .errors import InfeasibleThrow, PlanCheckFailed
 from .kinematics import frame_kinematics
 from .library import StartLibrary, load_library
-from .robot import Robot, load_robot
+from .plans import Plan, Release, SolverReport
+from .robot import Limits, Robot, load_robot
 from .trajectory import ThrowTrajectory
 from .validation import AngleRequest, check_stroke, check_target, parse_approach_angle
-from .verify import PlanChecks, verify_plan
+from .verify import verify_plan
 
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Fractions of the finger-drift bound tried, in turn, when a ball would graze a finger."""
-
-
-@dataclass(frozen=True)
-class Release:
-    """The state at the release instant.
-
-    Attributes:
-        q: (7,) joint positions [rad]. dq: (7,) joint velocities [rad/s].
-        position: (3,) ball centre in the world frame [m]. velocity: (3,) [m/s].
-        time: [s] from the start of the trajectory.
-        fraction: λ, the release point's share of the stroke.
-        throw_time: τ [s], with ``dq = (q_post − q_pre)/τ``.
-    """
-
-    q: np.ndarray
-    dq: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    time: float
-    fraction: float
-    throw_time: float
-
-    def __post_init__(self) -> None:
-        for key, n in (("q", 7), ("dq", 7), ("position", 3), ("velocity", 3)):
-            value = _readonly(getattr(self, key))
-            if value.shape != (n,):
-                raise ValueError(f"Release.{key} must have shape ({n},), got {value.shape}")
-            object.__setattr__(self, key, value)
-
-    @property
-    def speed(self) -> float:
-        """Ball speed at release [m/s]."""
-        return float(np.linalg.norm(self.velocity))
-
-
-@dataclass(frozen=True)
-class SolverReport:
-    """How the plan was found.
-
-    Attributes:
-        status: the solver's status (IPOPT's, or ``Newton_Converged`` / ``Newton_Continuation``).
-        iterations: of the successful solve. starts_tried: starts used, the successful one included.
-        warm_started: whether the caller's ``warm_start`` plan was the successful start.
-        solve_time, total_time: optimiser time and the whole call [s].
-        start: where the successful start came from (``"warm start"``, ``"library"``, ...).
-    """
-
-    status: str
-    iterations: int
-    starts_tried: int
-    warm_started: bool
-    solve_time: float
-    total_time: float
-    start: str = ""
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """A throw that passed every check.
-
-    Attributes:
-        target: (3,) [m]. release: the release state. flight_time: [s] from release to target.
-        approach_angle: achieved angle at the target [rad], negative = descending.
-        requested_angle: the request, as an :class:`AngleRequest`.
-        landing: (3,) predicted crossing of the target height, descending [m].
-        trajectory: the joint motion (``.at(t)``, ``.duration``).
-        robot: the robot (model, limits) the plan was made with.
-        stroke: ``"free"`` or ``"seed"``.
-        checks: the independent checks' residuals. solver: how it was solved.
-        solution: the optimiser's variable vector, and ``multipliers`` for warm starts.
-    """
-
-    target: np.ndarray
-    release: Release
-    flight_time: float
-    approach_angle: float
-    requested_angle: AngleRequest
-    landing: np.ndarray
-    trajectory: ThrowTrajectory
-    robot: Robot
-    stroke: str
-    checks: PlanChecks
-    solver: SolverReport
-    solution: np.ndarray
-    multipliers: dict[str, np.ndarray] = field(repr=False)
-
-    @property
-    def heading(self) -> float:
-        """Heading of the target from the robot base [rad]."""
-        return math.atan2(self.target[1], self.target[0])
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready summary (SI units) that :meth:`load` can replay."""
-        return {
-            "robot": self.robot.name,
-            "limits": self.robot.limits.name,
-            "stroke": self.stroke,
-            "target": self.target.tolist(),
-            "approach_angle_request": list(self.requested_angle.bounds),
-            "approach_angle": self.approach_angle,
-            "flight_time": self.flight_time,
-            "landing": self.landing.tolist(),
-            "release": {
-                "q": self.release.q.tolist(), "dq": self.release.dq.tolist(),
-                "position": self.release.position.tolist(), "velocity": self.release.velocity.tolist(),
-                "time": self.release.time, "fraction": self.release.fraction,
-                "throw_time": self.release.throw_time,
-            },
-            "q_pre": self.trajectory.q_pre.tolist(),
-            "q_post": self.trajectory.q_post.tolist(),
-            "duration": self.trajectory.duration,
-            "checks": self.checks.to_dict(),
-            "solver": {"status": self.solver.status, "iterations": self.solver.iterations,
-                       "starts_tried": self.solver.starts_tried, "warm_started": self.solver.warm_started,
-                       "start": self.solver.start,
-                       "solve_time": self.solver.solve_time, "total_time": self.solver.total_time},
-            "solution": self.solution.tolist(),
-        }
-
-    def save(self, path: str | Path) -> None:
-        """Write the plan as JSON, so that a case can be replayed with :meth:`load`."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2))
-
-    @staticmethod
-    def load(path: str | Path) -> Plan:
-        """Replay a saved plan: solve the same request again, warm-started from its solution."""
-        data = json.loads(Path(path).read_text())
-        planner = get_planner(data["robot"], data["limits"], data["stroke"])
-        low, high = data["approach_angle_request"]
-        request: float | tuple[float, float] = low if low == high else (low, high)
-        return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]))
 
 
 class _ReleaseSettings(TypedDict):
@@ -179,6 +48,27 @@ class Start:
     multipliers: dict[str, np.ndarray] | None
     params: np.ndarray | None
     source: str
+    max_iter: int | None = None
+
+
+PATTERN_MAX_ITER = 200
+"""IPOPT's iteration cap for a rough pattern start (a pattern start that converges takes fewer;
+one that has not by then rarely does, and failing ones would take seconds)."""
+LIBRARY_MAX_ITER = 60
+LIBRARY_PATTERNS = 2
+"""Pattern starts tried when a library's starts failed (all five without a library)."""
+"""IPOPT's iteration cap when Newton's method fails from a library throw (the next start is
+likely better than a long solve from a throw that is no neighbour)."""
+
+
+def _collision_free_limits(robot: Robot) -> Limits:
+    """The robot's limits with each joint range narrowed to where the links that joint alone
+    moves stay clear of each other (the wrist: link 5 and link 7 meet beyond |A6| ≈ 105° in the
+    primitive geometry), so that the collision check after a solve seldom has to refuse it."""
+    lower, upper = robot.limits.position_lower.copy(), robot.limits.position_upper.copy()
+    for joint, (low, high) in safety_checker(robot).joint_ranges().items():
+        lower[joint], upper[joint] = max(lower[joint], low), min(upper[joint], high)
+    return replace(robot.limits, position_lower=lower, position_upper=upper)
 
 
 def _wrap(angle: float) -> float:
@@ -204,18 +94,23 @@ class Planner:
         stroke: ``"free"`` (every joint moves; default) or ``"seed"`` (the seed's A4/A6 stroke
             between its pre- and post-throw poses, A1 for heading).
         settings: margins of the problem.
+        library: the start library (default: the shipped one for this robot, limits and stroke;
+            ``False`` for none).
+        pattern_max_iter: IPOPT's iteration cap from a rough pattern start (``None``: IPOPT's 400).
     """
 
     def __init__(self, robot: Robot, *, stroke: str = "free",
-                 settings: pr.ProblemSettings | None = None, library: StartLibrary | None | bool = True) -> None:
+                 settings: pr.ProblemSettings | None = None, library: StartLibrary | None | bool = True,
+                 pattern_max_iter: int | None = PATTERN_MAX_ITER) -> None:
         check_stroke(stroke)
+        self.pattern_max_iter = pattern_max_iter
         self.robot = robot
         self.stroke = stroke
         if library is True:
             library = load_library(robot.name, robot.limits.name, stroke)
         self.library: StartLibrary | None = library or None
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
-        self.problem = pr.ThrowProblem(self.kinematics, robot.limits, stroke=stroke,
+        self.problem = pr.ThrowProblem(self.kinematics, _collision_free_limits(robot), stroke=stroke,
                                        settings=settings or pr.ProblemSettings())
 
     # -- starts ---------------------------------------------------------------------------------
@@ -258,29 +153,46 @@ class Planner:
             out.append(self._start(q_pre, q_post, 0.5, np.asarray(target, float)))
         return out
 
-    def library_starts(self, target: np.ndarray, request: AngleRequest) -> list[Start]:
-        """Solved throws near the request from the start library, turned to the target's heading."""
+    def library_starts(self, target: np.ndarray, request: AngleRequest,
+                       indices: list[int] | None = None, count: int = 2) -> list[Start]:
+        """Solved throws near the request (or the library's entries ``indices``) from the start
+        library, turned to the target's heading, with their multipliers; at most ``count``."""
         if self.library is None:
             return []
         heading = math.atan2(target[1], target[0])
-        angle = request.low if request.exact else float(np.clip(-math.pi / 4, request.low, request.high))
-        out: list[Start] = []
         lib = self.library
-        for i in lib.nearest(math.hypot(target[0], target[1]), float(target[2]), angle):
+        if indices is None:
+            distance, height = math.hypot(target[0], target[1]), float(target[2])
+            # A range of angles: the gentlest library throws of the request's cell within it are
+            # nearest the optimum (which need not lie on either bound).
+            indices = [] if request.exact else lib.gentlest(distance, height, request.low, request.high,
+                                                            pr.IDX_PEAK, count=count)
+            indices += [i for i in lib.nearest(distance, height, request.typical, count=3 * count)
+                        if i not in indices]
+        out: list[Start] = []
+        primal_only: list[Start] = []
+        for i in indices:
             x = self._turned(lib.solutions[i], lib.heading, heading)
             distance, height, lib_angle = lib.keys[i]
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
                                    math.tan(lib_angle), math.tan(lib_angle), **self.release_settings)
             if self._a1_in_range(x):
-                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
-            else:
-                # Turned past A1's range: use the throw's mirror image about its vertical plane,
-                # which turns the other way (a primal start only: its multipliers differ).
-                mirrored = self._turned(pr.mirrored(lib.solutions[i]), -lib.heading, heading)
-                start = Start(mirrored, None, None, "library, mirrored")
+                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library",
+                              max_iter=LIBRARY_MAX_ITER)
+            elif lib.has_mirrored(i):
+                # Turned past A1's range: the throw's mirror image about its vertical plane,
+                # which turns the other way, with its own multipliers.
+                mirrored = self._turned(lib.mirrored[i], -lib.heading, heading)
+                start = Start(mirrored, {"lam_g": lib.mirrored_lam_g[i], "lam_x": lib.mirrored_lam_x[i]},
+                              solved, "library, mirrored", max_iter=LIBRARY_MAX_ITER)
+            else:  # the image without multipliers: a primal start, tried after the others
+                x = self._turned(pr.mirrored(lib.solutions[i]), -lib.heading, heading)
+                x[pr.IDX_REACH] = distance
+                primal_only.append(Start(x, None, None, "library, mirrored", max_iter=LIBRARY_MAX_ITER))
+                continue
             start.x[pr.IDX_REACH] = distance  # used by the reach problem; fixed at 0 otherwise
             out.append(start)
-        return out
+        return (out + primal_only)[:count]
 
     def _a1_in_range(self, x: np.ndarray) -> bool:
         a1 = x[[idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]]
@@ -308,6 +220,7 @@ class Planner:
         *,
         warm_start: Plan | None = None,
         initial_guess: np.ndarray | None = None,
+        initial_multipliers: dict[str, np.ndarray] | None = None,
         diagnose: bool = True,
     ) -> Plan:
         """Plan a throw; see :func:`tossopt.plan`. With ``diagnose=False`` a failure raises a bare
@@ -317,69 +230,61 @@ class Planner:
         request = parse_approach_angle(approach_angle)
         params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self.release_settings)
         heading = math.atan2(target_arr[1], target_arr[0])
-        def attempts() -> Iterator[Start]:
+        distance = math.hypot(target_arr[0], target_arr[1])
+        covered = self.library is None or self.library.covers(distance, float(target_arr[2]), request.typical)
+
+        def first_starts() -> Iterator[Start]:
             # Lazily: most requests are met by the first start.
             if warm_start is not None:
                 x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
                 x_warm[pr.IDX_REACH] = 0.0
                 yield Start(x_warm, warm_start.multipliers, None, "warm start")
             if initial_guess is not None:
-                yield Start(np.asarray(initial_guess, float), None, None, "initial guess")
-            yield from self.library_starts(target_arr, request)
-            for x0 in self.starts(target_arr):
-                yield Start(x0, None, None, "stroke pattern")
+                yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
+            for start in self.library_starts(target_arr, request):
+                if not covered:  # no neighbour: Newton's method only, the reach is asked next
+                    start.max_iter = 0
+                yield start
 
-        solve_time, failures = 0.0, []
-        for k, start in enumerate(attempts()):
-            multipliers = start.multipliers
-            t0 = time.perf_counter()
-            x, mult, ok, status, iters = self.problem.solve(start.x, params, exact_angle=request.exact,
-                                                            warm=multipliers, warm_params=start.params)
-            solve_time += time.perf_counter() - t0
-            if not ok:
-                failures.append(status)
-                continue
-            try:
-                result = self._finish(target_arr, request, x, mult)
-            except PlanCheckFailed as exc:
-                failures.append(f"check failed: {exc}")
-                if "after release" not in str(exc):
-                    continue
-                # The ball would graze a finger on its way out: the same throw with a tighter finger
-                # cone and drift bound at release usually leaves cleanly.
-                t0 = time.perf_counter()
-                tightened = self._tighten_release(target_arr, request, params, x)
-                solve_time += time.perf_counter() - t0
-                if tightened is None:
-                    continue
-                result = tightened
-            report = SolverReport(status, iters, k + 1, start.source == "warm start", solve_time,
-                                  time.perf_counter() - t_start, start.source)
-            return _with_report(result, report)
+        def pattern_starts() -> Iterator[Start]:
+            # With a library, its neighbours (or the reach) failing means the request is at or past
+            # the edge of what the robot can do; the first few patterns are then enough.
+            patterns = self.starts(target_arr)
+            for x0 in patterns if self.library is None else patterns[:LIBRARY_PATTERNS]:
+                yield Start(x0, None, None, "stroke pattern", max_iter=self.pattern_max_iter)
+
+        attempt = _Attempt(self, target_arr, request, params, t_start)
+        result = attempt.first(first_starts())
+        if result is not None:
+            return result
+        heading_reach: tuple[float, np.ndarray] | None = None
+        if not covered:
+            # Outside what the library's throws span (beyond the farthest solved throw near this
+            # height and angle, or at a height or angle it has none near): ask how far the robot
+            # throws here before trying rough starts, which fail slowly on a target out of reach.
+            heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument(), thorough=False)
+            # Nothing found at all says little (the quick reach is capped): go on to the other starts.
+            if 0.0 < heading_reach[0] < distance:
+                if not diagnose:
+                    raise InfeasibleThrow(attempt.summary(), reason="beyond reach")
+                raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
+        result = attempt.first(pattern_starts())
+        if result is not None:
+            return result
         if not diagnose:
-            raise InfeasibleThrow(f"no start converged: {', '.join(failures)}", reason="no start converged")
+            raise InfeasibleThrow(attempt.summary(), reason="no start converged")
         # Before giving up: the farthest throw at this heading and height is itself a start,
         # and the best one near the edge of the reach.
-        heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument())
+        if heading_reach is None:
+            heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument(), thorough=False)
         reach, x_reach = heading_reach
-        if reach >= math.hypot(target_arr[0], target_arr[1]):
+        if reach >= distance:
             x0 = x_reach.copy()
             x0[pr.IDX_REACH] = 0.0
-            t0 = time.perf_counter()
-            x, mult, ok, status, iters = self.problem.solve(x0, params, exact_angle=request.exact)
-            solve_time += time.perf_counter() - t0
-            if ok:
-                try:
-                    result = self._finish(target_arr, request, x, mult)
-                except PlanCheckFailed as exc:
-                    failures.append(f"check failed: {exc}")
-                else:
-                    report = SolverReport(status, iters, len(failures) + 1, False, solve_time,
-                                          time.perf_counter() - t_start, "farthest throw")
-                    return _with_report(result, report)
-            else:
-                failures.append(status)
-        raise self.diagnose(target_arr, request, failures, known_reach=heading_reach)
+            result = attempt.first(iter([Start(x0, None, None, "farthest throw")]))
+            if result is not None:
+                return result
+        raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
 
     @property
     def release_settings(self) -> _ReleaseSettings:
@@ -424,9 +329,10 @@ class Planner:
 
     # -- what the robot can do (see tossopt.diagnosis) --------------------------------------------
     def max_reach(self, heading: float, height: float,
-                  approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
+                  approach_angle: float | tuple[float, float] | None = -math.pi / 4, *,
+                  thorough: bool = True) -> tuple[float, np.ndarray]:
         """The farthest horizontal distance [m] the robot can throw to; see :func:`diagnosis.max_reach`."""
-        return diagnosis.max_reach(self, heading, height, approach_angle)
+        return diagnosis.max_reach(self, heading, height, approach_angle, thorough=thorough)
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
         """The approach angles [rad] that reach ``target``; see :func:`diagnosis.approach_range`."""
@@ -436,6 +342,51 @@ class Planner:
                  known_reach: tuple[float, np.ndarray] | None = None) -> InfeasibleThrow:
         """Why a request cannot be met; see :func:`diagnosis.diagnose`."""
         return diagnosis.diagnose(self, target, request, failures, known_reach)
+
+
+class _Attempt:
+    """The starts of one :meth:`Planner.plan` call, tried in turn, with their failures and timings."""
+
+    def __init__(self, planner: Planner, target: np.ndarray, request: AngleRequest, params: np.ndarray,
+                 t_start: float) -> None:
+        self.planner, self.target, self.request, self.params = planner, target, request, params
+        self.t_start, self.solve_time, self.tried = t_start, 0.0, 0
+        self.failures: list[str] = []
+
+    def summary(self) -> str:
+        return f"no start converged: {', '.join(self.failures)}"
+
+    def first(self, starts: Iterator[Start]) -> Plan | None:
+        """The plan of the first start that solves and passes the checks, or None."""
+        planner, request = self.planner, self.request
+        for start in starts:
+            self.tried += 1
+            t0 = time.perf_counter()
+            x, mult, ok, status, iters = planner.problem.solve(
+                start.x, self.params, exact_angle=request.exact, warm=start.multipliers,
+                warm_params=start.params, max_iter=start.max_iter)
+            self.solve_time += time.perf_counter() - t0
+            if not ok:
+                self.failures.append(status)
+                continue
+            try:
+                result = planner._finish(self.target, request, x, mult)
+            except PlanCheckFailed as exc:
+                self.failures.append(f"check failed: {exc}")
+                if "after release" not in str(exc):
+                    continue
+                # The ball would graze a finger on its way out: the same throw with a tighter finger
+                # cone and drift bound at release usually leaves cleanly.
+                t0 = time.perf_counter()
+                tightened = planner._tighten_release(self.target, request, self.params, x)
+                self.solve_time += time.perf_counter() - t0
+                if tightened is None:
+                    continue
+                result = tightened
+            report = SolverReport(status, iters, self.tried, start.source == "warm start", self.solve_time,
+                                  time.perf_counter() - self.t_start, start.source, tuple(self.failures))
+            return _with_report(result, report)
+        return None
 
 
 def _with_report(plan: Plan, report: SolverReport) -> Plan:

@@ -183,11 +183,14 @@ class ThrowProblem:
         base: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
                 "ipopt.max_iter": 400, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
                 "ipopt.acceptable_iter": 0}
+        self._options = base
         self.solver = ca.nlpsol("throw", "ipopt", self._nlp, base)
         warm = dict(base, **{"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
                              "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-6,
                              "ipopt.warm_start_slack_bound_push": 1e-9})
+        self._warm_options = warm
         self.warm_solver = ca.nlpsol("throw_warm", "ipopt", self._nlp, warm)
+        self._short_solvers: dict[tuple[bool, int], ca.Function] = {}
         self.newton = KKTNewton(self._nlp, name=f"tossopt_kkt_{self.stroke}")
         self.release_state = ca.Function("release_state", [x], [q_rel, dq_rel, pos, vel])
         self._constraints = ca.Function("g", [x, p], [g])
@@ -229,6 +232,7 @@ class ThrowProblem:
         newton: bool = True,
         warm_params: np.ndarray | None = None,
         continuation_steps: int = 4,
+        max_iter: int | None = None,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
         """Solve from ``x0``; returns (x, multipliers, success, status, iterations).
 
@@ -236,6 +240,8 @@ class ThrowProblem:
         (:mod:`tossopt.newton`). If it does not converge and ``warm_params`` (the parameters the
         warm start solved) are given, Newton follows the solution from those parameters to these
         in ``continuation_steps`` steps. IPOPT, warm-started, takes over when the active set changes.
+        ``max_iter`` caps IPOPT's iterations below the default 400 (a rough start that has not
+        converged by then rarely does; see :meth:`Planner.plan`); 0 tries Newton's method only.
         """
         lbg, ubg = self._bounds(exact_angle)
         lbx, ubx = self.lbx, self.ubx
@@ -260,16 +266,27 @@ class ThrowProblem:
                     x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
                 else:
                     return x_c, {"lam_x": lam_x, "lam_g": lam_g}, True, "Newton_Continuation", total
+        if max_iter == 0:
+            return x0, warm or {}, False, "Newton_Failed", 0
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        solver = self.solver
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
-            solver = self.warm_solver
+        solver = self._solver(warm is not None, max_iter)
         out = solver(**args)
         stats = solver.stats()
         mult = {"lam_x": np.array(out["lam_x"]).ravel(), "lam_g": np.array(out["lam_g"]).ravel()}
         return (np.array(out["x"]).ravel(), mult, bool(stats["success"]), str(stats["return_status"]),
                 int(stats.get("iter_count", -1)))
+
+    def _solver(self, warm: bool, max_iter: int | None) -> ca.Function:
+        if max_iter is None:
+            return self.warm_solver if warm else self.solver
+        key = (warm, int(max_iter))
+        if key not in self._short_solvers:  # built on first use: it takes a few tens of ms
+            options = dict(self._warm_options if warm else self._options, **{"ipopt.max_iter": int(max_iter)})
+            self._short_solvers[key] = ca.nlpsol(f"throw_{'warm_' if warm else ''}{max_iter}", "ipopt",
+                                                 self._nlp, options)
+        return self._short_solvers[key]
 
     def _bounds(self, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
@@ -286,7 +303,7 @@ class ThrowProblem:
         """Largest constraint violation of ``x`` (0 when feasible)."""
         g = self.constraint_values(x, params)
         lbg, ubg = self._bounds(exact_angle)
-        return float(max(np.max(lbg - g), np.max(g - ubg), np.max(self.lbx - x), 0.0))
+        return float(max(np.max(lbg - g), np.max(g - ubg), np.max(self.lbx - x), np.max(x - self.ubx), 0.0))
 
 
 def parameters(

@@ -125,26 +125,34 @@ class Robot:
     def nq(self) -> int:
         return int(self.model.nq)
 
+    @functools.cached_property
+    def _data(self) -> pin.Data:
+        """Pinocchio's workspace for :attr:`model`, made once (making one costs more than a
+        forward-kinematics pass); the methods below fill it and copy out what they return."""
+        return self.model.createData()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.pop("_data", None)
+        return state
+
     def object_placement(self, q: np.ndarray) -> pin.SE3:
         """World placement of the object frame at configuration ``q`` (7,) [rad]."""
-        data = self.model.createData()
-        pin.framesForwardKinematics(self.model, data, np.asarray(q, dtype=float))
-        return data.oMf[self.object_frame_id].copy()
+        data = self._data
+        pin.forwardKinematics(self.model, data, np.asarray(q, dtype=float))
+        return pin.updateFramePlacement(self.model, data, self.object_frame_id).copy()
 
     def object_state(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Ball-centre position [m] and velocity [m/s] in the world frame, numerically."""
-        data = self.model.createData()
-        q = np.asarray(q, dtype=float)
-        pin.computeJointJacobians(self.model, data, q)
-        pin.framesForwardKinematics(self.model, data, q)
-        jac = pin.getFrameJacobian(
-            self.model, data, self.object_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        return data.oMf[self.object_frame_id].translation.copy(), jac[:3] @ np.asarray(dq)
+        data, frame = self._data, self.object_frame_id
+        pin.forwardKinematics(self.model, data, np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
+        position = pin.updateFramePlacement(self.model, data, frame).translation.copy()
+        velocity = pin.getFrameVelocity(self.model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return position, velocity.linear.copy()
 
     def torques(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Inverse-dynamics joint torques [N*m] (Pinocchio RNEA), rows of samples allowed."""
-        data = self.model.createData()
+        data = self._data
         q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
         out = np.empty_like(q)
         for k in range(q.shape[0]):

@@ -146,7 +146,11 @@ class ThrowTrajectory:
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint (q, dq, ddq, dddq) at ``times`` [s]: arrays of shape ``times.shape + (7,)``."""
-        s, ds, dds, ddds = (x[..., None] for x in self.sample_path(times))
+        return self.joint_state(self.sample_path(times))
+
+    def joint_state(self, path: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Joint (q, dq, ddq, dddq) from path samples (s, ṡ, s̈, s⃛) of :meth:`sample_path`."""
+        s, ds, dds, ddds = (x[..., None] for x in path)
         u = self.stroke
         return self.q_pre + s * u, ds * u, dds * u, ddds * u
 
@@ -157,27 +161,74 @@ class ThrowTrajectory:
         q, dq, ddq, _ = self.sample(np.array([t]))
         return q[0], dq[0], ddq[0]
 
+    def release_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint position [rad] and velocity [rad/s] where the ramp ends (the release), read off Ruckig's ramp."""
+        s, ds, _, _ = self.segments[0].sample(np.array([self.release_time]))
+        return self.q_pre + s[0] * self.stroke, ds[0] * self.stroke
+
+    def positions_after_release(self, after: np.ndarray) -> np.ndarray:
+        """Joint positions (len(after), 7) [rad] at ``after`` [s] past the release (at rest past the end)."""
+        s = self.segments[1].sample(np.asarray(after, float))[0]
+        return self.q_pre + s[:, None] * self.stroke
+
     def times(self, dt: float = 1e-3) -> np.ndarray:
         """Sample times every ``dt`` [s], with the release instant and the end included."""
         grid = np.arange(0.0, self.duration, dt)
         return np.unique(np.concatenate([grid, [self.release_time, self.duration]]))
 
 
-def limit_violations(
-    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray, tolerance: float = 1e-6
-) -> list[str]:
-    """Names of the joint limits exceeded at any of ``times``; empty when all hold."""
-    q, dq, ddq, dddq = trajectory.sample(times)
-    problems = []
-    rel = 1 + tolerance
-    checks = (
-        ("position", np.any(q < limits.position_lower - tolerance, axis=0)
-         | np.any(q > limits.position_upper + tolerance, axis=0)),
-        ("velocity", np.any(np.abs(dq) > limits.velocity * rel, axis=0)),
-        ("acceleration", np.any(np.abs(ddq) > limits.acceleration * rel, axis=0)),
-        ("jerk", np.any(np.abs(dddq) > limits.jerk * rel, axis=0)),
+@dataclass(frozen=True)
+class LimitRatios:
+    """Per joint, the largest |value| / limit over a set of samples (1 = at the limit).
+
+    ``position`` is the largest excursion beyond the middle of the range relative to the half
+    range (1 = at a stop)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+def limit_ratios(trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray | None = None, *,
+                 path: tuple[np.ndarray, ...] | None = None) -> LimitRatios:
+    """The limit ratios of every joint over the samples at ``times`` (or the path samples ``path``
+    of :meth:`ThrowTrajectory.sample_path`, if already taken).
+
+    On the straight line every joint's velocity, acceleration and jerk are the path's own times
+    the joint's share of the stroke, so the maxima over the samples are the path's maxima times
+    each share: the same numbers as sampling the seven joints, for a fraction of the work.
+    """
+    if path is None:
+        if times is None:
+            raise ValueError("limit_ratios needs times or path samples")
+        path = trajectory.sample_path(times)
+    s, ds, dds, ddds = path
+    u = np.abs(trajectory.stroke)
+    middle = 0.5 * (limits.position_upper + limits.position_lower)
+    half = 0.5 * (limits.position_upper - limits.position_lower)
+    ends = trajectory.q_pre + np.array([[np.min(s)], [np.max(s)]]) * trajectory.stroke  # q is linear in s
+    return LimitRatios(
+        position=np.max(np.abs(ends - middle), axis=0) / half,
+        velocity=float(np.max(np.abs(ds))) * u / limits.velocity,
+        acceleration=float(np.max(np.abs(dds))) * u / limits.acceleration,
+        jerk=float(np.max(np.abs(ddds))) * u / limits.jerk,
     )
-    for name, per_joint in checks:
-        for joint in np.flatnonzero(per_joint):
-            problems.append(f"{name} of A{joint + 1}")
-    return problems
+
+
+def limit_violations(
+    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray, tolerance: float = 1e-6,
+    ratios: LimitRatios | None = None,
+) -> list[str]:
+    """Names of the joint limits exceeded at any of ``times``; empty when all hold.
+
+    ``tolerance`` is absolute for positions [rad] and relative for the rest."""
+    r = ratios or limit_ratios(trajectory, limits, times)
+    half = 0.5 * (limits.position_upper - limits.position_lower)
+    checks = (
+        ("position", r.position > 1 + tolerance / half),
+        ("velocity", r.velocity > 1 + tolerance),
+        ("acceleration", r.acceleration > 1 + tolerance),
+        ("jerk", r.jerk > 1 + tolerance),
+    )
+    return [f"{name} of A{joint + 1}" for name, per_joint in checks for joint in np.flatnonzero(per_joint)]

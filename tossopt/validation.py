@@ -41,6 +41,11 @@ class AngleRequest:
     def tan_high(self) -> float:
         return math.tan(self.high)
 
+    @property
+    def typical(self) -> float:
+        """One angle [rad] that stands for the request: the exact angle, or −45° brought into the range."""
+        return self.low if self.exact else min(max(-math.pi / 4, self.low), self.high)
+
     def describe(self) -> str:
         if self.exact:
             return f"{math.degrees(self.low):.1f}°"

@@ -2,7 +2,12 @@
 
 The optimiser's own model (CasADi kinematics, the ramp-distance bound) is not trusted here:
 the release state is re-read from the Ruckig trajectory, the ball state from Pinocchio, the
-landing from the closed-form descending crossing, and limits from 1 ms samples.
+landing from the closed-form descending crossing, and limits from 1 ms samples. Torques and
+the ball's height at every sample come from the Pinocchio model's recursive Newton–Euler
+algorithm evaluated in compiled blocks (:mod:`tossopt.dynamics`, held equal to
+``pinocchio.rnea`` by the tests); each joint's worst sample is re-evaluated with
+``pinocchio.rnea`` itself, which decides. Last, the motion's safety: no self-collision, no
+ball strike on the robot after release, nothing below the base plane (:mod:`tossopt.collision`).
 """
 
 from __future__ import annotations
@@ -12,12 +17,13 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from .ballistics import descending_crossing
 from .ballistics import position as ballistics_position
+from .collision import check_motion
+from .dynamics import SampledDynamics, sampled_dynamics
 from .errors import PlanCheckFailed
-from .trajectory import ThrowTrajectory, limit_violations
+from .trajectory import ThrowTrajectory, limit_ratios, limit_violations
 
 if TYPE_CHECKING:
     from .problem import ProblemSettings
@@ -48,6 +54,9 @@ class PlanChecks:
         min_ball_height: lowest ball-centre height over the stroke [m].
         release_exit_margin: smallest room [m] the ball keeps from the opening fingers and the palm
             on its way out of the grasp, beyond what is required (see :func:`release_exit_margin`).
+        self_clearance, ball_clearance, floor_clearance: the smallest distance [m] between two
+            links along the stroke, between the flying ball and the robot, and of any moving link
+            above the base plane (:mod:`tossopt.collision`, each at least its margin).
         samples: number of 1 ms samples checked.
     """
 
@@ -63,6 +72,9 @@ class PlanChecks:
     max_torque_ratio: float
     min_ball_height: float
     release_exit_margin: float
+    self_clearance: float
+    ball_clearance: float
+    floor_clearance: float
     samples: int
 
     def to_dict(self) -> dict[str, float | int | list[float]]:
@@ -82,7 +94,7 @@ def verify_plan(
     lam, tau = trajectory.release_fraction, trajectory.throw_time
     q_rel = trajectory.q_pre + lam * trajectory.stroke
     dq_rel = trajectory.stroke / tau
-    q_t, dq_t, _ = trajectory.at(trajectory.release_time)
+    q_t, dq_t = trajectory.release_state()
     state_error = float(max(np.max(np.abs(q_t - q_rel)), np.max(np.abs(dq_t - dq_rel))))
     if state_error > 1e-7:
         raise PlanCheckFailed(f"trajectory misses the release state by {state_error:.2e}")
@@ -100,16 +112,19 @@ def verify_plan(
         raise PlanCheckFailed(f"approach angle {math.degrees(angle):.3f}° is off the request {request.describe()}")
 
     times = trajectory.times(CHECK_STEP)
-    problems = limit_violations(trajectory, lim, times)
+    path = trajectory.sample_path(times)
+    ratios = limit_ratios(trajectory, lim, path=path)
+    problems = limit_violations(trajectory, lim, times, ratios=ratios)
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
-    q, dq, ddq, _ = trajectory.sample(times)
-    torques, heights = _torques_and_ball_heights(robot, q, dq, ddq)
-    torque_ratio = float(np.max(np.abs(torques) / lim.effort))
+    q, dq, ddq, _ = trajectory.joint_state(path)
+    dynamics = sampled_dynamics(robot.model, robot.object_frame)
+    torques, ball_positions, _ = dynamics.evaluate(q, dq, ddq)
+    torque_ratio = _pinocchio_torque_ratio(dynamics, robot.limits.effort, q, dq, ddq, torques)
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(np.max(np.abs(torques) / lim.effort, axis=0)))
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x)")
-    min_height = float(np.min(heights))
+    min_height = float(np.min(ball_positions[:, 2]))
     if min_height < robot.ball.radius:
         raise PlanCheckFailed(f"the ball dips to {min_height:.3f} m, below the robot's base plane")
     exit_margin = release_exit_margin(robot, trajectory, position, velocity)
@@ -117,6 +132,8 @@ def verify_plan(
         raise PlanCheckFailed(
             f"after release the ball would pass within {EXIT_CLEARANCE * 1e3:.1f} mm of a finger or the palm "
             f"(short by {-exit_margin * 1e3:.1f} mm)")
+    safety = check_motion(robot, trajectory, position, velocity)
+    safety.raise_if_unsafe()
     return PlanChecks(
         landing=crossing.position,
         approach_angle=angle,
@@ -125,30 +142,38 @@ def verify_plan(
         landing_error=landing_error,
         angle_error=angle_error,
         release_state_error=state_error,
-        max_speed_ratio=float(np.max(np.abs(dq) / lim.velocity)),
-        max_acceleration_ratio=float(np.max(np.abs(ddq) / lim.acceleration)),
+        max_speed_ratio=float(np.max(ratios.velocity)),
+        max_acceleration_ratio=float(np.max(ratios.acceleration)),
         max_torque_ratio=torque_ratio,
         min_ball_height=min_height,
         release_exit_margin=exit_margin,
+        self_clearance=safety.self_distance,
+        ball_clearance=safety.ball_distance,
+        floor_clearance=safety.floor_height,
         samples=int(times.size),
     )
 
 
-def _torques_and_ball_heights(robot: Robot, q: np.ndarray, dq: np.ndarray,
-                              ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio RNEA torques [N*m] and the ball centre's height [m] (Pinocchio forward
-    kinematics) at every sample, in one loop."""
-    model = robot.model
-    data = model.createData()
-    frame_id = robot.object_frame_id
-    torques = np.empty_like(q)
-    heights = np.empty(q.shape[0])
-    rnea, fk, frame_placement = pin.rnea, pin.forwardKinematics, pin.updateFramePlacement
-    for k in range(q.shape[0]):
-        torques[k] = rnea(model, data, q[k], dq[k], ddq[k])
-        fk(model, data, q[k])
-        heights[k] = frame_placement(model, data, frame_id).translation[2]
-    return torques, heights
+def _pinocchio_torque_ratio(dynamics: SampledDynamics, effort: np.ndarray, q: np.ndarray, dq: np.ndarray,
+                            ddq: np.ndarray, torques: np.ndarray) -> float:
+    """The largest |torque|/effort limit over the samples, judged by ``pinocchio.rnea``.
+
+    ``torques`` come from the model's compiled RNEA (:mod:`tossopt.dynamics`) at every sample;
+    each joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's mass),
+    and a disagreement beyond rounding fails the check rather than being trusted.
+    """
+    worst = 0.0
+    ratios = np.abs(torques) / effort
+    # Each joint's worst sample, for the joints that come within half of their limit (and the
+    # worst sample overall): a joint further off cannot be pushed over it by a rounding error.
+    peaks = np.argmax(ratios, axis=0)
+    close = ratios[peaks, np.arange(ratios.shape[1])] > 0.5
+    for k in np.unique(np.r_[peaks[close], np.argmax(np.max(ratios, axis=1))]):
+        tau = dynamics.pinocchio_torques(q[k], dq[k], ddq[k])
+        if np.max(np.abs(tau - torques[k])) > 1e-6 * (1.0 + np.max(np.abs(tau))):
+            raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
+        worst = max(worst, float(np.max(np.abs(tau) / effort)))
+    return worst
 
 
 def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.ndarray,
@@ -167,7 +192,7 @@ def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.
     """
     grip, radius = robot.gripper, robot.ball.radius
     after = np.arange(CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
-    q = trajectory.sample(np.minimum(trajectory.release_time + after, trajectory.duration))[0]
+    q = trajectory.positions_after_release(after)
     ball = ballistics_position(position, velocity, after)
     acc, speed = grip["max_acceleration"], grip["max_speed"]
     t_full = speed / acc
@@ -175,13 +200,8 @@ def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.
     face = np.minimum(radius + opened, grip["stroke_per_finger"])  # inner face of each finger
     palm_c, palm_h = np.array(grip["palm_box"]["center"]), np.array(grip["palm_box"]["half_size"])
     finger_h = np.array(grip["finger_box"]["half_size"])
-    model, frame = robot.model, robot.object_frame_id
-    data = model.createData()
-    local = np.empty((after.size, 3))
-    for k in range(after.size):
-        pin.forwardKinematics(model, data, q[k])
-        placement = pin.updateFramePlacement(model, data, frame)
-        local[k] = placement.rotation.T @ (ball[k] - placement.translation)
+    origin, rotation = sampled_dynamics(robot.model, robot.object_frame).placements(q)
+    local = np.einsum("nji,nj->ni", rotation, ball - origin)  # Rᵀ (ball − origin)
     gaps = [_box_distance(local, palm_c, palm_h)]
     for side in (-1.0, 1.0):
         centre = np.stack([side * (face + finger_h[0]), np.full_like(face, grip["finger_box"]["center_y"]),

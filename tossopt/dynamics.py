@@ -1,0 +1,164 @@
+"""Inverse dynamics of a Pinocchio model in CasADi, compiled and evaluated on many samples at once.
+
+The plan checks need the joint torques and the grasped ball's placement at every 1 ms sample
+of a throw (a few hundred samples). Calling ``pinocchio.rnea`` from Python costs a few
+microseconds of call overhead per sample, several times the work itself; here the same
+recursive Newton–Euler algorithm, with Pinocchio's conventions (spatial quantities in each
+joint's local frame, gravity as a base acceleration), is written once as a CasADi expression
+of the model's own joint placements and inertias, compiled with :mod:`tossopt.codegen`, and
+evaluated over blocks of samples in one call. Tests hold it equal to ``pinocchio.rnea`` and to
+Pinocchio's frame placements to 1e-10; :func:`tossopt.verify.verify_plan` also re-evaluates
+the samples that bind with ``pinocchio.rnea`` itself.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .codegen import CompiledFunction
+from .kinematics import _axis_and_kind, _rotation, frame_placement
+
+BLOCK = 256
+"""Samples evaluated per call of the compiled function."""
+
+
+def rnea_expression(model: pin.Model, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> ca.SX:
+    """Joint torques ``τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`` [N·m] of a chain of 1-DOF joints."""
+    n = model.njoints
+    rot: list[ca.SX] = [ca.SX.eye(3)] * n   # rotation of joint i's frame in its parent's
+    pos: list[ca.SX] = [ca.SX.zeros(3)] * n  # origin of joint i's frame in its parent's
+    w: list[ca.SX] = [ca.SX.zeros(3)] * n    # spatial velocity (angular, linear at the origin)
+    v: list[ca.SX] = [ca.SX.zeros(3)] * n
+    dw: list[ca.SX] = [ca.SX.zeros(3)] * n   # spatial acceleration; the base "accelerates" up
+    dv: list[ca.SX] = [ca.SX.zeros(3)] * n
+    dv[0] = ca.SX(-np.asarray(model.gravity.linear, float))
+    force: list[ca.SX] = [ca.SX.zeros(3)] * n
+    torque: list[ca.SX] = [ca.SX.zeros(3)] * n
+    axes: list[tuple[np.ndarray, str]] = [(np.zeros(3), "")] * n
+    for i in range(1, n):
+        joint = model.joints[i]
+        axis, kind = _axis_and_kind(joint)
+        axes[i] = (axis, kind)
+        placement = model.jointPlacements[i]
+        k = joint.idx_v
+        s_w, s_v = (ca.DM(axis), ca.DM.zeros(3)) if kind == "revolute" else (ca.DM.zeros(3), ca.DM(axis))
+        if kind == "revolute":
+            rot[i] = ca.DM(placement.rotation) @ _rotation(axis, q[joint.idx_q])
+            pos[i] = ca.SX(ca.DM(placement.translation))
+        else:
+            rot[i] = ca.SX(ca.DM(placement.rotation))
+            pos[i] = ca.DM(placement.translation) + ca.DM(placement.rotation) @ ca.DM(axis) * q[joint.idx_q]
+        p, r_t = pos[i], rot[i].T
+        parent = model.parents[i]
+        # Motion from the parent's frame to this joint's: ω' = Rᵀω, v' = Rᵀ(v + ω × p).
+        w_i = r_t @ w[parent] + s_w * dq[k]
+        v_i = r_t @ (v[parent] + ca.cross(w[parent], p)) + s_v * dq[k]
+        dw_i = r_t @ dw[parent] + s_w * ddq[k] + ca.cross(w_i, s_w * dq[k])
+        dv_i = (r_t @ (dv[parent] + ca.cross(dw[parent], p)) + s_v * ddq[k]
+                + ca.cross(v_i, s_w * dq[k]) + ca.cross(w_i, s_v * dq[k]))
+        w[i], v[i], dw[i], dv[i] = w_i, v_i, dw_i, dv_i
+        inertia = model.inertias[i]
+        mass, com, rot_inertia = float(inertia.mass), ca.DM(inertia.lever), ca.DM(inertia.inertia)
+        h_lin = mass * (v_i - ca.cross(com, w_i))
+        h_ang = rot_inertia @ w_i + ca.cross(com, h_lin)
+        f_lin = mass * (dv_i - ca.cross(com, dw_i))
+        f_ang = rot_inertia @ dw_i + ca.cross(com, f_lin)
+        # f = I a + v ×* (I v), with (ω, v) ×* (n, f) = (ω × n + v × f, ω × f).
+        force[i] = f_lin + ca.cross(w_i, h_lin)
+        torque[i] = f_ang + ca.cross(w_i, h_ang) + ca.cross(v_i, h_lin)
+    tau = ca.SX.zeros(model.nv)
+    for i in range(n - 1, 0, -1):
+        joint = model.joints[i]
+        axis, kind = axes[i]
+        tau[joint.idx_v] = ca.dot(ca.DM(axis), torque[i] if kind == "revolute" else force[i])
+        parent = model.parents[i]
+        if parent > 0:
+            f_p = rot[i] @ force[i]
+            force[parent] = force[parent] + f_p
+            torque[parent] = torque[parent] + rot[i] @ torque[i] + ca.cross(pos[i], f_p)
+    return tau
+
+
+class _Blocked:
+    """A per-sample CasADi function of ``nq``-vectors mapped over :data:`BLOCK` samples, compiled,
+    evaluated over any number of samples."""
+
+    def __init__(self, per_sample: ca.Function, nq: int, name: str) -> None:
+        n_in, self.nq, self.rows = per_sample.n_in(), nq, per_sample.numel_out(0)
+        flat = [ca.MX.sym(f"x{i}", nq * BLOCK) for i in range(n_in)]
+        blocked = per_sample.map(BLOCK, "serial")(*(ca.reshape(x, nq, BLOCK) for x in flat))
+        self.compiled = CompiledFunction(ca.Function(name, flat, [ca.vec(blocked)]), name, optimisation="-O3")
+        self._in = [np.zeros(nq * BLOCK) for _ in range(n_in)]
+        self._out = np.zeros(self.rows * BLOCK)
+
+    def __call__(self, *samples: np.ndarray) -> np.ndarray:
+        """Rows (N, rows) of outputs at N samples, each input (N, nq)."""
+        n = samples[0].shape[0]
+        out = np.empty((n, self.rows))
+        for start in range(0, n, BLOCK):
+            count = min(BLOCK, n - start)
+            for buffer, values in zip(self._in, samples):
+                block = buffer.reshape(BLOCK, self.nq)  # column-major (nq, BLOCK) = row-major (BLOCK, nq)
+                block[:count] = values[start:start + count]
+                block[count:] = 0.0
+            self.compiled.evaluate(self._in, self._out)
+            out[start:start + count] = self._out.reshape(BLOCK, self.rows)[:count]
+        return out
+
+
+class SampledDynamics:
+    """Torques and the object frame's placement of a model over many samples, in compiled code.
+
+    Args:
+        model: a Pinocchio model of 1-DOF joints (``nq == nv``).
+        frame: the frame whose world placement is returned (the grasped ball's centre).
+    """
+
+    def __init__(self, model: pin.Model, frame: str) -> None:
+        if model.nq != model.nv:
+            raise NotImplementedError("SampledDynamics needs nq == nv (1-DOF joints)")
+        q, dq, ddq = (ca.SX.sym(name, model.nq) for name in ("q", "dq", "ddq"))
+        rotation, position = frame_placement(model, frame, q)
+        placement = ca.vertcat(position, ca.vec(rotation))
+        self.model, self.data = model, model.createData()
+        self.nq = int(model.nq)
+        stem = f"{model.name or 'robot'}_{self.nq}"
+        self._dynamics = _Blocked(ca.Function("sample_dynamics", [q, dq, ddq],
+                                              [ca.vertcat(rnea_expression(model, q, dq, ddq), placement)]),
+                                  self.nq, f"sampled_dynamics_{stem}")
+        self._placement = _Blocked(ca.Function("sample_placement", [q], [placement]), self.nq,
+                                   f"sampled_placement_{stem}")
+
+    def wait_compiled(self, timeout: float | None = None) -> bool:
+        return all([self._dynamics.compiled.wait(timeout), self._placement.compiled.wait(timeout)])
+
+    def evaluate(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Torques (N, nq) [N·m], frame positions (N, 3) [m] and rotations (N, 3, 3) at N samples."""
+        out = self._dynamics(q, dq, ddq)
+        return (out[:, :self.nq], *self._split_placement(out[:, self.nq:]))
+
+    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Frame positions (N, 3) [m] and rotations (N, 3, 3) at N configurations (N, nq)."""
+        return self._split_placement(self._placement(q))
+
+    @staticmethod
+    def _split_placement(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return rows[:, :3], rows[:, 3:].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major R
+
+    def pinocchio_torques(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """The same torques (nq,) [N·m] at one sample from ``pinocchio.rnea`` itself."""
+        return np.array(pin.rnea(self.model, self.data, q, dq, ddq))
+
+
+_SHARED: dict[tuple[int, str], tuple[pin.Model, SampledDynamics]] = {}
+
+
+def sampled_dynamics(model: pin.Model, frame: str) -> SampledDynamics:
+    """The (shared) :class:`SampledDynamics` of a model and frame, built on first use."""
+    key = (id(model), frame)
+    if key not in _SHARED:  # the model is kept with it, so its id cannot be reused
+        _SHARED[key] = (model, SampledDynamics(model, frame))
+    return _SHARED[key][1]

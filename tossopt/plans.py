@@ -1,0 +1,163 @@
+"""What a plan is: its release state, how it was solved, and the plan itself (value types).
+
+A :class:`Plan` carries its own evidence (the independent checks' residuals, the solver's
+report, the solution and multipliers) and can be saved and replayed (:meth:`Plan.save`,
+:meth:`Plan.load`). Plans are made by :mod:`tossopt.planner`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .arrays import readonly as _readonly
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .trajectory import ThrowTrajectory
+    from .validation import AngleRequest
+    from .verify import PlanChecks
+
+
+@dataclass(frozen=True)
+class Release:
+    """The state at the release instant.
+
+    Attributes:
+        q: (7,) joint positions [rad]. dq: (7,) joint velocities [rad/s].
+        position: (3,) ball centre in the world frame [m]. velocity: (3,) [m/s].
+        time: [s] from the start of the trajectory.
+        fraction: λ, the release point's share of the stroke.
+        throw_time: τ [s], with ``dq = (q_post − q_pre)/τ``.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    time: float
+    fraction: float
+    throw_time: float
+
+    def __post_init__(self) -> None:
+        for key, n in (("q", 7), ("dq", 7), ("position", 3), ("velocity", 3)):
+            value = _readonly(getattr(self, key))
+            if value.shape != (n,):
+                raise ValueError(f"Release.{key} must have shape ({n},), got {value.shape}")
+            object.__setattr__(self, key, value)
+
+    @property
+    def speed(self) -> float:
+        """Ball speed at release [m/s]."""
+        return float(np.linalg.norm(self.velocity))
+
+
+@dataclass(frozen=True)
+class SolverReport:
+    """How the plan was found.
+
+    Attributes:
+        status: the solver's status (IPOPT's, or ``Newton_Converged`` / ``Newton_Continuation``).
+        iterations: of the successful solve. starts_tried: starts used, the successful one included.
+        warm_started: whether the caller's ``warm_start`` plan was the successful start.
+        solve_time, total_time: optimiser time and the whole call [s].
+        start: where the successful start came from (``"warm start"``, ``"library"``, ...).
+        rejected: why each earlier start failed: the solver's status, or the check that refused
+            its solution (``"check failed: ..."``).
+    """
+
+    status: str
+    iterations: int
+    starts_tried: int
+    warm_started: bool
+    solve_time: float
+    total_time: float
+    start: str = ""
+    rejected: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A throw that passed every check.
+
+    Attributes:
+        target: (3,) [m]. release: the release state. flight_time: [s] from release to target.
+        approach_angle: achieved angle at the target [rad], negative = descending.
+        requested_angle: the request, as an :class:`AngleRequest`.
+        landing: (3,) predicted crossing of the target height, descending [m].
+        trajectory: the joint motion (``.at(t)``, ``.duration``).
+        robot: the robot (model, limits) the plan was made with.
+        stroke: ``"free"`` or ``"seed"``.
+        checks: the independent checks' residuals. solver: how it was solved.
+        solution: the optimiser's variable vector, and ``multipliers`` for warm starts.
+    """
+
+    target: np.ndarray
+    release: Release
+    flight_time: float
+    approach_angle: float
+    requested_angle: AngleRequest
+    landing: np.ndarray
+    trajectory: ThrowTrajectory
+    robot: Robot
+    stroke: str
+    checks: PlanChecks
+    solver: SolverReport
+    solution: np.ndarray
+    multipliers: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def heading(self) -> float:
+        """Heading of the target from the robot base [rad]."""
+        return math.atan2(self.target[1], self.target[0])
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready summary (SI units) that :meth:`load` can replay."""
+        return {
+            "robot": self.robot.name,
+            "limits": self.robot.limits.name,
+            "stroke": self.stroke,
+            "target": self.target.tolist(),
+            "approach_angle_request": list(self.requested_angle.bounds),
+            "approach_angle": self.approach_angle,
+            "flight_time": self.flight_time,
+            "landing": self.landing.tolist(),
+            "release": {
+                "q": self.release.q.tolist(), "dq": self.release.dq.tolist(),
+                "position": self.release.position.tolist(), "velocity": self.release.velocity.tolist(),
+                "time": self.release.time, "fraction": self.release.fraction,
+                "throw_time": self.release.throw_time,
+            },
+            "q_pre": self.trajectory.q_pre.tolist(),
+            "q_post": self.trajectory.q_post.tolist(),
+            "duration": self.trajectory.duration,
+            "checks": self.checks.to_dict(),
+            "solver": {"status": self.solver.status, "iterations": self.solver.iterations,
+                       "starts_tried": self.solver.starts_tried, "warm_started": self.solver.warm_started,
+                       "start": self.solver.start, "rejected": list(self.solver.rejected),
+                       "solve_time": self.solver.solve_time, "total_time": self.solver.total_time},
+            "solution": self.solution.tolist(),
+            "multipliers": {k: v.tolist() for k, v in self.multipliers.items()},
+        }
+
+    def save(self, path: str | Path) -> None:
+        """Write the plan as JSON, so that a case can be replayed with :meth:`load`."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2))
+
+    @staticmethod
+    def load(path: str | Path) -> Plan:
+        """Replay a saved plan: solve the same request again, warm-started from its solution."""
+        from .planner import get_planner  # the planner imports this module
+
+        data = json.loads(Path(path).read_text())
+        planner = get_planner(data["robot"], data["limits"], data["stroke"])
+        low, high = data["approach_angle_request"]
+        request: float | tuple[float, float] = low if low == high else (low, high)
+        multipliers = {k: np.array(v, float) for k, v in data.get("multipliers", {}).items()} or None
+        return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]),
+                            initial_multipliers=multipliers)
