@@ -76,14 +76,17 @@ class KKTNewton:
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         # The active set: constraints and bounds the warm start sits on (an interior-point
         # solution's multipliers do not vanish exactly on inactive ones, so go by the slack).
-        g0 = self._evaluate(x, p, np.asarray(lam_g0, float))[0]
+        x_upper, x_lower = np.abs(x - ubx) < SLACK, np.abs(x - lbx) < SLACK
+        fixed = (lbx == ubx) | x_upper | x_lower
+        upper_x = x_upper & ~x_lower
+        x[fixed] = np.where(lbx == ubx, lbx, np.where(upper_x, ubx, lbx))[fixed]
+        evaluation = self._evaluate(x, p, np.asarray(lam_g0, float))
+        first: tuple[np.ndarray, ...] | None = evaluation
+        g0 = evaluation[0]
         eq_g = lbg == ubg
         at_upper, at_lower = np.abs(g0 - ubg) < SLACK, np.abs(g0 - lbg) < SLACK
         act_g = eq_g | at_upper | at_lower
         upper_g = at_upper & ~at_lower | (at_upper & at_lower & (lam_g0 > 0))
-        x_upper, x_lower = np.abs(x - ubx) < SLACK, np.abs(x - lbx) < SLACK
-        fixed = (lbx == ubx) | x_upper | x_lower
-        upper_x = x_upper & ~x_lower
         lam = np.where(act_g, lam_g0, 0.0)
         total = 0
         for _ in range(max_changes + 1):
@@ -92,7 +95,9 @@ class KKTNewton:
             if np.any(~np.isfinite(target_g[act_g])) or np.any(~np.isfinite(bound_x[fixed])):
                 return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
             x[fixed] = bound_x[fixed]
-            converged, lam, iters, reason, last = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol)
+            converged, lam, iters, reason, last = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol,
+                                                               first)
+            first = None  # the warm start's own evaluation serves the first round only
             total += iters
             if not converged:
                 return NewtonResult(x, lam, lam_x0, False, total, reason)
@@ -121,16 +126,17 @@ class KKTNewton:
         return NewtonResult(x, lam, lam_x0, False, total, "the active set kept changing")
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
-                fixed: np.ndarray, max_iter: int, tol: float
+                fixed: np.ndarray, max_iter: int, tol: float, first: tuple[np.ndarray, ...] | None = None
                 ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
-        """Newton on the KKT system of one active set; updates ``x`` in place. Returns
-        (converged, multipliers, iterations, reason, the last evaluation of g, ∂g/∂x, ∇f, ∇²L)."""
+        """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
+        evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
+        the last evaluation of g, ∂g/∂x, ∇f, ∇²L)."""
         free = ~fixed
         free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
         n_f, n_a = free_idx.size, rows.size
         kkt = np.zeros((n_f + n_a, n_f + n_a))
         for it in range(1, max_iter + 1):
-            last = self._evaluate(x, p, lam)
+            last = first if it == 1 and first is not None else self._evaluate(x, p, lam)
             g, jac, grad, hess = last
             j_a = jac[np.ix_(rows, free_idx)]
             if it == 1:

@@ -231,7 +231,10 @@ class Planner:
         params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self.release_settings)
         heading = math.atan2(target_arr[1], target_arr[0])
         distance = math.hypot(target_arr[0], target_arr[1])
-        covered = self.library is None or self.library.covers(distance, float(target_arr[2]), request.typical)
+
+        @functools.cache
+        def covered() -> bool:  # asked only once a warm start has failed
+            return self.library is None or self.library.covers(distance, float(target_arr[2]), request.typical)
 
         def first_starts() -> Iterator[Start]:
             # Lazily: most requests are met by the first start.
@@ -242,7 +245,7 @@ class Planner:
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
             for start in self.library_starts(target_arr, request):
-                if not covered:  # no neighbour: Newton's method only, the reach is asked next
+                if not covered():  # no neighbour: Newton's method only, the reach is asked next
                     start.max_iter = 0
                 yield start
 
@@ -258,7 +261,7 @@ class Planner:
         if result is not None:
             return result
         heading_reach: tuple[float, np.ndarray] | None = None
-        if not covered:
+        if not covered():
             # Outside what the library's throws span (beyond the farthest solved throw near this
             # height and angle, or at a height or angle it has none near): ask how far the robot
             # throws here before trying rough starts, which fail slowly on a target out of reach.

@@ -11,6 +11,7 @@ the tightest joint limits divided by each joint's share of the stroke.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,16 +134,21 @@ class ThrowTrajectory:
     def duration(self) -> float:
         return self.segments[0].duration + self.segments[1].duration
 
+    @functools.cached_property
+    def _phases(self) -> tuple[np.ndarray, ...]:
+        """Both segments' jerk phases on one clock: start times (15,) and (j, a, v, p) at each start."""
+        ramp, stop = self.segments
+        return (np.concatenate([ramp._t[:-1], self.release_time + stop._t]),
+                *(np.concatenate([getattr(ramp, k)[:7], getattr(stop, k)[:7]]) for k in ("_j", "_a", "_v", "_p")))
+
     def sample_path(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(s, ṡ, s̈, s⃛) at ``times`` [s] (any shape)."""
-        times = np.asarray(times, dtype=float)
-        first = times < self.release_time
-        out = [np.empty_like(times) for _ in range(4)]
-        for mask, segment, offset in ((first, self.segments[0], 0.0),
-                                      (~first, self.segments[1], self.release_time)):
-            for o, value in zip(out, segment.sample(times[mask] - offset)):
-                o[mask] = value
-        return tuple(out)
+        """(s, ṡ, s̈, s⃛) at ``times`` [s] (any shape; clipped to the trajectory)."""
+        starts, jerk, acc, vel, pos = self._phases
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, jerk.size - 1)
+        h = t - starts[k]
+        j, a, v, p = jerk[k], acc[k], vel[k], pos[k]
+        return (p + h * (v + h * (a / 2 + h * j / 6)), v + h * (a + h * j / 2), a + h * j, j)
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint (q, dq, ddq, dddq) at ``times`` [s]: arrays of shape ``times.shape + (7,)``."""
@@ -150,8 +156,8 @@ class ThrowTrajectory:
 
     def joint_state(self, path: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint (q, dq, ddq, dddq) from path samples (s, ṡ, s̈, s⃛) of :meth:`sample_path`."""
-        s, ds, dds, ddds = (x[..., None] for x in path)
         u = self.stroke
+        s, ds, dds, ddds = (x[..., None] for x in path)
         return self.q_pre + s * u, ds * u, dds * u, ddds * u
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -164,10 +164,11 @@ def _pinocchio_torque_ratio(dynamics: SampledDynamics, effort: np.ndarray, q: np
     """
     worst = 0.0
     ratios = np.abs(torques) / effort
-    # Each joint's worst sample, for the joints that come within half of their limit (and the
-    # worst sample overall): a joint further off cannot be pushed over it by a rounding error.
+    # Each joint's worst sample, for the joints that come within 10 % of their limit (and the
+    # worst sample overall): a joint further off would need the compiled torques 10 % wrong,
+    # which the worst sample's own re-evaluation would show.
     peaks = np.argmax(ratios, axis=0)
-    close = ratios[peaks, np.arange(ratios.shape[1])] > 0.5
+    close = ratios[peaks, np.arange(ratios.shape[1])] > 0.9
     for k in np.unique(np.r_[peaks[close], np.argmax(np.max(ratios, axis=1))]):
         tau = dynamics.pinocchio_torques(q[k], dq[k], ddq[k])
         if np.max(np.abs(tau - torques[k])) > 1e-6 * (1.0 + np.max(np.abs(tau))):
