@@ -67,6 +67,9 @@ class StartLibrary:
         if self.keys.shape[0] == 0:
             return []
         d = np.linalg.norm((self.keys - np.array([distance, height, angle])) * _SCALE, axis=1)
+        if count < d.size:  # the nearest few, then in order (ties by index, as a stable sort)
+            few = np.argpartition(d, count - 1)[:count]
+            return [int(i) for i in few[np.lexsort((few, d[few]))]]
         return [int(i) for i in np.argsort(d, kind="stable")[:count]]
 
     def farthest(self, height: float, angle: float, count: int = 2) -> list[int]:

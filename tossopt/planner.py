@@ -154,11 +154,12 @@ class Planner:
         return out
 
     def library_starts(self, target: np.ndarray, request: AngleRequest,
-                       indices: list[int] | None = None, count: int = 2) -> list[Start]:
+                       indices: list[int] | None = None, count: int = 2) -> Iterator[Start]:
         """Solved throws near the request (or the library's entries ``indices``) from the start
-        library, turned to the target's heading, with their multipliers; at most ``count``."""
+        library, turned to the target's heading, with their multipliers; at most ``count``, made
+        as they are asked for (the first one usually converges)."""
         if self.library is None:
-            return []
+            return
         heading = math.atan2(target[1], target[0])
         lib = self.library
         if indices is None:
@@ -169,9 +170,10 @@ class Planner:
                                                             pr.IDX_PEAK, count=count)
             indices += [i for i in lib.nearest(distance, height, request.typical, count=3 * count)
                         if i not in indices]
-        out: list[Start] = []
-        primal_only: list[Start] = []
+        given, primal_only = 0, []
         for i in indices:
+            if given == count:
+                return
             x = self._turned(lib.solutions[i], lib.heading, heading)
             distance, height, lib_angle = lib.keys[i]
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
@@ -191,8 +193,9 @@ class Planner:
                 primal_only.append(Start(x, None, None, "library, mirrored", max_iter=LIBRARY_MAX_ITER))
                 continue
             start.x[pr.IDX_REACH] = distance  # used by the reach problem; fixed at 0 otherwise
-            out.append(start)
-        return (out + primal_only)[:count]
+            given += 1
+            yield start
+        yield from primal_only[:count - given]
 
     def _a1_in_range(self, x: np.ndarray) -> bool:
         a1 = x[[idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]]
