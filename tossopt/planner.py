@@ -56,7 +56,7 @@ PATTERN_MAX_ITER = 200
 one that has not by then rarely does, and failing ones would take seconds)."""
 LIBRARY_MAX_ITER = 60
 LIBRARY_PATTERNS = 2
-"""Pattern starts tried when a library's starts failed (all five without a library)."""
+"""Pattern starts tried for a request inside the library's span (all five outside it)."""
 """IPOPT's iteration cap when Newton's method fails from a library throw (the next start is
 likely better than a long solve from a throw that is no neighbour)."""
 
@@ -179,18 +179,17 @@ class Planner:
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
                                    math.tan(lib_angle), math.tan(lib_angle), **self.release_settings)
             if self._a1_in_range(x):
-                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library",
-                              max_iter=LIBRARY_MAX_ITER)
+                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
             elif lib.has_mirrored(i):
                 # Turned past A1's range: the throw's mirror image about its vertical plane,
                 # which turns the other way, with its own multipliers.
                 mirrored = self._turned(lib.mirrored[i], -lib.heading, heading)
                 start = Start(mirrored, {"lam_g": lib.mirrored_lam_g[i], "lam_x": lib.mirrored_lam_x[i]},
-                              solved, "library, mirrored", max_iter=LIBRARY_MAX_ITER)
+                              solved, "library, mirrored")
             else:  # the image without multipliers: a primal start, tried after the others
                 x = self._turned(pr.mirrored(lib.solutions[i]), -lib.heading, heading)
                 x[pr.IDX_REACH] = distance
-                primal_only.append(Start(x, None, None, "library, mirrored", max_iter=LIBRARY_MAX_ITER))
+                primal_only.append(Start(x, None, None, "library, mirrored"))
                 continue
             start.x[pr.IDX_REACH] = distance  # used by the reach problem; fixed at 0 otherwise
             given += 1
@@ -236,31 +235,32 @@ class Planner:
         distance = math.hypot(target_arr[0], target_arr[1])
 
         @functools.cache
-        def covered() -> bool:  # asked only once a warm start has failed
+        def covered() -> bool:  # asked only once a given start has failed
             return self.library is None or self.library.covers(distance, float(target_arr[2]), request.typical)
 
-        def first_starts() -> Iterator[Start]:
-            # Lazily: most requests are met by the first start.
+        def given_starts() -> Iterator[Start]:
             if warm_start is not None:
                 x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
                 x_warm[pr.IDX_REACH] = 0.0
                 yield Start(x_warm, warm_start.multipliers, None, "warm start")
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
-            for start in self.library_starts(target_arr, request):
-                if not covered():  # no neighbour: Newton's method only, the reach is asked next
-                    start.max_iter = 0
-                yield start
 
-        def pattern_starts() -> Iterator[Start]:
-            # With a library, its neighbours (or the reach) failing means the request is at or past
-            # the edge of what the robot can do; the first few patterns are then enough.
+        def other_starts() -> Iterator[Start]:
+            # Lazily: most requests are met by the first start. Where the library's throws span
+            # the request, its neighbours are good starts and their failing means the request is
+            # at the edge of what the robot can do: short solves and the first patterns suffice.
+            # Outside its span (a sparse library, far out) the starts get IPOPT's full 400 iterations.
+            near = self.library is not None and covered()
+            for start in self.library_starts(target_arr, request):
+                start.max_iter = LIBRARY_MAX_ITER if near else None
+                yield start
             patterns = self.starts(target_arr)
-            for x0 in patterns if self.library is None else patterns[:LIBRARY_PATTERNS]:
-                yield Start(x0, None, None, "stroke pattern", max_iter=self.pattern_max_iter)
+            for x0 in patterns[:LIBRARY_PATTERNS] if near else patterns:
+                yield Start(x0, None, None, "stroke pattern", max_iter=self.pattern_max_iter if near else None)
 
         attempt = _Attempt(self, target_arr, request, params, t_start)
-        result = attempt.first(first_starts())
+        result = attempt.first(given_starts())
         if result is not None:
             return result
         heading_reach: tuple[float, np.ndarray] | None = None
@@ -274,7 +274,7 @@ class Planner:
                 if not diagnose:
                     raise InfeasibleThrow(attempt.summary(), reason="beyond reach")
                 raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
-        result = attempt.first(pattern_starts())
+        result = attempt.first(other_starts())
         if result is not None:
             return result
         if not diagnose:

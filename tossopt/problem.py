@@ -241,7 +241,7 @@ class ThrowProblem:
         warm start solved) are given, Newton follows the solution from those parameters to these
         in ``continuation_steps`` steps. IPOPT, warm-started, takes over when the active set changes.
         ``max_iter`` caps IPOPT's iterations below the default 400 (a rough start that has not
-        converged by then rarely does; see :meth:`Planner.plan`); 0 tries Newton's method only.
+        converged by then rarely does; see :meth:`Planner.plan`).
         """
         lbg, ubg = self._bounds(exact_angle)
         lbx, ubx = self.lbx, self.ubx
@@ -266,8 +266,6 @@ class ThrowProblem:
                     x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
                 else:
                     return x_c, {"lam_x": lam_x, "lam_g": lam_g}, True, "Newton_Continuation", total
-        if max_iter == 0:
-            return x0, warm or {}, False, "Newton_Failed", 0
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
