@@ -130,8 +130,9 @@ def test_torques_and_ball_heights_in_the_checks_equal_pinocchio_along_the_plan(p
     expected = np.array([plan.robot.object_placement(qk).translation[2] for qk in q])
     assert np.allclose(positions[:, 2], expected, atol=1e-12)
     assert np.allclose(torques, plan.robot.torques(q, dq, ddq), atol=1e-9)
-    assert plan.checks.max_torque_ratio == pytest.approx(
-        np.max(np.abs(plan.robot.torques(*plan.trajectory.sample(plan.trajectory.times())[:3])) / plan.robot.limits.effort))
+    every_ms = plan.trajectory.sample(plan.trajectory.times())[:3]
+    worst = np.max(np.abs(plan.robot.torques(*every_ms)) / plan.robot.limits.effort)
+    assert plan.checks.max_torque_ratio == pytest.approx(worst)
 
 
 def test_ball_leaves_the_grasp_without_touching_the_hand(plan):
