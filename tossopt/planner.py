@@ -52,13 +52,13 @@ class Start:
 
 
 PATTERN_MAX_ITER = 200
-"""IPOPT's iteration cap for a rough pattern start (a pattern start that converges takes fewer;
-one that has not by then rarely does, and failing ones would take seconds)."""
+"""IPOPT's iteration cap for a rough pattern start inside the library's span (a pattern start
+that converges there takes fewer; failing ones would take seconds). Outside it: IPOPT's 400."""
 LIBRARY_MAX_ITER = 60
+"""IPOPT's iteration cap when Newton's method fails from a library throw inside the library's
+span (the next start is likely better than a long solve). Outside it: IPOPT's 400."""
 LIBRARY_PATTERNS = 2
 """Pattern starts tried for a request inside the library's span (all five outside it)."""
-"""IPOPT's iteration cap when Newton's method fails from a library throw (the next start is
-likely better than a long solve from a throw that is no neighbour)."""
 
 
 def _collision_free_limits(robot: Robot) -> Limits:
