@@ -122,7 +122,6 @@ class SampledDynamics:
         q, dq, ddq = (ca.SX.sym(name, model.nq) for name in ("q", "dq", "ddq"))
         rotation, position = frame_placement(model, frame, q)
         placement = ca.vertcat(position, ca.vec(rotation))
-        self.model, self.data = model, model.createData()
         self.nq = int(model.nq)
         stem = f"{model.name or 'robot'}_{self.nq}"
         self._dynamics = _Blocked(ca.Function("sample_dynamics", [q, dq, ddq],
@@ -147,10 +146,6 @@ class SampledDynamics:
     @staticmethod
     def _split_placement(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return rows[:, :3], rows[:, 3:].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major R
-
-    def pinocchio_torques(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """The same torques (nq,) [N·m] at one sample from ``pinocchio.rnea`` itself."""
-        return np.array(pin.rnea(self.model, self.data, q, dq, ddq))
 
 
 _SHARED: dict[tuple[int, str], tuple[pin.Model, SampledDynamics]] = {}

@@ -72,13 +72,17 @@ class StartLibrary:
             return [int(i) for i in few[np.lexsort((few, d[few]))]]
         return [int(i) for i in np.argsort(d, kind="stable")[:count]]
 
+    def _nearest_cell(self, columns: slice, point: tuple[float, float], among: np.ndarray) -> np.ndarray:
+        """The entries (of ``among``) whose keys in ``columns`` are nearest to ``point``: a grid cell."""
+        cell = np.linalg.norm((self.keys[among, columns] - np.array(point)) * _SCALE[columns], axis=1)
+        return among[cell <= cell.min() + 1e-9]
+
     def farthest(self, height: float, angle: float, count: int = 2) -> list[int]:
         """Indices of the ``count`` farthest throws of the grid cell (height, angle) nearest to
         the request, farthest first."""
         if self.keys.shape[0] == 0:
             return []
-        cell = np.linalg.norm((self.keys[:, 1:] - np.array([height, angle])) * _SCALE[1:], axis=1)
-        members = np.flatnonzero(cell <= cell.min() + 1e-9)
+        members = self._nearest_cell(slice(1, 3), (height, angle), np.arange(self.keys.shape[0]))
         order = members[np.argsort(-self.keys[members, 0], kind="stable")]
         return [int(i) for i in order[:count]]
 
@@ -101,8 +105,7 @@ class StartLibrary:
         inside = np.flatnonzero((self.keys[:, 2] >= low - 1e-9) & (self.keys[:, 2] <= high + 1e-9))
         if inside.size == 0:
             return []
-        cell = np.linalg.norm((self.keys[inside, :2] - np.array([distance, height])) * _SCALE[:2], axis=1)
-        members = inside[cell <= cell.min() + 1e-9]
+        members = self._nearest_cell(slice(0, 2), (distance, height), inside)
         order = members[np.argsort(self.solutions[members, peak_index], kind="stable")]
         return [int(i) for i in order[:count]]
 

@@ -55,12 +55,19 @@ class AngleRequest:
         return self.low if self.exact else (self.low, self.high)
 
 
-def _angle(value: Any, what: str) -> float:
+def finite_number(value: Any, what: str, *, expected: str = "a number") -> float:
+    """``value`` as a float; :class:`InvalidRequest` naming ``what`` if it is not a real number
+    (``expected`` says what was asked for) or not finite."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InvalidRequest(f"{what} must be a number in radians, got {value!r} ({type(value).__name__})")
-    angle = float(value)
-    if not math.isfinite(angle):
-        raise InvalidRequest(f"{what} must be finite, got {angle}")
+        raise InvalidRequest(f"{what} must be {expected}, got {value!r} ({type(value).__name__})")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InvalidRequest(f"{what} must be finite, got {number}")
+    return number
+
+
+def _angle(value: Any, what: str) -> float:
+    angle = finite_number(value, what, expected="a number in radians")
     if abs(angle) >= math.pi / 2:
         raise InvalidRequest(
             f"{what} = {angle:.4f} rad ({math.degrees(angle):.1f}°) is not a throw: |angle| must be "

@@ -21,7 +21,7 @@ import numpy as np
 from .ballistics import descending_crossing
 from .ballistics import position as ballistics_position
 from .collision import check_motion
-from .dynamics import SampledDynamics, sampled_dynamics
+from .dynamics import sampled_dynamics
 from .errors import PlanCheckFailed
 from .trajectory import ThrowTrajectory, limit_ratios, limit_violations
 
@@ -118,9 +118,8 @@ def verify_plan(
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
     q, dq, ddq, _ = trajectory.joint_state(path)
-    dynamics = sampled_dynamics(robot.model, robot.object_frame)
-    torques, ball_positions, _ = dynamics.evaluate(q, dq, ddq)
-    torque_ratio = _pinocchio_torque_ratio(dynamics, robot.limits.effort, q, dq, ddq, torques)
+    torques, ball_positions, _ = sampled_dynamics(robot.model, robot.object_frame).evaluate(q, dq, ddq)
+    torque_ratio = _pinocchio_torque_ratio(robot, q, dq, ddq, torques)
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(np.max(np.abs(torques) / lim.effort, axis=0)))
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x)")
@@ -154,27 +153,26 @@ def verify_plan(
     )
 
 
-def _pinocchio_torque_ratio(dynamics: SampledDynamics, effort: np.ndarray, q: np.ndarray, dq: np.ndarray,
-                            ddq: np.ndarray, torques: np.ndarray) -> float:
+def _pinocchio_torque_ratio(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                            torques: np.ndarray) -> float:
     """The largest |torque|/effort limit over the samples, judged by ``pinocchio.rnea``.
 
     ``torques`` come from the model's compiled RNEA (:mod:`tossopt.dynamics`) at every sample;
     each joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's mass),
     and a disagreement beyond rounding fails the check rather than being trusted.
     """
-    worst = 0.0
+    effort = robot.limits.effort
     ratios = np.abs(torques) / effort
     # Each joint's worst sample, for the joints that come within 10 % of their limit (and the
     # worst sample overall): a joint further off would need the compiled torques 10 % wrong,
     # which the worst sample's own re-evaluation would show.
     peaks = np.argmax(ratios, axis=0)
     close = ratios[peaks, np.arange(ratios.shape[1])] > 0.9
-    for k in np.unique(np.r_[peaks[close], np.argmax(np.max(ratios, axis=1))]):
-        tau = dynamics.pinocchio_torques(q[k], dq[k], ddq[k])
-        if np.max(np.abs(tau - torques[k])) > 1e-6 * (1.0 + np.max(np.abs(tau))):
-            raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
-        worst = max(worst, float(np.max(np.abs(tau) / effort)))
-    return worst
+    picks = np.unique(np.r_[peaks[close], np.argmax(np.max(ratios, axis=1))])
+    tau = robot.torques(q[picks], dq[picks], ddq[picks])  # pinocchio.rnea at each
+    if np.any(np.max(np.abs(tau - torques[picks]), axis=1) > 1e-6 * (1.0 + np.max(np.abs(tau), axis=1))):
+        raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
+    return float(np.max(np.abs(tau) / effort))
 
 
 def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.ndarray,

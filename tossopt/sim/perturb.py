@@ -31,6 +31,7 @@ import numpy as np
 
 from ..arrays import readonly
 from ..errors import InvalidRequest
+from ..validation import finite_number
 from .scene import Scene
 
 MAX_DELAY = 0.1
@@ -50,15 +51,6 @@ ISSUE_DELAY = 0.02
 ISSUE_MASS = (0.5, 2.0)
 ISSUE_OFFSET = 0.01
 ISSUE_FRICTION = (0.3, 1.0)
-
-
-def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InvalidRequest(f"perturbation {name} must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise InvalidRequest(f"perturbation {name} must be finite, got {number}")
-    return number
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +87,7 @@ class Perturbation:
         if self.friction is not None:
             checks.append(("friction", *FRICTIONS))
         for name, low, high in checks:
-            value = _number(name, getattr(self, name))
+            value = finite_number(getattr(self, name), f"perturbation {name}")
             if not low <= value <= high:
                 raise InvalidRequest(f"perturbation {name} must lie in [{low:g}, {high:g}], got {value:g}")
             object.__setattr__(self, name, value)
