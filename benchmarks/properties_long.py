@@ -6,7 +6,9 @@ returned plan is re-checked independently (numeric Pinocchio and closed-form bal
 landing and angle; 1 ms samples for joint limits; ``pinocchio.rnea`` torques at every sample; the
 motion safety check re-run); every refusal must be a
 ``TossoptError``; the same request is planned twice and must give the same plan; the time of every
-call is recorded. Writes ``benchmarks/results/properties_long.{md,json}``.
+call is recorded (each worker first builds its planners: construction is not a call). Refusals
+because the search budget was spent are counted apart, and a sample of them is planned again
+without a budget, to show what the bound costs. Writes ``benchmarks/results/properties_long.{md,json}``.
 Usage: ``python benchmarks/properties_long.py [-n 10000] [--workers 2] [--seed 5]``.
 """
 
@@ -63,8 +65,10 @@ def check(req: dict) -> dict:
     try:
         plan = tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"])
     except tossopt.TossoptError as err:
-        out["outcome"] = type(err).__name__
         out["seconds"] = time.perf_counter() - t0
+        out["outcome"] = type(err).__name__
+        if getattr(err, "budget_spent", False):
+            out["outcome"] += " (search budget spent)"
         return out
     except Exception:  # noqa: BLE001 - counting exactly these is the point of this benchmark
         out["outcome"] = "untyped exception"
@@ -100,21 +104,54 @@ def check(req: dict) -> dict:
     return out
 
 
+def warm_up() -> None:
+    """Each worker builds its planners (and their solvers) before it is timed: the one-off cost
+    of construction is reported by ``planner_speed.py``, not counted as a call here."""
+    import contextlib
+
+    import tossopt
+
+    for robot in ("iiwa7", "iiwa14"):
+        for limits in ("datasheet", "seed"):
+            for target, angle in (((1.5, 0.3, 0.0), -0.7), ((6.0, 0.0, 0.0), -0.7), ((1.0, 0.0, 2.5), -1.2)):
+                with contextlib.suppress(tossopt.TossoptError):
+                    tossopt.plan(target, angle, robot=robot, limits=limits)
+
+
+def unbounded(req: dict) -> dict:
+    """The same request with no search budget: was a throw there?"""
+    import tossopt
+
+    angle = tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
+    t0 = time.perf_counter()
+    try:
+        tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"], budget=None)
+        found = True
+    except tossopt.TossoptError:
+        found = False
+    return {"k": req["k"], "found": found, "seconds": time.perf_counter() - t0}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("-n", type=int, default=10000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=5)
+    parser.add_argument("--unbounded-sample", type=int, default=100,
+                        help="budget-spent refusals re-planned without a budget (the first ones by index)")
     args = parser.parse_args()
     reqs = [request(k, args.seed) for k in range(args.n)]
     results = []
     started = time.perf_counter()
-    with get_context("spawn").Pool(args.workers) as pool:
+    with get_context("spawn").Pool(args.workers, initializer=warm_up) as pool:
         for i, res in enumerate(pool.imap_unordered(check, reqs, chunksize=4), 1):
             results.append(res)
             print(f"\r  {i}/{args.n}", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
-    wall = time.perf_counter() - started
+        print(file=sys.stderr)
+        wall = time.perf_counter() - started
+        results.sort(key=lambda r: r["k"])
+        spent = [reqs[r["k"]] for r in results if "budget spent" in r["outcome"]][:args.unbounded_sample]
+        rechecked = list(pool.imap(unbounded, spent, chunksize=2))
     outcomes: dict[str, int] = {}
     for r in results:
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
@@ -139,12 +176,29 @@ def main() -> None:
         f"| median call [s] | {np.median(seconds):.3f} |",
         f"| calls over 1 s | {slow} ({slow / args.n:.1%}) |",
         f"| slowest call [s] | {seconds.max():.2f} |",
+        f"| budget-spent refusals re-planned with `budget=None` | {len(rechecked)} (the first by index) |",
+        f"| ... of which a throw was found | {sum(r['found'] for r in rechecked)} |",
+        f"| ... their median time with `budget=None` [s] | "
+        f"{np.median([r['seconds'] for r in rechecked]) if rechecked else float('nan'):.2f} |",
     ]
+    profiles = sorted({(q["robot"], q["limits"]) for q in reqs})
+    kinds = sorted(outcomes)
+    lines += ["", "Outcomes per robot and limits profile:", "",
+              "| robot, limits | " + " | ".join(kinds) + " | calls over 1 s |",
+              "|---|" + "---|" * (len(kinds) + 1)]
+    for robot, limits in profiles:
+        mine = [r for r in results if (reqs[r["k"]]["robot"], reqs[r["k"]]["limits"]) == (robot, limits)]
+        counts = [sum(r["outcome"] == kind for r in mine) for kind in kinds]
+        lines.append(f"| {robot}, {limits} | " + " | ".join(str(c) for c in counts)
+                     + f" | {sum(r['seconds'] > 1.0 for r in mine)} |")
+    slowest = sorted(results, key=lambda r: -r["seconds"])[:5]
+    lines += ["", "Slowest calls (request index, outcome, seconds): "
+              + "; ".join(f"{r['k']}, {r['outcome']}, {r['seconds']:.2f}" for r in slowest) + "."]
     text = "\n".join(lines) + "\n"
     print(text)
     (HERE / "results" / "properties_long.md").write_text(text)
     (HERE / "results" / "properties_long.json").write_text(json.dumps(
-        {"commit": commit, "time": stamp, "n": args.n, "results": results}, indent=1))
+        {"commit": commit, "time": stamp, "n": args.n, "results": results, "unbounded": rechecked}, indent=1))
 
 
 if __name__ == "__main__":

@@ -28,14 +28,16 @@ from tossopt.planner import Plan, Planner
 from tossopt.robot import load_robot, robots_dir
 
 GRIDS = {
-    "datasheet-free": {"distance": np.arange(0.5, 3.45, 0.1), "height": np.arange(-1.0, 1.01, 0.25),
-                       "angle_deg": np.arange(-15.0, -82.6, -7.5)},
+    # Heights from 2.5 m below the base to 2 m above it; a walk may miss its first six targets
+    # (below the arm, a steep throw cannot land close in).
+    "datasheet-free": {"distance": np.arange(0.5, 3.45, 0.1), "height": np.arange(-2.5, 2.01, 0.25),
+                       "angle_deg": np.arange(-15.0, -82.6, -7.5), "start_misses": 6},
     "datasheet-seed": {"distance": np.arange(0.6, 1.21, 0.1), "height": [-0.5, 0.0, 0.5],
                        "angle_deg": np.arange(-45.0, -90.0, -7.5)},
     # Far below the arm a throw arriving at a shallow angle needs a long flight: the first
     # distances of such a walk fail and must not end it.
-    "seed-free": {"distance": np.arange(0.6, 7.61, 0.5), "height": [-4.0, -2.0, 0.0, 2.0, 4.0],
-                  "angle_deg": np.arange(-15.0, -76.0, -15.0), "start_misses": 15},
+    "seed-free": {"distance": np.arange(0.6, 7.61, 0.5), "height": np.arange(-4.0, 4.01, 1.0),
+                  "angle_deg": np.arange(-15.0, -82.6, -7.5), "start_misses": 15},
 }
 CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "iiwa14-datasheet-free"]
 # iiwa14 uses the iiwa7 grid of its limits profile.
@@ -43,7 +45,7 @@ CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "i
 
 def _plan(planner: Planner, target: tuple[float, float, float], angle: float, previous: Plan | None) -> Plan | None:
     try:  # the warm start first, then the planner's own pattern starts
-        return planner.plan(target, angle, warm_start=previous, diagnose=False)
+        return planner.plan(target, angle, warm_start=previous, diagnose=False, budget=None)
     except TossoptError:
         return None
 
@@ -68,7 +70,8 @@ def _mirror(planner: Planner, plan: Plan, angle: float) -> tuple[np.ndarray, np.
 
 
 def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
-    # No library, and the pattern starts given IPOPT's full 400 iterations: thoroughness over speed.
+    # No library, the pattern starts given IPOPT's full 400 iterations and no search budget:
+    # thoroughness over speed.
     planner = Planner(load_robot(robot_name, limits), stroke=stroke, library=False, pattern_max_iter=None)
     grid = GRIDS[f"{limits}-{stroke}"]
     # The seed's stroke throws over the arm's back (A1 = heading − π): solve it at heading π.

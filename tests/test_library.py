@@ -35,7 +35,9 @@ def test_library_throws_and_their_mirror_images_solve_the_problem_at_their_keys(
             mirrored += 1
             assert planner.problem.violation(library.mirrored[i], params, exact_angle=True) < 1e-6
             assert np.allclose(library.mirrored[i], pr.mirrored(library.solutions[i]), atol=1e-3)
-    assert mirrored >= 20
+    assert mirrored >= 10  # the sample's images were checked above
+    # Most throws have their image (A1's range needs it for about half the headings).
+    assert np.mean([library.has_mirrored(i) for i in range(len(library))]) > 0.8
 
 
 def test_farthest_gives_the_longest_throws_of_the_nearest_cell(library):

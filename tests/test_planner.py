@@ -109,8 +109,11 @@ def test_an_unreachable_target_raises_infeasible_throw_with_a_diagnosis():
     assert "at most" in str(err) and "joint speed" in str(err)
 
 
-def test_seed_limits_reach_the_seed_grid_far_corner():
-    plan = tossopt.plan((-5.0, 5.0, 0.0), approach_angle=(np.radians(-85), np.radians(-45)), limits="seed")
+def test_seed_limits_reach_the_seed_grid_far_corner_with_an_unbounded_search():
+    # Within the default search budget this request is refused (budget_spent): the library's
+    # throws there graze a finger and the stroke pattern that works needs ~150 more iterations.
+    plan = tossopt.plan((-5.0, 5.0, 0.0), approach_angle=(np.radians(-85), np.radians(-45)), limits="seed",
+                        budget=None)
     assert plan.checks.landing_error < 1e-3
 
 
@@ -130,6 +133,12 @@ def test_torques_and_ball_heights_in_the_checks_equal_pinocchio_along_the_plan(p
     expected = np.array([plan.robot.object_placement(qk).translation[2] for qk in q])
     assert np.allclose(positions[:, 2], expected, atol=1e-12)
     assert np.allclose(torques, plan.robot.torques(q, dq, ddq), atol=1e-9)
+    # The checks' own path: straight from the path samples (s, ds, dds) on the stroke's line.
+    s, ds, dds, _ = plan.trajectory.sample_path(times)
+    line_torques, heights = sampled_dynamics(plan.robot.model, plan.robot.object_frame).along_line(
+        plan.trajectory.q_pre, plan.trajectory.stroke, s, ds, dds)
+    assert np.allclose(line_torques, plan.robot.torques(q, dq, ddq), atol=1e-9)
+    assert np.allclose(heights, expected, atol=1e-12)
     every_ms = plan.trajectory.sample(plan.trajectory.times())[:3]
     worst = np.max(np.abs(plan.robot.torques(*every_ms)) / plan.robot.limits.effort)
     assert plan.checks.max_torque_ratio == pytest.approx(worst)
@@ -149,3 +158,36 @@ def test_exit_check_sees_a_ball_thrown_into_a_finger(plan):
     # The same hand motion, but the ball launched sideways, along the fingers' closing axis.
     sideways = plan.robot.object_placement(plan.release.q).rotation[:, 0] * 2.0
     assert release_exit_margin(plan.robot, plan.trajectory, plan.release.position, sideways) < 0
+
+
+def test_a_spent_search_budget_is_a_refusal_that_says_so_and_budget_none_lifts_it():
+    target, angle = (2.2, -0.4, 0.2), np.radians(-50)
+    with pytest.raises(tossopt.InfeasibleThrow) as info:
+        tossopt.plan(target, angle, budget=1)  # less than the smallest solve: nothing can start
+    assert info.value.budget_spent
+    assert "budget" in info.value.reason and "budget=None" in str(info.value)
+    assert tossopt.plan(target, angle, budget=None).checks.landing_error < 1e-3
+
+
+@pytest.mark.parametrize("budget", [0, -5, 2.5, True, "100"])
+def test_a_malformed_budget_is_an_invalid_request(budget):
+    with pytest.raises(tossopt.InvalidRequest, match="budget"):
+        tossopt.plan((1.8, 0.6, 0.0), np.radians(-45), budget=budget)
+
+
+def test_iteration_budgets_nest_and_cut_ipopt_to_what_is_left():
+    from tossopt import problem as pr
+    from tossopt.planner import get_planner
+
+    planner = get_planner()
+    target = np.array([2.0, 0.5, 0.0])
+    params = pr.parameters(target, -1.0, -1.0, **planner.release_settings)
+    x0 = planner.starts(target)[1]
+    with planner.problem.budget(300) as outer, planner.problem.budget(60) as inner:
+        _, _, _, status, iterations = planner.problem.solve(x0, params, exact_angle=True)
+        assert iterations <= 50  # 60 left: cut to the largest cap that fits
+        assert inner.spent == outer.spent == iterations
+        while inner.remaining >= pr.BUDGET_CAPS[0]:
+            planner.problem.solve(x0, params, exact_angle=True)
+        assert planner.problem.solve(x0, params, exact_angle=True)[3] == pr.BUDGET_EXHAUSTED
+    assert not planner.problem._budgets  # both closed

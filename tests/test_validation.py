@@ -49,3 +49,13 @@ def test_unknown_robot_and_limits_and_stroke_names_are_refused():
 def test_every_error_is_a_tossopt_error():
     for cls in (tossopt.InvalidRequest, tossopt.UnknownRobot, tossopt.InfeasibleThrow, tossopt.PlanCheckFailed):
         assert issubclass(cls, tossopt.TossoptError)
+
+
+def test_the_cli_takes_a_budget_and_reports_a_spent_one_without_a_traceback(capsys):
+    from tossopt.cli import main
+
+    assert main(["plan", "2.2", "-0.4", "0.2", "--approach-deg", "-50", "--budget", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "budget" in err and "Traceback" not in err
+    with pytest.raises(SystemExit):
+        main(["plan", "2.2", "-0.4", "0.2", "--budget", "lots"])

@@ -40,6 +40,18 @@ def _add_request(p: argparse.ArgumentParser) -> None:
     p.add_argument("--approach-max-deg", type=float, default=None, help="shallowest allowed approach [deg]")
     _add_robot(p)
     p.add_argument("--stroke", default="free", help="'free' (every joint, default) or 'seed' (A4/A6)")
+    p.add_argument("--budget", type=_budget_arg, default="default",
+                   help="solver iterations the search may spend: a number, 'none' (no bound), or "
+                        "'default' (well under a second)")
+
+
+def _budget_arg(text: str) -> int | None | str:
+    if text in ("none", "default"):
+        return None if text == "none" else text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"budget must be a whole number, 'none' or 'default', got {text!r}") from None
 
 
 def _add_robot(p: argparse.ArgumentParser) -> None:
@@ -49,10 +61,11 @@ def _add_robot(p: argparse.ArgumentParser) -> None:
 
 
 def _plan(args: argparse.Namespace) -> Any:
-    from .planner import plan
+    from .planner import SEARCH_BUDGET, plan
 
+    budget = SEARCH_BUDGET if args.budget == "default" else args.budget
     return plan((args.x, args.y, args.z), _angle_arg(args), robot=args.robot, limits=args.limits,
-                stroke=args.stroke)
+                stroke=args.stroke, budget=budget)
 
 
 def _describe(p: Any) -> str:

@@ -19,6 +19,10 @@ if TYPE_CHECKING:
 
 REACH_MAX_ITER = 100
 """IPOPT's iteration cap for each reach solve of a quick (``thorough=False``) :func:`max_reach`."""
+RANGE_SEARCH_BUDGET = 120
+"""Solver iterations :func:`approach_range` gives its search for a throw at any angle."""
+PUSH_MAX_ITER = 60
+"""IPOPT's iteration cap for each push of :func:`approach_range` to the steepest or shallowest angle."""
 
 
 def max_reach(planner: Planner, heading: float, height: float,
@@ -67,13 +71,13 @@ def max_reach(planner: Planner, heading: float, height: float,
 def approach_range(planner: Planner, target: Any) -> tuple[float, float] | None:
     """The range ``(steepest, shallowest)`` of approach angles [rad] that reach ``target``.
 
-    Found from one throw at any angle, pushed to either end (each push capped at
-    :data:`REACH_MAX_ITER` IPOPT iterations, so the range may come out a little narrow);
-    ``None`` if no throw is found.
+    Found from one throw at any angle (a search of at most :data:`RANGE_SEARCH_BUDGET` solver
+    iterations), pushed to either end (each push capped at :data:`PUSH_MAX_ITER` IPOPT
+    iterations, so the range may come out a little narrow); ``None`` if no throw is found.
     """
     target_arr = check_target(target)
     try:
-        any_angle = planner.plan(target_arr, None, diagnose=False)
+        any_angle = planner.plan(target_arr, None, diagnose=False, budget=RANGE_SEARCH_BUDGET)
     except InfeasibleThrow:
         return None
     ends = [any_angle.approach_angle]
@@ -81,7 +85,7 @@ def approach_range(planner: Planner, target: Any) -> tuple[float, float] | None:
         params = pr.parameters(target_arr, math.tan(math.radians(-89.0)), 0.0, objective=objective,
                                **planner.release_settings)
         x, _, ok, _, _ = planner.problem.solve(any_angle.solution, params, exact_angle=False,
-                                               max_iter=REACH_MAX_ITER)
+                                               max_iter=PUSH_MAX_ITER)
         # Capped: a feasible point short of the end still reaches the target at its angle.
         if ok or planner.problem.violation(x, params, exact_angle=False) < 1e-8:
             ends.append(math.atan2(_landing_vz(planner, x), _landing_horizontal(planner, x)))
@@ -98,12 +102,16 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     if known_reach is None:
         known_reach = max_reach(planner, heading, float(target[2]), request.as_argument(), thorough=False)
     reach, x = known_reach
-    reach_any, _ = (max_reach(planner, heading, float(target[2]), None, thorough=False) if distance > reach
-                    else (reach, x))
-    angles = approach_range(planner, target) if distance <= max(reach, reach_any) + 0.05 else None
+    # Beyond the reach at the requested angle: is it within reach at any angle? (If nothing was
+    # found at that angle, the angle-range search below answers that at once.)
+    within = True
+    if 0.0 < reach < distance:
+        within = distance <= max(reach, max_reach(planner, heading, float(target[2]), None, thorough=False)[0]) + 0.05
+    angles = approach_range(planner, target) if within else None
     name = f"{planner.robot.name} ({planner.robot.limits.name} limits, {planner.stroke} stroke)"
+    spent = pr.BUDGET_EXHAUSTED in failures
     binding = binding_limits(planner, x) if reach > 0 else (
-        f"no throw arrives at {request.describe()} at this heading and height")
+        f"no throw {'found that arrives' if spent else 'arrives'} at {request.describe()} at this heading and height")
     if reach <= 0:
         reason = binding
     elif distance > reach:
@@ -112,6 +120,8 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     else:
         reason = "the approach angle cannot be met at this distance" if angles is None or not (
             angles[0] <= request.high and request.low <= angles[1]) else "no start converged"
+    if spent and (reach <= 0 or distance <= reach):
+        reason += " within the search budget (plan(..., budget=None) searches without a bound)"
     parts = [
         f"cannot throw to target ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m "
         f"({distance:.2f} m from the base) at approach {request.describe()} with {name}: {reason}."
@@ -122,7 +132,8 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
             f"{math.degrees(angles[1]):.1f}°."
         )
     else:
-        parts.append("No approach angle reaches this target.")
+        parts.append("No approach angle was found that reaches this target." if spent
+                     else "No approach angle reaches this target.")
     if angles is not None:
         parts.append("Try an approach angle in that range.")
     elif planner.robot.limits.name == "datasheet":
@@ -130,7 +141,7 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     else:
         parts.append("Try a closer target.")
     return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None,
-                           feasible_angles=angles)
+                           feasible_angles=angles, budget_spent=spent)
 
 
 def _landing_vz(planner: Planner, x: np.ndarray) -> float:

@@ -22,6 +22,8 @@ from .kinematics import _axis_and_kind, _rotation, frame_placement
 
 BLOCK = 256
 """Samples evaluated per call of the compiled function."""
+TAIL = 32
+"""Samples per call for what is left of a batch after its full blocks."""
 
 
 def rnea_expression(model: pin.Model, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> ca.SX:
@@ -81,30 +83,55 @@ def rnea_expression(model: pin.Model, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> ca.SX:
     return tau
 
 
-class _Blocked:
-    """A per-sample CasADi function of ``nq``-vectors mapped over :data:`BLOCK` samples, compiled,
-    evaluated over any number of samples."""
+class Blocked:
+    """A per-sample CasADi function mapped over :data:`BLOCK` samples (and over :data:`TAIL`
+    samples, for the rest of a batch), compiled, evaluated over any number of samples.
 
-    def __init__(self, per_sample: ca.Function, nq: int, name: str) -> None:
-        n_in, self.nq, self.rows = per_sample.n_in(), nq, per_sample.numel_out(0)
-        flat = [ca.MX.sym(f"x{i}", nq * BLOCK) for i in range(n_in)]
-        blocked = per_sample.map(BLOCK, "serial")(*(ca.reshape(x, nq, BLOCK) for x in flat))
-        self.compiled = CompiledFunction(ca.Function(name, flat, [ca.vec(blocked)]), name, optimisation="-O3")
-        self._in = [np.zeros(nq * BLOCK) for _ in range(n_in)]
-        self._out = np.zeros(self.rows * BLOCK)
+    The first inputs vary per sample (a row of ``numel`` values each), the last ``shared`` inputs
+    are the same for every sample (vectors, passed once per call).
+    """
 
-    def __call__(self, *samples: np.ndarray) -> np.ndarray:
-        """Rows (N, rows) of outputs at N samples, each input (N, nq)."""
+    def __init__(self, per_sample: ca.Function, name: str, *, shared: int = 0) -> None:
+        n_in = per_sample.n_in()
+        n_rows = n_in - shared
+        self.widths = [int(per_sample.numel_in(i)) for i in range(n_rows)]
+        self.rows = int(per_sample.numel_out(0))
+        self._maps = []
+        for size, suffix in ((BLOCK, ""), (TAIL, "_tail")):
+            flat = [ca.MX.sym(f"x{i}", w * size) for i, w in enumerate(self.widths)]
+            common = [ca.MX.sym(f"p{i}", per_sample.numel_in(n_rows + i)) for i in range(shared)]
+            mapped = per_sample.map("mapped", "serial", size, list(range(n_rows, n_in)), [])
+            blocked = mapped(*(ca.reshape(x, w, size) for x, w in zip(flat, self.widths)), *common)
+            compiled = CompiledFunction(ca.Function(name + suffix, flat + common, [ca.vec(blocked)]), name + suffix,
+                                        optimisation="-O3")
+            buffers = [np.zeros(w * size) for w in self.widths] + [np.zeros(int(p.numel())) for p in common]
+            self._maps.append((size, compiled, buffers, np.zeros(self.rows * size)))
+        self.compiled = self._maps[0][1]
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until both compiled versions are in use; True if they are."""
+        return all([compiled.wait(timeout) for _, compiled, _, _ in self._maps])
+
+    def __call__(self, *samples: np.ndarray, shared: tuple[np.ndarray, ...] = ()) -> np.ndarray:
+        """Rows (N, rows) of outputs at N samples, each per-sample input (N, width) (or (N,) for
+        width 1), then the shared inputs."""
+        for _, _, buffers, _ in self._maps:
+            for buffer, value in zip(buffers[len(self.widths):], shared):
+                buffer[:] = np.ravel(value)
         n = samples[0].shape[0]
         out = np.empty((n, self.rows))
-        for start in range(0, n, BLOCK):
-            count = min(BLOCK, n - start)
-            for buffer, values in zip(self._in, samples):
-                block = buffer.reshape(BLOCK, self.nq)  # column-major (nq, BLOCK) = row-major (BLOCK, nq)
-                block[:count] = values[start:start + count]
+        start = 0
+        while start < n:
+            # Full blocks while they are filled at least half; the rest in tail blocks.
+            size, compiled, buffers, result = self._maps[0 if n - start > BLOCK // 2 else 1]
+            count = min(size, n - start)
+            for buffer, values, width in zip(buffers, samples, self.widths):
+                block = buffer.reshape(size, width)  # column-major (width, size) = row-major (size, width)
+                block[:count] = values[start:start + count].reshape(count, width)
                 block[count:] = 0.0
-            self.compiled.evaluate(self._in, self._out)
-            out[start:start + count] = self._out.reshape(BLOCK, self.rows)[:count]
+            compiled.evaluate(buffers, result)
+            out[start:start + count] = result.reshape(size, self.rows)[:count]
+            start += count
         return out
 
 
@@ -124,14 +151,29 @@ class SampledDynamics:
         placement = ca.vertcat(position, ca.vec(rotation))
         self.nq = int(model.nq)
         stem = f"{model.name or 'robot'}_{self.nq}"
-        self._dynamics = _Blocked(ca.Function("sample_dynamics", [q, dq, ddq],
-                                              [ca.vertcat(rnea_expression(model, q, dq, ddq), placement)]),
-                                  self.nq, f"sampled_dynamics_{stem}")
-        self._placement = _Blocked(ca.Function("sample_placement", [q], [placement]), self.nq,
-                                   f"sampled_placement_{stem}")
+        self._dynamics = Blocked(ca.Function("sample_dynamics", [q, dq, ddq],
+                                             [ca.vertcat(rnea_expression(model, q, dq, ddq), placement)]),
+                                 f"sampled_dynamics_{stem}")
+        self._placement = Blocked(ca.Function("sample_placement", [q], [placement]), f"sampled_placement_{stem}")
+        # Along a straight joint line q = q_pre + s·u, from the path samples (s, ṡ, s̈): the
+        # torques and the frame's height, without forming the joint samples in Python.
+        path, q_pre, u = ca.SX.sym("path", 3), ca.SX.sym("q_pre", self.nq), ca.SX.sym("u", self.nq)
+        q_s = q_pre + path[0] * u
+        tau_s = ca.substitute(rnea_expression(model, q, dq, ddq), ca.vertcat(q, dq, ddq),
+                              ca.vertcat(q_s, path[1] * u, path[2] * u))
+        height = ca.substitute(position[2], q, q_s)
+        self._line = Blocked(ca.Function("line_dynamics", [path, q_pre, u], [ca.vertcat(tau_s, height)]),
+                             f"line_dynamics_{stem}", shared=2)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
-        return all([self._dynamics.compiled.wait(timeout), self._placement.compiled.wait(timeout)])
+        return all([f.wait(timeout) for f in (self._dynamics, self._placement, self._line)])
+
+    def along_line(self, q_pre: np.ndarray, u: np.ndarray, s: np.ndarray, ds: np.ndarray, dds: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Torques (N, nq) [N·m] and frame heights (N,) [m] on the line ``q = q_pre + s·u`` at N
+        path samples ``s, ṡ, s̈`` (joint velocity ``ṡ·u``, acceleration ``s̈·u``)."""
+        out = self._line(np.stack([s, ds, dds], axis=1), shared=(q_pre, u))
+        return out[:, :self.nq], out[:, self.nq]
 
     def evaluate(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

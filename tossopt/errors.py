@@ -24,6 +24,8 @@ class InfeasibleThrow(TossoptError):
             throw at this heading and height with the requested approach angle, if known.
         feasible_angles: a ``(low, high)`` range of approach angles [rad] that would
             work at this target, or ``None`` if none was found.
+        budget_spent: whether the search ended because its iteration budget was spent (then
+            a throw may still exist: ``plan(..., budget=None)`` searches without a bound).
     """
 
     def __init__(
@@ -33,9 +35,11 @@ class InfeasibleThrow(TossoptError):
         reason: str = "",
         max_distance: float | None = None,
         feasible_angles: tuple[float, float] | None = None,
+        budget_spent: bool = False,
     ) -> None:
         super().__init__(message)
         self.reason = reason
+        self.budget_spent = budget_spent
         self.max_distance = max_distance
         self.feasible_angles = feasible_angles
 

@@ -163,13 +163,16 @@ def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, f
                limits: str) -> Any:
     """Plan one target: a ``tossopt.Plan`` or a :class:`~tossopt.baselines.seed_sim.SeedThrow`.
 
+    An evaluation is offline: tossopt searches without the interactive call's iteration budget
+    (``budget=None``), so that a refusal means no start converged, not that time ran out.
+
     Raises:
         InfeasibleThrow: tossopt refuses the target (without the slower diagnosis).
     """
     if method == "tossopt":
         from .planner import get_planner
 
-        return get_planner(robot, limits).plan(target, approach, diagnose=False)
+        return get_planner(robot, limits).plan(target, approach, diagnose=False, budget=None)
     from .baselines.seed import seed_plan
     from .baselines.seed_sim import SeedThrow
     from .robot import load_robot

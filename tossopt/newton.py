@@ -135,10 +135,14 @@ class KKTNewton:
         free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
         n_f, n_a = free_idx.size, rows.size
         kkt = np.zeros((n_f + n_a, n_f + n_a))
+        # Index arrays made once (np.ix_ costs more than the indexing itself).
+        active_free = np.ix_(rows, free_idx)
+        free_free = np.ix_(free_idx, free_idx)
+        diagonal = np.arange(n_f)
         for it in range(1, max_iter + 1):
             last = first if it == 1 and first is not None else self._evaluate(x, p, lam)
             g, jac, grad, hess = last
-            j_a = jac[np.ix_(rows, free_idx)]
+            j_a = jac[active_free]
             if it == 1:
                 # An active constraint on fixed variables only (a joint at its bound at both ends of
                 # the stroke: its lifted release and checkpoint rows) has an empty row here; it holds
@@ -152,6 +156,7 @@ class KKTNewton:
                     rows, j_a = rows[~empty], j_a[~empty]
                     n_a = rows.size
                     kkt = np.zeros((n_f + n_a, n_f + n_a))
+                    active_free = np.ix_(rows, free_idx)
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging step: caught just below
                 rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
             if not np.all(np.isfinite(rhs)):
@@ -161,7 +166,8 @@ class KKTNewton:
             rhs[:n_f] = -grad[free]
             # A little primal regularisation, as IPOPT's inertia correction: the objective is
             # flat along some directions of the stroke, which makes the plain KKT matrix singular.
-            kkt[:n_f, :n_f] = hess[np.ix_(free_idx, free_idx)] + REGULARISATION * np.eye(n_f)
+            kkt[:n_f, :n_f] = hess[free_free]
+            kkt[diagonal, diagonal] += REGULARISATION
             kkt[:n_f, n_f:] = j_a.T
             kkt[n_f:, :n_f] = j_a
             try:

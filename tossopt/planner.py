@@ -9,6 +9,7 @@ angles work at a target (:meth:`Planner.approach_range`).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import time
 from collections.abc import Iterator
@@ -28,7 +29,7 @@ from .library import StartLibrary, load_library
 from .plans import Plan, Release, SolverReport
 from .robot import Limits, Robot, load_robot
 from .trajectory import ThrowTrajectory
-from .validation import AngleRequest, check_stroke, check_target, parse_approach_angle
+from .validation import AngleRequest, check_budget, check_stroke, check_target, parse_approach_angle
 from .verify import verify_plan
 
 RELEASE_TIGHTENING = (0.4, 0.12)
@@ -59,6 +60,15 @@ LIBRARY_MAX_ITER = 60
 span (the next start is likely better than a long solve). Outside it: IPOPT's 400."""
 LIBRARY_PATTERNS = 2
 """Pattern starts tried for a request inside the library's span (all five outside it)."""
+SEARCH_BUDGET = 400
+"""Solver iterations (IPOPT's and Newton's) one :meth:`Planner.plan` call may spend looking for a
+throw, the quick reach included; about 0.4 s of IPOPT on one core of this project's machines.
+A bound on work, not on time, so the same request always gets the same answer. The search
+ends when it is spent, and the refusal says so."""
+QUICK_REACH_BUDGET = 150
+"""Of the search budget, the solver iterations of the quick reach asked outside the library's span."""
+DIAGNOSIS_BUDGET = 200
+"""Solver iterations the diagnosis of a refusal may spend (reach and approach-angle range)."""
 
 
 def _collision_free_limits(robot: Robot) -> Limits:
@@ -69,6 +79,10 @@ def _collision_free_limits(robot: Robot) -> Limits:
     for joint, (low, high) in safety_checker(robot).joint_ranges().items():
         lower[joint], upper[joint] = max(lower[joint], low), min(upper[joint], high)
     return replace(robot.limits, position_lower=lower, position_upper=upper)
+
+
+_A1 = np.array([idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)])
+"""Where A1 sits in the solution vector (both stroke ends, the release, the checkpoints)."""
 
 
 def _wrap(angle: float) -> float:
@@ -97,6 +111,8 @@ class Planner:
         library: the start library (default: the shipped one for this robot, limits and stroke;
             ``False`` for none).
         pattern_max_iter: IPOPT's iteration cap from a rough pattern start (``None``: IPOPT's 400).
+
+    A planner's calls share its solvers and budgets: use one planner per thread.
     """
 
     def __init__(self, robot: Robot, *, stroke: str = "free",
@@ -197,21 +213,22 @@ class Planner:
         yield from primal_only[:count - given]
 
     def _a1_in_range(self, x: np.ndarray) -> bool:
-        a1 = x[[idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]]
+        a1 = x[_A1]
         return bool(np.all((a1 >= self.problem.lbx[0]) & (a1 <= self.problem.ubx[0])))
 
     @staticmethod
     def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
         """A solution turned about the base axis from one heading to another (A1 only)."""
         x = np.array(x, dtype=float)
-        delta = _wrap(to_heading - from_heading)
-        a1 = [idx.start for idx in (pr.IDX_PRE, pr.IDX_POST, pr.IDX_QREL, *pr.IDX_QMID)]
-        x[a1] += delta
+        a1 = x[_A1] + _wrap(to_heading - from_heading)
         # A1 covers ±170°: bring the stroke back by a full turn where that fits it in.
+        widest = np.abs(a1).max()
         for shift in (-2 * math.pi, 2 * math.pi):
-            if np.all(np.abs(x[a1] + shift) < np.abs(x[a1]).max()) and np.abs(x[a1] + shift).max() < math.pi:
-                x[a1] += shift
+            turned = np.abs(a1 + shift)
+            if np.all(turned < widest) and turned.max() < math.pi:
+                a1 += shift
                 break
+        x[_A1] = a1
         return x
 
     # -- planning -------------------------------------------------------------------------------
@@ -224,13 +241,33 @@ class Planner:
         initial_guess: np.ndarray | None = None,
         initial_multipliers: dict[str, np.ndarray] | None = None,
         diagnose: bool = True,
+        budget: int | None = SEARCH_BUDGET,
     ) -> Plan:
         """Plan a throw; see :func:`tossopt.plan`. With ``diagnose=False`` a failure raises a bare
-        :class:`InfeasibleThrow` at once, without the (slower) reach and angle-range diagnosis."""
+        :class:`InfeasibleThrow` at once, without the (slower) reach and angle-range diagnosis.
+        ``budget``: solver iterations the search may spend (:data:`SEARCH_BUDGET`; ``None``: no
+        bound, for the diagnosis either)."""
         t_start = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
+        budget = check_budget(budget)
         params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self.release_settings)
+        attempt = _Attempt(self, target_arr, request, params, t_start)
+        with self.problem.budget(budget):
+            result, heading_reach, why = self._search(attempt, warm_start, initial_guess, initial_multipliers)
+        if result is not None:
+            return result
+        if not diagnose:
+            raise InfeasibleThrow(attempt.summary(), reason=why, budget_spent=pr.BUDGET_EXHAUSTED in attempt.failures)
+        with self.problem.budget(None if budget is None else DIAGNOSIS_BUDGET):
+            raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
+
+    def _search(self, attempt: _Attempt, warm_start: Plan | None, initial_guess: np.ndarray | None,
+                initial_multipliers: dict[str, np.ndarray] | None
+                ) -> tuple[Plan | None, tuple[float, np.ndarray] | None, str]:
+        """The starts of one request in turn: the plan, or ``None`` with the quick reach at the
+        target's heading and height (if asked) and why the search ended."""
+        target_arr, request = attempt.target, attempt.request
         heading = math.atan2(target_arr[1], target_arr[0])
         distance = math.hypot(target_arr[0], target_arr[1])
 
@@ -246,39 +283,37 @@ class Planner:
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
 
-        def other_starts() -> Iterator[Start]:
-            # Lazily: most requests are met by the first start. Where the library's throws span
-            # the request, its neighbours are good starts and their failing means the request is
-            # at the edge of what the robot can do: short solves and the first patterns suffice.
-            # Outside its span (a sparse library, far out) the starts get IPOPT's full 400 iterations.
-            near = self.library is not None and covered()
+        def library_starts(near: bool) -> Iterator[Start]:
+            # Where the library's throws span the request, its neighbours are good starts and
+            # their failing means the request is at the edge of what the robot can do: short
+            # solves suffice. Outside its span (a sparse library, far out) they get IPOPT's 400.
             for start in self.library_starts(target_arr, request):
                 start.max_iter = LIBRARY_MAX_ITER if near else None
                 yield start
+
+        def pattern_starts(near: bool) -> Iterator[Start]:
             patterns = self.starts(target_arr)
             for x0 in patterns[:LIBRARY_PATTERNS] if near else patterns:
                 yield Start(x0, None, None, "stroke pattern", max_iter=self.pattern_max_iter if near else None)
 
-        attempt = _Attempt(self, target_arr, request, params, t_start)
+        # Lazily: most requests are met by the first start.
         result = attempt.first(given_starts())
         if result is not None:
-            return result
+            return result, None, ""
+        near = self.library is not None and covered()
         heading_reach: tuple[float, np.ndarray] | None = None
-        if not covered():
+        if not near:
             # Outside what the library's throws span (beyond the farthest solved throw near this
             # height and angle, or at a height or angle it has none near): ask how far the robot
             # throws here before trying rough starts, which fail slowly on a target out of reach.
-            heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument(), thorough=False)
+            with self.problem.budget(QUICK_REACH_BUDGET):
+                heading_reach = self.max_reach(heading, float(target_arr[2]), request.as_argument(), thorough=False)
             # Nothing found at all says little (the quick reach is capped): go on to the other starts.
             if 0.0 < heading_reach[0] < distance:
-                if not diagnose:
-                    raise InfeasibleThrow(attempt.summary(), reason="beyond reach")
-                raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
-        result = attempt.first(other_starts())
+                return None, heading_reach, "beyond reach"
+        result = attempt.first(itertools.chain(library_starts(near), pattern_starts(near)))
         if result is not None:
-            return result
-        if not diagnose:
-            raise InfeasibleThrow(attempt.summary(), reason="no start converged")
+            return result, heading_reach, ""
         # Before giving up: the farthest throw at this heading and height is itself a start,
         # and the best one near the edge of the reach.
         if heading_reach is None:
@@ -288,9 +323,7 @@ class Planner:
             x0 = x_reach.copy()
             x0[pr.IDX_REACH] = 0.0
             result = attempt.first(iter([Start(x0, None, None, "farthest throw")]))
-            if result is not None:
-                return result
-        raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
+        return result, heading_reach, "no start converged"
 
     @property
     def release_settings(self) -> _ReleaseSettings:
@@ -300,7 +333,10 @@ class Planner:
 
     def _tighten_release(self, target: np.ndarray, request: AngleRequest, params: np.ndarray,
                          x: np.ndarray) -> Plan | None:
-        """Re-solve from ``x`` with a tighter finger cone and drift bound; the first plan that passes."""
+        """Re-solve from ``x`` with a tighter finger cone and drift bound; the first plan that passes.
+
+        Without the multipliers: a warm start stays near the grazing solution, a cold one from
+        it finds a clean throw more often."""
         for fraction in RELEASE_TIGHTENING:
             tight = params.copy()
             tight[pr.IDX_P_DRIFT] = fraction * self.problem.settings.max_finger_drift
@@ -374,6 +410,8 @@ class _Attempt:
             self.solve_time += time.perf_counter() - t0
             if not ok:
                 self.failures.append(status)
+                if status == pr.BUDGET_EXHAUSTED:
+                    return None
                 continue
             try:
                 result = planner._finish(self.target, request, x, mult)
@@ -419,6 +457,7 @@ def plan(
     limits: str = "datasheet",
     stroke: str = "free",
     warm_start: Plan | None = None,
+    budget: int | None = SEARCH_BUDGET,
 ) -> Plan:
     """Plan a throw of the grasped ball to ``target``.
 
@@ -432,6 +471,9 @@ def plan(
             comparison with the seed's published table).
         stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
         warm_start: a previous plan, typically for a neighbouring target, to start from.
+        budget: solver iterations the search may spend (default :data:`SEARCH_BUDGET`, well under
+            a second); once spent, the request is refused with the reason "search budget spent".
+            ``None`` searches without a bound (seconds, for requests at the edge of reach).
 
     Returns:
         A :class:`Plan` that passed every check: landing within 1 mm, approach angle within 0.1°
@@ -442,4 +484,4 @@ def plan(
         InvalidRequest: malformed input (NaN, wrong shape, |angle| >= 90°, unknown names).
         InfeasibleThrow: no throw within the limits reaches the request; the message says why.
     """
-    return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start)
+    return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start, budget=budget)

@@ -27,6 +27,9 @@ does; the ball leaves through the open side of the grasp; the ball stays above t
 
 from __future__ import annotations
 
+import contextlib
+import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +52,31 @@ N_X = 49
 N_P = 11
 IDX_P_DRIFT = 9
 IDX_P_CONE = 10
+
+IPOPT_MAX_ITER = 400
+"""IPOPT's iteration cap of an uncapped solve."""
+BUDGET_CAPS = (25, 50, 100, 200)
+"""IPOPT iteration caps a solve is cut to when less than it asks for is left of a budget (each
+cap is a solver of its own, built on first use); below the smallest, no solve starts."""
+BUDGET_EXHAUSTED = "Iteration_Budget_Exhausted"
+"""The status of a solve that did not start because the request's iteration budget is spent."""
+
+
+class IterationBudget:
+    """Solver iterations (IPOPT's and Newton's) left to one request, shared by all its solves.
+
+    A bound on work rather than on wall time, so that a request gets the same answer however
+    busy the machine is. See :meth:`ThrowProblem.budget`.
+    """
+
+    def __init__(self, iterations: int) -> None:
+        self.total = int(iterations)
+        self.remaining = int(iterations)
+
+    @property
+    def spent(self) -> int:
+        return self.total - self.remaining
+
 
 SEED_PRE = np.array([0.0, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
 SEED_POST = np.array([0.0, 0.0, 0.0, 0.4, 0.0, -0.4, 0.0])
@@ -181,7 +209,7 @@ class ThrowProblem:
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.lbx, self.ubx = self._variable_bounds()
         base: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
-                "ipopt.max_iter": 400, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
+                "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
                 "ipopt.acceptable_iter": 0}
         self._options = base
         self.solver = ca.nlpsol("throw", "ipopt", self._nlp, base)
@@ -191,6 +219,7 @@ class ThrowProblem:
         self._warm_options = warm
         self.warm_solver = ca.nlpsol("throw_warm", "ipopt", self._nlp, warm)
         self._short_solvers: dict[tuple[bool, int], ca.Function] = {}
+        self._budgets: list[IterationBudget] = []
         self.newton = KKTNewton(self._nlp, name=f"tossopt_kkt_{self.stroke}")
         self.release_state = ca.Function("release_state", [x], [q_rel, dq_rel, pos, vel])
         self._constraints = ca.Function("g", [x, p], [g])
@@ -221,6 +250,33 @@ class ThrowProblem:
         return lbx, ubx
 
     # -- solving ------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def budget(self, iterations: int | None) -> Iterator[IterationBudget | None]:
+        """Bound the solver iterations of every :meth:`solve` inside the ``with`` block.
+
+        Budgets nest: a solve may use what is left of the tightest one, and spends from all.
+        IPOPT's cap is cut to the largest of :data:`BUDGET_CAPS` that fits; once less than the
+        smallest is left, :meth:`solve` returns :data:`BUDGET_EXHAUSTED` without solving.
+        Newton's iterations (at most a few tens, each a fraction of IPOPT's cost) are counted
+        but not cut. ``None``: no bound (yields ``None``). Not thread-safe, like the solvers.
+        """
+        if iterations is None:
+            yield None
+            return
+        budget = IterationBudget(iterations)
+        self._budgets.append(budget)
+        try:
+            yield budget
+        finally:
+            self._budgets.remove(budget)
+
+    def _left(self) -> float:
+        return min((b.remaining for b in self._budgets), default=math.inf)
+
+    def _spend(self, iterations: int) -> None:
+        for b in self._budgets:
+            b.remaining -= max(int(iterations), 0)
+
     def solve(
         self,
         x0: np.ndarray,
@@ -241,9 +297,12 @@ class ThrowProblem:
         warm start solved) are given, Newton follows the solution from those parameters to these
         in ``continuation_steps`` steps. IPOPT, warm-started, takes over when the active set changes.
         ``max_iter`` caps IPOPT's iterations below the default 400 (a rough start that has not
-        converged by then rarely does; see :meth:`Planner.plan`).
+        converged by then rarely does; see :meth:`Planner.plan`); an active :meth:`budget` may cut
+        it further, or skip the solve (status :data:`BUDGET_EXHAUSTED`).
         """
         lbg, ubg = self._bounds(exact_angle)
+        if self._left() < BUDGET_CAPS[0]:
+            return self._not_solved(x0)
         lbx, ubx = self.lbx, self.ubx
         if free_reach:
             lbx, ubx = lbx.copy(), ubx.copy()
@@ -251,6 +310,7 @@ class ThrowProblem:
         x0 = np.clip(x0, lbx, ubx)
         if warm is not None and newton:
             result = self.newton.solve(x0, warm["lam_g"], warm["lam_x"], params, lbx, ubx, lbg, ubg)
+            self._spend(result.iterations)
             if result.success:
                 mult = {"lam_x": result.lam_x, "lam_g": result.lam_g}
                 return result.x, mult, True, "Newton_Converged", result.iterations
@@ -261,6 +321,7 @@ class ThrowProblem:
                     step = self.newton.solve(x_c, lam_g, lam_x, (1 - t) * warm_params + t * params,
                                              lbx, ubx, lbg, ubg, max_iter=6)
                     total += step.iterations
+                    self._spend(step.iterations)
                     if not step.success:
                         break
                     x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
@@ -269,12 +330,23 @@ class ThrowProblem:
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
+        left = self._left()
+        if left < BUDGET_CAPS[0]:  # Newton's tries spent the rest
+            return self._not_solved(x0)
+        if (max_iter or IPOPT_MAX_ITER) > left:
+            max_iter = max(c for c in BUDGET_CAPS if c <= left)
         solver = self._solver(warm is not None, max_iter)
         out = solver(**args)
         stats = solver.stats()
+        self._spend(int(stats.get("iter_count", 0)))
         mult = {"lam_x": np.array(out["lam_x"]).ravel(), "lam_g": np.array(out["lam_g"]).ravel()}
         return (np.array(out["x"]).ravel(), mult, bool(stats["success"]), str(stats["return_status"]),
                 int(stats.get("iter_count", -1)))
+
+    def _not_solved(self, x0: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
+        """The answer of a solve the budget did not let start."""
+        return (np.array(x0, float), {"lam_x": np.zeros(N_X), "lam_g": np.zeros(self.lbg.size)}, False,
+                BUDGET_EXHAUSTED, 0)
 
     def _solver(self, warm: bool, max_iter: int | None) -> ca.Function:
         if max_iter is None:

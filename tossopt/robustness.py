@@ -237,7 +237,9 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
     distance = math.hypot(target[0], target[1])
     planner = get_planner(robot, limits)
     try:
-        plan: Any = planner.plan(target, approach, diagnose=False)
+        # The grid's own plan offline, as in tossopt.evaluate (no iteration budget); the
+        # correction's re-plan keeps the interactive budget.
+        plan: Any = planner.plan(target, approach, diagnose=False, budget=None)
     except TossoptError as exc:
         return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
                 for s in scenarios for c in controllers]

@@ -130,7 +130,8 @@ def run_scenario(item: Scenario, limits: str = "seed", *, robot: str = "iiwa7", 
     plan: Any = None
     refusal: InfeasibleThrow | None = None
     try:
-        plan = get_planner(robot, limits).plan(item.target, item.approach)
+        # Offline, like an evaluation: no iteration budget (see tossopt.evaluate.make_throw).
+        plan = get_planner(robot, limits).plan(item.target, item.approach, budget=None)
     except InfeasibleThrow as exc:
         refusal = exc
     plan_time = time.perf_counter() - started

@@ -134,3 +134,13 @@ def check_target(target: Any) -> np.ndarray:
 def check_stroke(stroke: Any) -> None:
     if stroke not in ("free", "seed"):
         raise InvalidRequest(f"unknown stroke {stroke!r}: choose 'free' (every joint) or 'seed'")
+
+
+def check_budget(budget: Any) -> int | None:
+    """A planner's iteration budget: ``None`` (no bound) or a whole number of at least 1."""
+    if budget is None:
+        return None
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise InvalidRequest(f"budget must be a whole number of solver iterations >= 1, or None for no bound; "
+                             f"got {budget!r}")
+    return int(budget)

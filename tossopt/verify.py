@@ -12,17 +12,19 @@ ball strike on the robot after release, nothing below the base plane (:mod:`toss
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
+import casadi as ca
 import numpy as np
 
-from .ballistics import descending_crossing
-from .ballistics import position as ballistics_position
+from .ballistics import GRAVITY, descending_crossing
 from .collision import check_motion
-from .dynamics import sampled_dynamics
+from .dynamics import Blocked, sampled_dynamics
 from .errors import PlanCheckFailed
+from .kinematics import frame_placement
 from .trajectory import ThrowTrajectory, limit_ratios, limit_violations
 
 if TYPE_CHECKING:
@@ -117,13 +119,14 @@ def verify_plan(
     problems = limit_violations(trajectory, lim, times, ratios=ratios)
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
-    q, dq, ddq, _ = trajectory.joint_state(path)
-    torques, ball_positions, _ = sampled_dynamics(robot.model, robot.object_frame).evaluate(q, dq, ddq)
-    torque_ratio = _pinocchio_torque_ratio(robot, q, dq, ddq, torques)
+    s, ds, dds, _ = path
+    torques, ball_heights = sampled_dynamics(robot.model, robot.object_frame).along_line(
+        trajectory.q_pre, trajectory.stroke, s, ds, dds)
+    torque_ratio = _pinocchio_torque_ratio(robot, trajectory, path, torques)
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(np.max(np.abs(torques) / lim.effort, axis=0)))
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x)")
-    min_height = float(np.min(ball_positions[:, 2]))
+    min_height = float(np.min(ball_heights))
     if min_height < robot.ball.radius:
         raise PlanCheckFailed(f"the ball dips to {min_height:.3f} m, below the robot's base plane")
     exit_margin = release_exit_margin(robot, trajectory, position, velocity)
@@ -153,13 +156,13 @@ def verify_plan(
     )
 
 
-def _pinocchio_torque_ratio(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, path: tuple[np.ndarray, ...],
                             torques: np.ndarray) -> float:
     """The largest |torque|/effort limit over the samples, judged by ``pinocchio.rnea``.
 
-    ``torques`` come from the model's compiled RNEA (:mod:`tossopt.dynamics`) at every sample;
-    each joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's mass),
-    and a disagreement beyond rounding fails the check rather than being trusted.
+    ``torques`` come from the model's compiled RNEA (:mod:`tossopt.dynamics`) at every path
+    sample; each joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's
+    mass), and a disagreement beyond rounding fails the check rather than being trusted.
     """
     effort = robot.limits.effort
     ratios = np.abs(torques) / effort
@@ -168,8 +171,9 @@ def _pinocchio_torque_ratio(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np
     # which the worst sample's own re-evaluation would show.
     peaks = np.argmax(ratios, axis=0)
     close = ratios[peaks, np.arange(ratios.shape[1])] > 0.9
-    picks = np.unique(np.r_[peaks[close], np.argmax(np.max(ratios, axis=1))])
-    tau = robot.torques(q[picks], dq[picks], ddq[picks])  # pinocchio.rnea at each
+    picks = np.array(sorted({*peaks[close].tolist(), int(np.argmax(ratios)) // ratios.shape[1]}))
+    q, dq, ddq, _ = trajectory.joint_state(tuple(x[picks] for x in path))
+    tau = robot.torques(q, dq, ddq)  # pinocchio.rnea at each
     if np.any(np.max(np.abs(tau - torques[picks]), axis=1) > 1e-6 * (1.0 + np.max(np.abs(tau), axis=1))):
         raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
     return float(np.max(np.abs(tau) / effort))
@@ -181,38 +185,51 @@ def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.
 
     After release the ball flies ballistically while the hand follows the rest of the stroke and
     the fingers open at the gripper's acceleration and speed limits. In the moving gripper frame
-    the gap is the sphere-to-box distance to the palm and to each finger, over the first
-    :data:`EXIT_WINDOW` seconds. At release the fingers still touch the ball (gap 0); a negative
-    gap means the ball would strike the hand, which the simulation showed to spoil a throw.
+    the gap is the sphere-to-box distance to the palm and to each finger, every
+    :data:`CHECK_STEP` over the first :data:`EXIT_WINDOW` seconds (compiled, :func:`_exit_gaps`).
+    At release the fingers still touch the ball (gap 0); a negative gap means the ball would
+    strike the hand, which the simulation showed to spoil a throw.
 
     Returns:
         The smallest gap less the gap required at that instant (a fifth of the fingers' retreat, at most
         :data:`EXIT_CLEARANCE`) [m]: negative when the ball would come too close.
     """
-    grip, radius = robot.gripper, robot.ball.radius
     after = np.arange(CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
-    q = trajectory.positions_after_release(after)
-    ball = ballistics_position(position, velocity, after)
+    s = trajectory.segments[1].sample(after)[0]
+    gaps = _exit_gaps(robot)(np.stack([s, after], axis=1),
+                             shared=(trajectory.q_pre, trajectory.stroke, position, velocity))
+    return float(np.min(gaps))
+
+
+@functools.lru_cache(maxsize=8)
+def _exit_gaps(robot: Robot) -> Blocked:
+    """Per sample ``(s, t)`` (path position, time since release), with the stroke ``q_pre, u`` and
+    the release state ``p0, v0`` shared: the ball's gap to the palm and the fingers less the gap
+    required (see :func:`release_exit_margin`), compiled."""
+    grip, radius = robot.gripper, robot.ball.radius
+    sample, q_pre, u = ca.SX.sym("sample", 2), ca.SX.sym("q_pre", 7), ca.SX.sym("u", 7)
+    p0, v0 = ca.SX.sym("p0", 3), ca.SX.sym("v0", 3)
+    t = sample[1]
+    rotation, origin = frame_placement(robot.model, robot.object_frame, q_pre + sample[0] * u)
+    ball = p0 + v0 * t + ca.DM([0.0, 0.0, -0.5 * GRAVITY]) * t**2
+    local = rotation.T @ (ball - origin)
     acc, speed = grip["max_acceleration"], grip["max_speed"]
     t_full = speed / acc
-    opened = np.where(after < t_full, 0.5 * acc * after**2, 0.5 * acc * t_full**2 + speed * (after - t_full))
-    face = np.minimum(radius + opened, grip["stroke_per_finger"])  # inner face of each finger
-    palm_c, palm_h = np.array(grip["palm_box"]["center"]), np.array(grip["palm_box"]["half_size"])
-    finger_h = np.array(grip["finger_box"]["half_size"])
-    origin, rotation = sampled_dynamics(robot.model, robot.object_frame).placements(q)
-    local = np.einsum("nji,nj->ni", rotation, ball - origin)  # Rᵀ (ball − origin)
-    gaps = [_box_distance(local, palm_c, palm_h)]
+    opened = ca.if_else(t < t_full, 0.5 * acc * t**2, 0.5 * acc * t_full**2 + speed * (t - t_full))
+    face = ca.fmin(radius + opened, grip["stroke_per_finger"])  # inner face of each finger
+    finger_h = ca.DM(grip["finger_box"]["half_size"])
+    gaps = [_box_distance(local, ca.DM(grip["palm_box"]["center"]), ca.DM(grip["palm_box"]["half_size"]))]
     for side in (-1.0, 1.0):
-        centre = np.stack([side * (face + finger_h[0]), np.full_like(face, grip["finger_box"]["center_y"]),
-                           np.zeros_like(face)], axis=1)
+        centre = ca.vertcat(side * (face + finger_h[0]), grip["finger_box"]["center_y"], 0.0)
         gaps.append(_box_distance(local, centre, finger_h))
     # At release the fingers still touch the ball: the gap required grows with the fingers'
     # own retreat, to EXIT_CLEARANCE.
-    required = np.minimum(EXIT_CLEARANCE, 0.2 * opened)
-    return float(np.min(np.minimum.reduce(gaps) - radius - required))
+    margin = ca.mmin(ca.vertcat(*gaps)) - radius - ca.fmin(EXIT_CLEARANCE, 0.2 * opened)
+    name = f"exit_gaps_{robot.name}_{robot.limits.name}"
+    return Blocked(ca.Function("exit_gaps", [sample, q_pre, u, p0, v0], [margin]), name, shared=4)
 
 
-def _box_distance(points: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Distance from each point (N, 3) to an axis-aligned box (0 inside)."""
-    excess = np.maximum(np.abs(points - centre) - half, 0.0)
-    return np.linalg.norm(excess, axis=-1)
+def _box_distance(point: ca.SX, centre: ca.SX | ca.DM, half: ca.SX | ca.DM) -> ca.SX:
+    """Distance from a point (3,) to an axis-aligned box (0 inside)."""
+    excess = ca.fmax(ca.fabs(point - centre) - half, 0.0)
+    return ca.norm_2(excess)
