@@ -132,8 +132,8 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
             f"{math.degrees(angles[1]):.1f}°."
         )
     else:
-        parts.append("No approach angle was found that reaches this target." if spent
-                     else "No approach angle reaches this target.")
+        # The angle-range search is bounded (RANGE_SEARCH_BUDGET): say what was found.
+        parts.append("No approach angle was found that reaches this target.")
     if angles is not None:
         parts.append("Try an approach angle in that range.")
     elif planner.robot.limits.name == "datasheet":

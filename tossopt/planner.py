@@ -472,8 +472,8 @@ def plan(
         stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
         warm_start: a previous plan, typically for a neighbouring target, to start from.
         budget: solver iterations the search may spend (default :data:`SEARCH_BUDGET`, well under
-            a second); once spent, the request is refused with the reason "search budget spent".
-            ``None`` searches without a bound (seconds, for requests at the edge of reach).
+            a second); once spent, the request is refused with ``budget_spent=True`` and a reason
+            that says so. ``None`` searches without a bound (seconds, at the edge of the reach).
 
     Returns:
         A :class:`Plan` that passed every check: landing within 1 mm, approach angle within 0.1°
@@ -482,6 +482,7 @@ def plan(
 
     Raises:
         InvalidRequest: malformed input (NaN, wrong shape, |angle| >= 90°, unknown names).
-        InfeasibleThrow: no throw within the limits reaches the request; the message says why.
+        InfeasibleThrow: no throw within the limits reaches the request, or none was found within
+            the budget (``budget_spent``); the message says why.
     """
     return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start, budget=budget)
