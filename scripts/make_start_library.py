@@ -36,8 +36,11 @@ GRIDS = {
                        "angle_deg": np.arange(-45.0, -90.0, -7.5)},
     # Far below the arm a throw arriving at a shallow angle needs a long flight: the first
     # distances of such a walk fail and must not end it.
-    "seed-free": {"distance": np.arange(0.6, 7.61, 0.5), "height": np.arange(-4.0, 4.01, 1.0),
-                  "angle_deg": np.arange(-15.0, -82.6, -7.5), "start_misses": 15},
+    # Sparse on purpose: a request outside a library's span gets full-length solves and all the
+    # stroke patterns, which the seed grid's far targets need (a 1 m × 7.5° grid put them
+    # inside the span, where the short solves planned 151 of its 175 targets instead of 167).
+    "seed-free": {"distance": np.arange(0.6, 7.61, 0.5), "height": [-4.0, -2.0, 0.0, 2.0, 4.0],
+                  "angle_deg": np.arange(-15.0, -76.0, -15.0), "start_misses": 15},
 }
 CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "iiwa14-datasheet-free"]
 # iiwa14 uses the iiwa7 grid of its limits profile.
