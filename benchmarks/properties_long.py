@@ -198,7 +198,8 @@ def main() -> None:
     print(text)
     (HERE / "results" / "properties_long.md").write_text(text)
     (HERE / "results" / "properties_long.json").write_text(json.dumps(
-        {"commit": commit, "time": stamp, "n": args.n, "results": results, "unbounded": rechecked}, indent=1))
+        {"commit": commit, "time": stamp, "n": args.n, "seed": args.seed, "results": results,
+         "unbounded": rechecked}, indent=1))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,51 @@
+"""What the search budget costs in the long property run: of the budget-spent refusals that
+``properties_long.py`` planned again with ``budget=None``, how many had a throw, per robot,
+limits profile and height. Reads ``benchmarks/results/properties_long.json`` (no planning);
+writes ``benchmarks/results/properties_budget_cost.md``. Usage:
+``python benchmarks/properties_budget_cost.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from properties_long import request  # noqa: E402
+
+
+def main() -> None:
+    data = json.loads((HERE / "results" / "properties_long.json").read_text())
+    seed = data.get("seed", 5)  # the run's request seed (5, the default, before it was recorded)
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for r in data.get("unbounded", []):
+        req = request(r["k"], seed)
+        band = "beyond ±1 m" if abs(req["target"][2]) > 1.0 else "within ±1 m"
+        groups.setdefault((req["robot"], req["limits"], band), []).append(r)
+    rows = sorted(groups.items())
+    total = sum(len(v) for _, v in rows)
+    found = sum(r["found"] for _, v in rows for r in v)
+    lines = [
+        "# What the search budget costs (issue 5)",
+        "",
+        f"`python benchmarks/properties_budget_cost.py` — from the long run of commit `{data['commit']}` "
+        f"({data['n']} requests, {data['time']}): the first {total} refusals whose search spent its "
+        f"budget, planned again with `budget=None`; {found} had a throw.",
+        "",
+        "| robot | limits | height | re-planned | throw found | median time with `budget=None` [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (robot, limits, band), members in rows:
+        lines.append(f"| {robot} | {limits} | {band} | {len(members)} | {sum(r['found'] for r in members)} | "
+                     f"{np.median([r['seconds'] for r in members]):.2f} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    (HERE / "results" / "properties_budget_cost.md").write_text(text)
+
+
+if __name__ == "__main__":
+    main()
