@@ -190,4 +190,13 @@ def test_iteration_budgets_nest_and_cut_ipopt_to_what_is_left():
         while inner.remaining >= pr.BUDGET_CAPS[0]:
             planner.problem.solve(x0, params, exact_angle=True)
         assert planner.problem.solve(x0, params, exact_angle=True)[3] == pr.BUDGET_EXHAUSTED
+        assert inner.cut and not outer.cut  # the inner one bound
     assert not planner.problem._budgets  # both closed
+
+
+def test_a_refusal_after_a_solve_cut_short_by_the_budget_says_the_budget_was_spent():
+    # Inside the library's span, within reach: the last stroke pattern's solve is cut to what
+    # is left of the budget and fails; no solve was refused outright, but the budget decided.
+    with pytest.raises(tossopt.InfeasibleThrow) as info:
+        tossopt.plan((2.33441688319058, 0.5573069669045954, -0.48784711789787827), np.radians(-45.0))
+    assert info.value.budget_spent and "budget" in info.value.reason

@@ -253,10 +253,12 @@ class Planner:
         budget = check_budget(budget)
         params = pr.parameters(target_arr, request.tan_low, request.tan_high, **self.release_settings)
         attempt = _Attempt(self, target_arr, request, params, t_start)
-        with self.problem.budget(budget):
+        with self.problem.budget(budget) as search:
             result, heading_reach, why = self._search(attempt, warm_start, initial_guess, initial_multipliers)
         if result is not None:
             return result
+        if search is not None and search.cut and pr.BUDGET_EXHAUSTED not in attempt.failures:
+            attempt.failures.append(pr.BUDGET_EXHAUSTED)  # a solve was cut short: say so
         if not diagnose:
             raise InfeasibleThrow(attempt.summary(), reason=why, budget_spent=pr.BUDGET_EXHAUSTED in attempt.failures)
         with self.problem.budget(None if budget is None else DIAGNOSIS_BUDGET):

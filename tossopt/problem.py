@@ -72,6 +72,8 @@ class IterationBudget:
     def __init__(self, iterations: int) -> None:
         self.total = int(iterations)
         self.remaining = int(iterations)
+        self.cut = False
+        """Whether this budget cut a solve short or kept one from starting."""
 
     @property
     def spent(self) -> int:
@@ -273,6 +275,16 @@ class ThrowProblem:
     def _left(self) -> float:
         return min((b.remaining for b in self._budgets), default=math.inf)
 
+    def _bind(self, wanted: float) -> float:
+        """What is left for a solve that wants ``wanted`` iterations; the budget(s) that bind are
+        marked as having cut it."""
+        left = self._left()
+        if wanted > left:
+            for b in self._budgets:
+                if b.remaining == left:
+                    b.cut = True
+        return left
+
     def _spend(self, iterations: int) -> None:
         for b in self._budgets:
             b.remaining -= max(int(iterations), 0)
@@ -301,7 +313,7 @@ class ThrowProblem:
         it further, or skip the solve (status :data:`BUDGET_EXHAUSTED`).
         """
         lbg, ubg = self._bounds(exact_angle)
-        if self._left() < BUDGET_CAPS[0]:
+        if self._bind(BUDGET_CAPS[0]) < BUDGET_CAPS[0]:
             return self._not_solved(x0)
         lbx, ubx = self.lbx, self.ubx
         if free_reach:
@@ -330,7 +342,7 @@ class ThrowProblem:
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
-        left = self._left()
+        left = self._bind(max_iter or IPOPT_MAX_ITER)
         if left < BUDGET_CAPS[0]:  # Newton's tries spent the rest
             return self._not_solved(x0)
         if (max_iter or IPOPT_MAX_ITER) > left:
