@@ -92,10 +92,12 @@ def approach_range(planner: Planner, target: Any) -> tuple[float, float] | None:
     return (min(ends), max(ends))
 
 def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failures: list[str],
-             known_reach: tuple[float, np.ndarray] | None = None) -> InfeasibleThrow:
+             known_reach: tuple[float, np.ndarray] | None = None, *, budget_spent: bool = False
+             ) -> InfeasibleThrow:
     """An :class:`InfeasibleThrow` that says why the request cannot be met.
 
     ``known_reach``: the :meth:`max_reach` answer at this heading and height, if known.
+    ``budget_spent``: the search's iteration budget cut a solve short or kept one from starting.
     """
     heading = math.atan2(target[1], target[0])
     distance = math.hypot(target[0], target[1])
@@ -109,9 +111,9 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
         within = distance <= max(reach, max_reach(planner, heading, float(target[2]), None, thorough=False)[0]) + 0.05
     angles = approach_range(planner, target) if within else None
     name = f"{planner.robot.name} ({planner.robot.limits.name} limits, {planner.stroke} stroke)"
-    spent = pr.BUDGET_EXHAUSTED in failures
+    arrives = "found that arrives" if budget_spent else "arrives"
     binding = binding_limits(planner, x) if reach > 0 else (
-        f"no throw {'found that arrives' if spent else 'arrives'} at {request.describe()} at this heading and height")
+        f"no throw {arrives} at {request.describe()} at this heading and height")
     if reach <= 0:
         reason = binding
     elif distance > reach:
@@ -120,7 +122,7 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     else:
         reason = "the approach angle cannot be met at this distance" if angles is None or not (
             angles[0] <= request.high and request.low <= angles[1]) else "no start converged"
-    if spent and (reach <= 0 or distance <= reach):
+    if budget_spent and (reach <= 0 or distance <= reach):
         reason += " within the search budget (plan(..., budget=None) searches without a bound)"
     parts = [
         f"cannot throw to target ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m "
@@ -141,7 +143,7 @@ def diagnose(planner: Planner, target: np.ndarray, request: AngleRequest, failur
     else:
         parts.append("Try a closer target.")
     return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None,
-                           feasible_angles=angles, budget_spent=spent)
+                           feasible_angles=angles, budget_spent=budget_spent)
 
 
 def _landing_vz(planner: Planner, x: np.ndarray) -> float:

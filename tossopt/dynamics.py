@@ -13,6 +13,8 @@ the samples that bind with ``pinocchio.rnea`` itself.
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import numpy as np
 import pinocchio as pin
@@ -106,7 +108,6 @@ class Blocked:
                                         optimisation="-O3")
             buffers = [np.zeros(w * size) for w in self.widths] + [np.zeros(int(p.numel())) for p in common]
             self._maps.append((size, compiled, buffers, np.zeros(self.rows * size)))
-        self.compiled = self._maps[0][1]
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until both compiled versions are in use; True if they are."""
@@ -147,14 +148,10 @@ class SampledDynamics:
         if model.nq != model.nv:
             raise NotImplementedError("SampledDynamics needs nq == nv (1-DOF joints)")
         q, dq, ddq = (ca.SX.sym(name, model.nq) for name in ("q", "dq", "ddq"))
-        rotation, position = frame_placement(model, frame, q)
-        placement = ca.vertcat(position, ca.vec(rotation))
+        self._model, self._frame = model, frame
         self.nq = int(model.nq)
-        stem = f"{model.name or 'robot'}_{self.nq}"
-        self._dynamics = Blocked(ca.Function("sample_dynamics", [q, dq, ddq],
-                                             [ca.vertcat(rnea_expression(model, q, dq, ddq), placement)]),
-                                 f"sampled_dynamics_{stem}")
-        self._placement = Blocked(ca.Function("sample_placement", [q], [placement]), f"sampled_placement_{stem}")
+        self._stem = f"{model.name or 'robot'}_{self.nq}"
+        position = frame_placement(model, frame, q)[1]
         # Along a straight joint line q = q_pre + s·u, from the path samples (s, ṡ, s̈): the
         # torques and the frame's height, without forming the joint samples in Python.
         path, q_pre, u = ca.SX.sym("path", 3), ca.SX.sym("q_pre", self.nq), ca.SX.sym("u", self.nq)
@@ -163,10 +160,21 @@ class SampledDynamics:
                               ca.vertcat(q_s, path[1] * u, path[2] * u))
         height = ca.substitute(position[2], q, q_s)
         self._line = Blocked(ca.Function("line_dynamics", [path, q_pre, u], [ca.vertcat(tau_s, height)]),
-                             f"line_dynamics_{stem}", shared=2)
+                             f"line_dynamics_{self._stem}", shared=2)
+
+    @functools.cached_property
+    def _dynamics(self) -> Blocked:
+        """Torques and the frame's placement at any joint samples (built on first use: the plan
+        checks use :meth:`along_line`)."""
+        q, dq, ddq = (ca.SX.sym(name, self.nq) for name in ("q", "dq", "ddq"))
+        rotation, position = frame_placement(self._model, self._frame, q)
+        rows = ca.vertcat(rnea_expression(self._model, q, dq, ddq), position, ca.vec(rotation))
+        return Blocked(ca.Function("sample_dynamics", [q, dq, ddq], [rows]), f"sampled_dynamics_{self._stem}")
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
-        return all([f.wait(timeout) for f in (self._dynamics, self._placement, self._line)])
+        """Block until the functions built so far are compiled; True if they are."""
+        built = [self._line] + ([self.__dict__["_dynamics"]] if "_dynamics" in self.__dict__ else [])
+        return all([f.wait(timeout) for f in built])
 
     def along_line(self, q_pre: np.ndarray, u: np.ndarray, s: np.ndarray, ds: np.ndarray, dds: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
@@ -179,15 +187,8 @@ class SampledDynamics:
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Torques (N, nq) [N·m], frame positions (N, 3) [m] and rotations (N, 3, 3) at N samples."""
         out = self._dynamics(q, dq, ddq)
-        return (out[:, :self.nq], *self._split_placement(out[:, self.nq:]))
-
-    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Frame positions (N, 3) [m] and rotations (N, 3, 3) at N configurations (N, nq)."""
-        return self._split_placement(self._placement(q))
-
-    @staticmethod
-    def _split_placement(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return rows[:, :3], rows[:, 3:].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major R
+        rotations = out[:, self.nq + 3:].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major R
+        return out[:, :self.nq], out[:, self.nq:self.nq + 3], rotations
 
 
 _SHARED: dict[tuple[int, str], tuple[pin.Model, SampledDynamics]] = {}

@@ -257,12 +257,12 @@ class Planner:
             result, heading_reach, why = self._search(attempt, warm_start, initial_guess, initial_multipliers)
         if result is not None:
             return result
-        if search is not None and search.cut and pr.BUDGET_EXHAUSTED not in attempt.failures:
-            attempt.failures.append(pr.BUDGET_EXHAUSTED)  # a solve was cut short: say so
+        spent = search is not None and search.cut  # a solve was cut short or kept from starting
         if not diagnose:
-            raise InfeasibleThrow(attempt.summary(), reason=why, budget_spent=pr.BUDGET_EXHAUSTED in attempt.failures)
+            raise InfeasibleThrow(attempt.summary(), reason=why, budget_spent=spent)
         with self.problem.budget(None if budget is None else DIAGNOSIS_BUDGET):
-            raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach)
+            raise self.diagnose(target_arr, request, attempt.failures, known_reach=heading_reach,
+                                budget_spent=spent)
 
     def _search(self, attempt: _Attempt, warm_start: Plan | None, initial_guess: np.ndarray | None,
                 initial_multipliers: dict[str, np.ndarray] | None
@@ -383,9 +383,10 @@ class Planner:
         return diagnosis.approach_range(self, target)
 
     def diagnose(self, target: np.ndarray, request: AngleRequest, failures: list[str],
-                 known_reach: tuple[float, np.ndarray] | None = None) -> InfeasibleThrow:
+                 known_reach: tuple[float, np.ndarray] | None = None, *,
+                 budget_spent: bool = False) -> InfeasibleThrow:
         """Why a request cannot be met; see :func:`diagnosis.diagnose`."""
-        return diagnosis.diagnose(self, target, request, failures, known_reach)
+        return diagnosis.diagnose(self, target, request, failures, known_reach, budget_spent=budget_spent)
 
 
 class _Attempt:

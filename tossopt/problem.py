@@ -342,10 +342,11 @@ class ThrowProblem:
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
-        left = self._bind(max_iter or IPOPT_MAX_ITER)
+        wanted = max_iter or IPOPT_MAX_ITER
+        left = self._bind(wanted)
         if left < BUDGET_CAPS[0]:  # Newton's tries spent the rest
             return self._not_solved(x0)
-        if (max_iter or IPOPT_MAX_ITER) > left:
+        if wanted > left:
             max_iter = max(c for c in BUDGET_CAPS if c <= left)
         solver = self._solver(warm is not None, max_iter)
         out = solver(**args)

@@ -172,11 +172,6 @@ class ThrowTrajectory:
         s, ds, _, _ = self.segments[0].sample(np.array([self.release_time]))
         return self.q_pre + s[0] * self.stroke, ds[0] * self.stroke
 
-    def positions_after_release(self, after: np.ndarray) -> np.ndarray:
-        """Joint positions (len(after), 7) [rad] at ``after`` [s] past the release (at rest past the end)."""
-        s = self.segments[1].sample(np.asarray(after, float))[0]
-        return self.q_pre + s[:, None] * self.stroke
-
     def times(self, dt: float = 1e-3) -> np.ndarray:
         """Sample times every ``dt`` [s], with the release instant and the end included."""
         grid = np.arange(0.0, self.duration, dt)
