@@ -78,6 +78,14 @@ def main() -> None:
     t0 = time.perf_counter()
     tossopt.plan((1.5, -0.5, 0.1), math.radians(-40))
     first_plan = time.perf_counter() - t0
+    # On a machine's first run the hot functions compile in the background while CasADi's virtual
+    # machine serves: wait for them, so that the timings are of the compiled code that every
+    # later process loads from the cache.
+    t0 = time.perf_counter()
+    for stroke in ("free",) if args.no_seed_stroke else ("free", "seed"):
+        if not get_planner("iiwa7", "datasheet", stroke).wait_compiled(timeout=900):
+            print(f"warning: the {stroke} planner runs without compiled code (no C compiler?)", flush=True)
+    compiled_wait = time.perf_counter() - t0
 
     rng = np.random.default_rng(args.seed)
     targets = random_targets(rng, n, (1.0, 2.8), (-0.3, 0.3))
@@ -187,7 +195,9 @@ def main() -> None:
                   ["`load_robot('iiwa7', 'datasheet')`", load_time * 1e3],
                   ["`get_planner('iiwa7', 'datasheet', 'free')` construction", construct_free * 1e3],
                   ["`get_planner('iiwa7', 'datasheet', 'seed')` construction", construct_seed * 1e3],
-                  ["first `plan()` in the process (not in the statistics)", first_plan * 1e3]]
+                  ["first `plan()` in the process (not in the statistics)", first_plan * 1e3],
+                  ["waiting for the compiled code (compiles once per machine, then cached: about 0 on later runs)",
+                   compiled_wait * 1e3]]
     setup_table = markdown_table(["one-off cost", "time [ms]"], setup_rows)
     command = "python benchmarks/planner_speed.py" + (" --quick" if args.quick else "")
     md = header("Planner speed next to the seed's DE baseline (issue 2)", command, env)

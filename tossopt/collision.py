@@ -158,6 +158,7 @@ class _Group:
             self.data.activateCollisionPair(k)
         self.joints = np.array(joints, dtype=int) - 1  # indices into q
         self.size = len(pairs)
+        self.results = self.data.distanceResults  # held once: each attribute read makes a new proxy
 
 
 class SafetyChecker:
@@ -280,10 +281,8 @@ class SafetyChecker:
 
     def _evaluate(self, group: _Group, q: np.ndarray, rate: float) -> tuple[float, int, float]:
         self.samples += 1
-        pin.forwardKinematics(self.model, self.data, q)
-        self._placements(self.model, self.data, self.geometry, group.data)
-        k = pin.computeDistances(self.geometry, group.data)
-        return float(group.data.distanceResults[k].min_distance), k, rate
+        k = pin.computeDistances(self.model, self.data, self.geometry, group.data, q)  # kinematics included
+        return group.results[k].min_distance, k, rate
 
     def self_distance(self, q: np.ndarray) -> tuple[float, tuple[str, str]]:
         """Smallest distance [m] between two checked links at ``q`` (7,) [rad], and their names."""
@@ -390,7 +389,7 @@ class SafetyChecker:
                 placement.translation = p0 + t * (v0 + (0.5 * t) * gravity)
                 self.samples += 1
                 k = pin.computeDistances(self.geometry, group.data)
-                return float(group.data.distanceResults[k].min_distance), k, ball_speed + abs(ds[0]) * robot_speed
+                return group.results[k].min_distance, k, ball_speed + abs(ds[0]) * robot_speed
 
             d, k, t, ok, last = _certify(evaluate, start, end, BALL_MARGIN, stop_at=BALL_FAR)
             if d < best[0] or not ok:
@@ -422,8 +421,9 @@ def _certify(evaluate: Callable[[float], tuple[float, int, float]], x0: float, x
         if rate <= 0.0:
             return best[0], best[1], best[2], True, x1
         shortest = 2.0 * RESOLUTION / rate
-        # Covered if the next sample follows the last slope: (d − m) + (d + slope·step − m) = rate·step.
-        step = 2.0 * (d - margin) / max(rate - min(slope, 0.5 * rate), 1e-12)
+        # Covered if the next sample follows the last slope: (d − m) + (d + slope·step − m) = rate·step;
+        # a rising distance is taken as flat (it usually levels off, and a step too long costs a sample).
+        step = 2.0 * (d - margin) / max(rate - min(slope, 0.0), 1e-12)
         while True:
             if step < shortest:
                 return best[0], best[1], best[2], False, x

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .robot import robots_dir
 
@@ -62,15 +63,36 @@ class StartLibrary:
     def __len__(self) -> int:
         return int(self.keys.shape[0])
 
+    @functools.cached_property
+    def _tree(self) -> cKDTree:
+        return cKDTree(self.keys * _SCALE)
+
+    @functools.cached_property
+    def _cells(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The (height, angle) grid cells and each cell's entries, farthest first (ties by index)."""
+        cells, inverse = np.unique(self.keys[:, 1:3], axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        members = []
+        for c in range(cells.shape[0]):
+            own = np.flatnonzero(inverse == c)
+            members.append(own[np.argsort(-self.keys[own, 0], kind="stable")])
+        return cells, members
+
     def nearest(self, distance: float, height: float, angle: float, count: int = 2) -> list[int]:
-        """Indices of the ``count`` entries nearest to a request, nearest first."""
-        if self.keys.shape[0] == 0:
+        """Indices of the ``count`` entries nearest to a request, nearest first (ties by index)."""
+        n = self.keys.shape[0]
+        if n == 0:
             return []
-        d = np.linalg.norm((self.keys - np.array([distance, height, angle])) * _SCALE, axis=1)
-        if count < d.size:  # the nearest few, then in order (ties by index, as a stable sort)
-            few = np.argpartition(d, count - 1)[:count]
-            return [int(i) for i in few[np.lexsort((few, d[few]))]]
-        return [int(i) for i in np.argsort(d, kind="stable")[:count]]
+        request = np.array([distance, height, angle])
+        # Candidates from the tree, a few more than asked (grid keys tie, and ties go by index);
+        # their distances computed as for the whole library.
+        found = np.atleast_1d(self._tree.query(request * _SCALE, k=min(count + 8, n))[1])
+        d = np.linalg.norm((self.keys[found] - request) * _SCALE, axis=1)
+        order = np.lexsort((found, d))
+        if found.size == n or d[order[min(count, found.size) - 1]] < d[order[-1]] - 1e-12:
+            return [int(found[i]) for i in order[:count]]
+        d = np.linalg.norm((self.keys - request) * _SCALE, axis=1)  # ties beyond the few: all
+        return [int(i) for i in np.lexsort((np.arange(n), d))[:count]]
 
     def _nearest_cell(self, columns: slice, point: tuple[float, float], among: np.ndarray) -> np.ndarray:
         """The entries (of ``among``) whose keys in ``columns`` are nearest to ``point``: a grid cell."""
@@ -82,8 +104,14 @@ class StartLibrary:
         the request, farthest first."""
         if self.keys.shape[0] == 0:
             return []
-        members = self._nearest_cell(slice(1, 3), (height, angle), np.arange(self.keys.shape[0]))
-        order = members[np.argsort(-self.keys[members, 0], kind="stable")]
+        cells, members = self._cells
+        d = np.linalg.norm((cells - np.array([height, angle])) * _SCALE[1:3], axis=1)
+        near = np.flatnonzero(d <= d.min() + 1e-9)
+        if near.size == 1:
+            order = members[int(near[0])]
+        else:  # equidistant cells: their entries together, farthest first, ties by index
+            joined = np.sort(np.concatenate([members[int(c)] for c in near]))
+            order = joined[np.argsort(-self.keys[joined, 0], kind="stable")]
         return [int(i) for i in order[:count]]
 
     def covers(self, distance: float, height: float, angle: float, *, beyond: float = 0.15,

@@ -9,10 +9,12 @@ right sign. Otherwise the caller falls back to IPOPT.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from .codegen import CompiledFunction
 
@@ -21,6 +23,10 @@ ACTIVE = 1e-9
 REGULARISATION = 1e-8
 SLACK = 1e-6
 """A constraint or bound within this of its bound in the warm start starts out active."""
+DIVERGENCE = 50.0
+"""Newton's method gives up once the KKT residual exceeds this many times its first value (or 1,
+if that is smaller): from a start it can reach, the residual of these problems stays within a
+few times its first value; from one it cannot, it grows by orders of magnitude in a few steps."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +49,8 @@ class KKTNewton:
         hess, _ = ca.hessian(lagrangian, x)
         # One dense output: a single conversion per call (CasADi's per-output overhead dominates).
         packed = ca.vertcat(g, ca.vec(ca.densify(ca.jacobian(g, x))), ca.gradient(f, x), ca.vec(ca.densify(hess)))
+        # Common subexpressions shared: a fifth fewer instructions, so less code to run and to cache.
+        packed = ca.cse(packed)
         kkt = ca.Function(name, [x, p, lam], [packed])
         self._kkt = CompiledFunction(kkt, name)
         self.n_x, self.n_g = x.numel(), g.numel()
@@ -58,8 +66,9 @@ class KKTNewton:
         for buffer, value in zip(self._in, (x, p, lam)):
             buffer[:] = value
         self._kkt.evaluate(self._in, self._out)
-        packed = self._out.copy()
-        g, jac, grad, hess = (packed[cut] for cut in self._slices)
+        # Views of the output buffer, valid until the next evaluation (each caller is done with an
+        # evaluation before it asks for the next).
+        g, jac, grad, hess = (self._out[cut] for cut in self._slices)
         # CasADi stores matrices column-major.
         return g, jac.reshape(self.n_x, self.n_g).T, grad, hess.reshape(self.n_x, self.n_x).T
 
@@ -139,6 +148,7 @@ class KKTNewton:
         active_free = np.ix_(rows, free_idx)
         free_free = np.ix_(free_idx, free_idx)
         diagonal = np.arange(n_f)
+        give_up = math.inf
         for it in range(1, max_iter + 1):
             last = first if it == 1 and first is not None else self._evaluate(x, p, lam)
             g, jac, grad, hess = last
@@ -159,10 +169,15 @@ class KKTNewton:
                     active_free = np.ix_(rows, free_idx)
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging step: caught just below
                 rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
-            if not np.all(np.isfinite(rhs)):
+            residual = float(np.max(np.abs(rhs), initial=0.0))
+            if not math.isfinite(residual):
                 return False, lam, it, "diverged", last
-            if np.max(np.abs(rhs), initial=0.0) < tol:
+            if residual < tol:
                 return True, lam, it - 1, "converged", last
+            if it == 1:
+                give_up = DIVERGENCE * max(residual, 1.0)
+            elif residual > give_up:
+                return False, lam, it, f"diverged (KKT residual {residual:.0e})", last
             rhs[:n_f] = -grad[free]
             # A little primal regularisation, as IPOPT's inertia correction: the objective is
             # flat along some directions of the stroke, which makes the plain KKT matrix singular.
@@ -170,9 +185,9 @@ class KKTNewton:
             kkt[diagonal, diagonal] += REGULARISATION
             kkt[:n_f, n_f:] = j_a.T
             kkt[n_f:, :n_f] = j_a
-            try:
-                sol = np.linalg.solve(kkt, rhs)
-            except np.linalg.LinAlgError:
+            # LAPACK's dgesv directly: a quarter faster than numpy.linalg.solve at this size.
+            sol, info = _dgesv(kkt, rhs)[2:]
+            if info != 0:
                 return False, lam, it, "singular KKT matrix", last
             step = sol[:n_f]
             x[free] += step

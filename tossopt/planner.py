@@ -31,6 +31,7 @@ from .robot import Limits, Robot, load_robot
 from .trajectory import ThrowTrajectory
 from .validation import AngleRequest, check_budget, check_stroke, check_target, parse_approach_angle
 from .verify import verify_plan
+from .verify import wait_compiled as _wait_checks_compiled
 
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Fractions of the finger-drift bound tried, in turn, when a ball would graze a finger."""
@@ -50,6 +51,7 @@ class Start:
     params: np.ndarray | None
     source: str
     max_iter: int | None = None
+    stages: tuple[str, ...] = pr.SOLVE_STAGES
 
 
 PATTERN_MAX_ITER = 200
@@ -58,6 +60,10 @@ that converges there takes fewer; failing ones would take seconds). Outside it: 
 LIBRARY_MAX_ITER = 60
 """IPOPT's iteration cap when Newton's method fails from a library throw inside the library's
 span (the next start is likely better than a long solve). Outside it: IPOPT's 400."""
+QUICK_LIBRARY_STARTS = 6
+"""Library throws nearest a request that Newton's method alone is tried from (about a
+millisecond each, failing or not) before any start gets the continuation and IPOPT (tens of ms):
+where the nearest throw's active set does not carry over, a neighbour's often does."""
 LIBRARY_PATTERNS = 2
 """Pattern starts tried for a request inside the library's span (all five outside it)."""
 SEARCH_BUDGET = 400
@@ -128,6 +134,14 @@ class Planner:
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
         self.problem = pr.ThrowProblem(self.kinematics, _collision_free_limits(robot), stroke=stroke,
                                        settings=settings or pr.ProblemSettings())
+
+    def wait_compiled(self, timeout: float | None = None) -> bool:
+        """Block until the compiled versions of this planner's hot functions (Newton's KKT system,
+        the checks' dynamics and exit gaps) are in use. On a machine's first use they compile in
+        the background (tens of seconds) while CasADi's slower virtual machine serves; later
+        processes load them from the cache at once. True if all are compiled."""
+        newton = self.problem.newton.wait_compiled(timeout)
+        return _wait_checks_compiled(self.robot, timeout) and newton
 
     # -- starts ---------------------------------------------------------------------------------
     def _start(self, q_pre: np.ndarray, q_post: np.ndarray, lam: float, target: np.ndarray,
@@ -285,12 +299,22 @@ class Planner:
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
 
+        newton_tried: set[bytes] = set()
+
+        def quick_starts() -> Iterator[Start]:
+            for start in self.library_starts(target_arr, request, count=QUICK_LIBRARY_STARTS):
+                if start.multipliers is not None:
+                    newton_tried.add(start.x.tobytes())
+                    yield replace(start, stages=("newton",))
+
         def library_starts(near: bool) -> Iterator[Start]:
             # Where the library's throws span the request, its neighbours are good starts and
             # their failing means the request is at the edge of what the robot can do: short
             # solves suffice. Outside its span (a sparse library, far out) they get IPOPT's 400.
             for start in self.library_starts(target_arr, request):
                 start.max_iter = LIBRARY_MAX_ITER if near else None
+                if start.x.tobytes() in newton_tried:  # its Newton try failed: the rest
+                    start.stages = ("continuation", "ipopt")
                 yield start
 
         def pattern_starts(near: bool) -> Iterator[Start]:
@@ -313,7 +337,7 @@ class Planner:
             # Nothing found at all says little (the quick reach is capped): go on to the other starts.
             if 0.0 < heading_reach[0] < distance:
                 return None, heading_reach, "beyond reach"
-        result = attempt.first(itertools.chain(library_starts(near), pattern_starts(near)))
+        result = attempt.first(itertools.chain(quick_starts(), library_starts(near), pattern_starts(near)))
         if result is not None:
             return result, heading_reach, ""
         # Before giving up: the farthest throw at this heading and height is itself a start,
@@ -409,7 +433,7 @@ class _Attempt:
             t0 = time.perf_counter()
             x, mult, ok, status, iters = planner.problem.solve(
                 start.x, self.params, exact_angle=request.exact, warm=start.multipliers,
-                warm_params=start.params, max_iter=start.max_iter)
+                warm_params=start.params, max_iter=start.max_iter, stages=start.stages)
             self.solve_time += time.perf_counter() - t0
             if not ok:
                 self.failures.append(status)

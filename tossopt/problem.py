@@ -60,6 +60,9 @@ BUDGET_CAPS = (25, 50, 100, 200)
 cap is a solver of its own, built on first use); below the smallest, no solve starts."""
 BUDGET_EXHAUSTED = "Iteration_Budget_Exhausted"
 """The status of a solve that did not start because the request's iteration budget is spent."""
+SOLVE_STAGES = ("newton", "continuation", "ipopt")
+"""What :meth:`ThrowProblem.solve` runs, in this order: Newton's method on the start's active set
+(with multipliers), Newton along a continuation from the start's own parameters, IPOPT."""
 
 
 class IterationBudget:
@@ -301,6 +304,7 @@ class ThrowProblem:
         warm_params: np.ndarray | None = None,
         continuation_steps: int = 4,
         max_iter: int | None = None,
+        stages: tuple[str, ...] = SOLVE_STAGES,
     ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
         """Solve from ``x0``; returns (x, multipliers, success, status, iterations).
 
@@ -310,8 +314,14 @@ class ThrowProblem:
         in ``continuation_steps`` steps. IPOPT, warm-started, takes over when the active set changes.
         ``max_iter`` caps IPOPT's iterations below the default 400 (a rough start that has not
         converged by then rarely does; see :meth:`Planner.plan`); an active :meth:`budget` may cut
-        it further, or skip the solve (status :data:`BUDGET_EXHAUSTED`).
+        it further, or skip the solve (status :data:`BUDGET_EXHAUSTED`). ``stages``: which of
+        :data:`SOLVE_STAGES` to run (``("newton",)``: Newton's method alone, a quick try that
+        fails with status ``"Newton_Failed: <why>"``; ``("continuation", "ipopt")``: the rest,
+        after such a try from the same start).
         """
+        unknown = set(stages) - set(SOLVE_STAGES)
+        if unknown:
+            raise ValueError(f"unknown solve stages {sorted(unknown)}; choose from {SOLVE_STAGES}")
         lbg, ubg = self._bounds(exact_angle)
         if self._bind(BUDGET_CAPS[0]) < BUDGET_CAPS[0]:
             return self._not_solved(x0)
@@ -320,25 +330,30 @@ class ThrowProblem:
             lbx, ubx = lbx.copy(), ubx.copy()
             lbx[IDX_REACH], ubx[IDX_REACH] = 0.0, 50.0
         x0 = np.clip(x0, lbx, ubx)
-        if warm is not None and newton:
+        newton_iterations, newton_failed = 0, "Newton_Failed: no multipliers"
+        if warm is not None and newton and "newton" in stages:
             result = self.newton.solve(x0, warm["lam_g"], warm["lam_x"], params, lbx, ubx, lbg, ubg)
             self._spend(result.iterations)
             if result.success:
                 mult = {"lam_x": result.lam_x, "lam_g": result.lam_g}
                 return result.x, mult, True, "Newton_Converged", result.iterations
-            if warm_params is not None:
-                x_c, lam_g, lam_x, total = x0, warm["lam_g"], warm["lam_x"], result.iterations
-                for k in range(1, continuation_steps + 1):
-                    t = k / continuation_steps
-                    step = self.newton.solve(x_c, lam_g, lam_x, (1 - t) * warm_params + t * params,
-                                             lbx, ubx, lbg, ubg, max_iter=6)
-                    total += step.iterations
-                    self._spend(step.iterations)
-                    if not step.success:
-                        break
-                    x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
-                else:
-                    return x_c, {"lam_x": lam_x, "lam_g": lam_g}, True, "Newton_Continuation", total
+            newton_iterations, newton_failed = result.iterations, f"Newton_Failed: {result.reason}"
+        if warm is not None and newton and warm_params is not None and "continuation" in stages:
+            x_c, lam_g, lam_x, total = x0, warm["lam_g"], warm["lam_x"], newton_iterations
+            for k in range(1, continuation_steps + 1):
+                t = k / continuation_steps
+                step = self.newton.solve(x_c, lam_g, lam_x, (1 - t) * warm_params + t * params,
+                                         lbx, ubx, lbg, ubg, max_iter=6)
+                total += step.iterations
+                self._spend(step.iterations)
+                if not step.success:
+                    newton_failed = f"Newton_Failed: continuation, {step.reason}"
+                    break
+                x_c, lam_g, lam_x = step.x, step.lam_g, step.lam_x
+            else:
+                return x_c, {"lam_x": lam_x, "lam_g": lam_g}, True, "Newton_Continuation", total
+        if "ipopt" not in stages:
+            return self._not_solved(x0, newton_failed)
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if warm is not None:
             args["lam_x0"], args["lam_g0"] = warm["lam_x"], warm["lam_g"]
@@ -356,10 +371,11 @@ class ThrowProblem:
         return (np.array(out["x"]).ravel(), mult, bool(stats["success"]), str(stats["return_status"]),
                 int(stats.get("iter_count", -1)))
 
-    def _not_solved(self, x0: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
-        """The answer of a solve the budget did not let start."""
+    def _not_solved(self, x0: np.ndarray, status: str = BUDGET_EXHAUSTED
+                    ) -> tuple[np.ndarray, dict[str, np.ndarray], bool, str, int]:
+        """The answer of a solve that found nothing: by default, one the budget did not let start."""
         return (np.array(x0, float), {"lam_x": np.zeros(N_X), "lam_g": np.zeros(self.lbg.size)}, False,
-                BUDGET_EXHAUSTED, 0)
+                status, 0)
 
     def _solver(self, warm: bool, max_iter: int | None) -> ca.Function:
         if max_iter is None:

@@ -117,8 +117,9 @@ class Robot:
     urdf_path: Path
     gripper: dict[str, Any] = field(default_factory=dict)
 
-    @property
+    @functools.cached_property
     def object_frame_id(self) -> int:
+        """Index of :attr:`object_frame` in :attr:`model` (looked up once: the lookup compares names)."""
         return int(self.model.getFrameId(self.object_frame))
 
     @property

@@ -156,6 +156,14 @@ def verify_plan(
     )
 
 
+def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
+    """Block until the checks' compiled functions for ``robot`` are in use (the first use on a
+    machine compiles them in the background; later processes load them from the cache). True if
+    they are."""
+    dynamics = sampled_dynamics(robot.model, robot.object_frame).wait_compiled(timeout)
+    return _exit_gaps(robot).wait(timeout) and dynamics
+
+
 def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, path: tuple[np.ndarray, ...],
                             torques: np.ndarray) -> float:
     """The largest |torque|/effort limit over the samples, judged by ``pinocchio.rnea``.
