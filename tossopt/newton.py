@@ -55,9 +55,13 @@ class KKTNewton:
         self._kkt = CompiledFunction(kkt, name)
         self.n_x, self.n_g = x.numel(), g.numel()
         self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
-        self._out = np.zeros(kkt.nnz_out(0))
+        # The output, and one zero after it: the KKT matrix is gathered from this buffer by index
+        # (its multiplier block points at the zero).
+        self._buffer = np.zeros(kkt.nnz_out(0) + 1)
+        self._out = self._buffer[:-1]
         cuts = np.cumsum([0, self.n_g, self.n_g * self.n_x, self.n_x, self.n_x * self.n_x])
         self._slices = [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
+        self._offsets = {"jac": int(cuts[1]), "grad": int(cuts[2]), "hess": int(cuts[3]), "zero": int(cuts[4])}
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._kkt.wait(timeout)
@@ -134,6 +138,18 @@ class KKTNewton:
             x = np.clip(x, lbx, ubx)
         return NewtonResult(x, lam, lam_x0, False, total, "the active set kept changing")
 
+    def _kkt_index(self, free: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the
+        active constraint rows ``rows`` (CasADi's matrices are column-major: entry (i, j) of an
+        m-row block is at ``j·m + i``)."""
+        n_x, n_g, off = self.n_x, self.n_g, self._offsets
+        n_f, n = free.size, free.size + rows.size
+        index = np.full((n, n), off["zero"], dtype=np.intp)
+        index[:n_f, :n_f] = off["hess"] + free[None, :] * n_x + free[:, None]
+        index[:n_f, n_f:] = off["jac"] + free[:, None] * n_g + rows[None, :]  # J_aᵀ
+        index[n_f:, :n_f] = off["jac"] + free[None, :] * n_g + rows[:, None]  # J_a
+        return index
+
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
                 fixed: np.ndarray, max_iter: int, tol: float, first: tuple[np.ndarray, ...] | None = None
                 ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
@@ -142,33 +158,34 @@ class KKTNewton:
         the last evaluation of g, ∂g/∂x, ∇f, ∇²L)."""
         free = ~fixed
         free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
-        n_f, n_a = free_idx.size, rows.size
-        kkt = np.zeros((n_f + n_a, n_f + n_a))
-        # Index arrays made once (np.ix_ costs more than the indexing itself).
-        active_free = np.ix_(rows, free_idx)
-        free_free = np.ix_(free_idx, free_idx)
+        n_f = free_idx.size
+        index = self._kkt_index(free_idx, rows)
+        grad_free = self._offsets["grad"] + free_idx
+        buffer = self._buffer
         diagonal = np.arange(n_f)
         give_up = math.inf
         for it in range(1, max_iter + 1):
             last = first if it == 1 and first is not None else self._evaluate(x, p, lam)
-            g, jac, grad, hess = last
-            j_a = jac[active_free]
+            g = last[0]
+            # [[∇²L + δI, J_aᵀ], [J_a, 0]] over the free variables and the active rows, gathered
+            # from the output in one step. It is symmetric: LAPACK (column-major) takes it as it is.
+            kkt = buffer[index]
             if it == 1:
                 # An active constraint on fixed variables only (a joint at its bound at both ends of
                 # the stroke: its lifted release and checkpoint rows) has an empty row here; it holds
                 # or not whatever the step, and would make the KKT matrix singular. Leave it out.
-                empty = ~np.any(j_a != 0.0, axis=1)
+                empty = ~np.any(kkt[n_f:, :n_f] != 0.0, axis=1)
                 if np.any(empty):
                     if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
                         return False, lam, it, "an active constraint on fixed variables is violated", last
                     lam = lam.copy()
                     lam[rows[empty]] = 0.0
-                    rows, j_a = rows[~empty], j_a[~empty]
-                    n_a = rows.size
-                    kkt = np.zeros((n_f + n_a, n_f + n_a))
-                    active_free = np.ix_(rows, free_idx)
+                    rows = rows[~empty]
+                    index = self._kkt_index(free_idx, rows)
+                    kkt = buffer[index]
+            grad = buffer[grad_free]
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging step: caught just below
-                rhs = np.concatenate([-grad[free] - j_a.T @ lam[rows], target_g[rows] - g[rows]])
+                rhs = np.concatenate([-grad - kkt[:n_f, n_f:] @ lam[rows], target_g[rows] - g[rows]])
             residual = float(np.max(np.abs(rhs), initial=0.0))
             if not math.isfinite(residual):
                 return False, lam, it, "diverged", last
@@ -178,19 +195,16 @@ class KKTNewton:
                 give_up = DIVERGENCE * max(residual, 1.0)
             elif residual > give_up:
                 return False, lam, it, f"diverged (KKT residual {residual:.0e})", last
-            rhs[:n_f] = -grad[free]
+            rhs[:n_f] = -grad
             # A little primal regularisation, as IPOPT's inertia correction: the objective is
             # flat along some directions of the stroke, which makes the plain KKT matrix singular.
-            kkt[:n_f, :n_f] = hess[free_free]
             kkt[diagonal, diagonal] += REGULARISATION
-            kkt[:n_f, n_f:] = j_a.T
-            kkt[n_f:, :n_f] = j_a
-            # LAPACK's dgesv directly: a quarter faster than numpy.linalg.solve at this size.
-            sol, info = _dgesv(kkt, rhs)[2:]
+            # LAPACK's dgesv directly (a quarter faster than numpy.linalg.solve at this size), on
+            # the transpose, which is the same matrix in the column-major order it wants: no copy.
+            sol, info = _dgesv(kkt.T, rhs, overwrite_a=1)[2:]
             if info != 0:
                 return False, lam, it, "singular KKT matrix", last
-            step = sol[:n_f]
-            x[free] += step
+            x[free] += sol[:n_f]
             lam = np.zeros(self.n_g)
             lam[rows] = sol[n_f:]
             if not np.all(np.isfinite(x)):
