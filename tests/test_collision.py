@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 import tossopt
-from tossopt import verify
+from tossopt import collision, verify
 from tossopt.collision import (
     BALL_MARGIN,
     GRIPPER_EXIT_WINDOW,
@@ -174,3 +174,44 @@ def test_the_check_is_fast(checker, typical_plan):
         checker.check(*args)
         runs.append(time.perf_counter() - start)
     assert np.median(runs) < 3e-3
+
+
+def test_closed_form_floor_heights_are_coal_distances_to_the_base_plane(checker, robot):
+    """The floor check's closed-form heights equal coal's distance of each link to z = 0 above it
+    (and are not positive where coal finds the link through the plane)."""
+    heights_of = checker._floor_heights
+    assert heights_of is not None
+    floor = checker.geometry.getGeometryId("floor")
+    pair_of = {({cp.first, cp.second} - {floor}).pop(): k for k, cp in enumerate(checker.geometry.collisionPairs)
+               if floor in (cp.first, cp.second)}
+    rng = np.random.default_rng(3)
+    data = checker.floor_group.data
+    above = 0
+    for _ in range(60):
+        q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
+        heights = heights_of(np.array([1.0]), shared=(np.zeros(7), q))[0]
+        pin.updateGeometryPlacements(checker.model, checker.data, checker.geometry, data, q)
+        for height, geometry in zip(heights, checker.floor_geometries):
+            distance = pin.computeDistance(checker.geometry, data, pair_of[geometry]).min_distance
+            if distance > 0:
+                above += 1
+                assert height == pytest.approx(distance, abs=1e-9)
+            else:
+                assert height <= 1e-12
+    assert above > 100
+
+
+def test_where_the_closed_form_cannot_certify_the_floor_coal_decides(checker, typical_plan, monkeypatch):
+    """Too few closed-form samples to certify the floor: coal's adaptive certificate takes over
+    and finds the same lowest link and height."""
+    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
+    closed_form = checker.check(*args)
+    monkeypatch.setattr(collision, "FLOOR_SAMPLES", 2)
+    trajectory = typical_plan.trajectory
+    rate = float(np.abs(trajectory.stroke[1:]) @ checker.reach[1:])
+    assert checker._floor_closed_form(trajectory.q_pre, trajectory.stroke, 0.0, 1.0, rate) is None
+    by_coal = checker.check(*args)
+    assert closed_form.safe and by_coal.safe
+    assert by_coal.floor_link == closed_form.floor_link
+    assert by_coal.floor_height == pytest.approx(closed_form.floor_height, abs=2e-3)
+    assert by_coal.floor_height >= closed_form.floor_height - 1e-9  # the denser samples find the lower point

@@ -11,7 +11,9 @@ and the base plane z = 0. Pairs checked (:func:`self_pairs` documents the exclus
   never comes near, otherwise the stroke's range of that joint is checked against the sweep (only
   link 5–link 7 remains: the primitive wrist cylinders meet for |A6| beyond about 105°);
 * floor: every link from A2 on, the hand and the grasped ball against the halfspace z <= 0 (the
-  base link stands on it, link 1 turns upright on it);
+  base link stands on it, link 1 turns upright on it), from each primitive's lowest point in
+  closed form at evenly spaced samples (compiled; equal to coal's distance), with coal's own
+  adaptive samples where that does not certify the stroke (a link within a centimetre or two);
 * ball: the flying ball against every link, the palm and fingers only after
   :data:`GRIPPER_EXIT_WINDOW` (until then ``verify.release_exit_margin`` checks them with the
   fingers opening; this model's fingers stay closed on the released ball).
@@ -33,12 +35,15 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import casadi as ca
 import coal
 import numpy as np
 import pinocchio as pin
 
 from .ballistics import GRAVITY
+from .dynamics import Blocked
 from .errors import PlanCheckFailed
+from .kinematics import joint_placements
 from .robot import Robot
 from .trajectory import ThrowTrajectory
 
@@ -56,6 +61,11 @@ BALL_FAR = 0.5
 """The ball check ends once the ball is this far [m] from every link it is checked against."""
 GRIPPER_EXIT_WINDOW = 0.25
 """The palm and fingers are left to ``verify.release_exit_margin`` for this long after release [s]."""
+FLOOR_SLACK = 0.015
+"""Clearance [m] beyond :data:`FLOOR_MARGIN` that the closed-form floor check needs between its
+samples; where a link comes closer than that, coal's certificate decides."""
+FLOOR_SAMPLES = 512
+"""Most samples [-] of the closed-form floor check."""
 TWIST_JOINTS = (1, 3, 5, 7)
 """Joints that turn the link cylinders on both sides of them about the cylinders' own axes."""
 TABLE_STEP = math.radians(0.5)
@@ -208,6 +218,8 @@ class SafetyChecker:
         # Every pair is added before any GeometryData is made (each holds one result per pair).
         self.self_groups = [_Group(gm, ks, list(range(first, 8))) for first, ks in sorted(by_first.items())]
         self.floor_group = _Group(gm, floor_pairs, list(range(2, 8)))
+        self.floor_geometries = movers
+        self._floor_name = f"floor_heights_{robot.name}"
         self.ball_arm = _Group(gm, arm_pairs, list(range(1, 8)))
         self.ball_all = _Group(gm, arm_pairs + hand_pairs, list(range(1, 8)))
         self.data = self.model.createData()
@@ -233,6 +245,55 @@ class SafetyChecker:
         bad = distances[:-1] + distances[1:] - 2 * SELF_MARGIN < slack
         unsafe = tuple((float(angles[n]), float(angles[n + 1])) for n in np.flatnonzero(bad))
         return _JointTable(pair, joint, angles.tolist(), distances.tolist(), unsafe)
+
+    @functools.cached_property
+    def _floor_heights(self) -> Blocked | None:
+        """Per path sample ``s`` (the stroke ``q_pre, u`` shared), the lowest point's height [m]
+        of each moving link (:attr:`floor_geometries`) in closed form, compiled: a sphere's centre
+        less its radius, a cylinder's centre less ``h·|a_z| + r·sqrt(1 − a_z²)`` (axis ``a``, half
+        length ``h``, radius ``r``), a box's centre less ``Σ h_j |R_zj|`` (what coal's distance to
+        the base plane is, above it). ``None`` if a link has another shape."""
+        s, q_pre, u = ca.SX.sym("s"), ca.SX.sym("q_pre", self.model.nq), ca.SX.sym("u", self.model.nq)
+        placements = joint_placements(self.model, q_pre + s * u)
+        heights = []
+        for i in self.floor_geometries:
+            geometry = self.geometry.geometryObjects[i]
+            joint_rotation, joint_origin = placements[geometry.parentJoint]
+            rotation = joint_rotation @ ca.DM(geometry.placement.rotation)
+            centre = (joint_origin + joint_rotation @ ca.DM(geometry.placement.translation))[2]
+            shape = geometry.geometry
+            if isinstance(shape, coal.Sphere):
+                heights.append(centre - shape.radius)
+            elif isinstance(shape, coal.Cylinder):
+                axis = rotation[2, 2]
+                heights.append(centre - shape.halfLength * ca.fabs(axis)
+                               - shape.radius * ca.sqrt(ca.fmax(1.0 - axis**2, 0.0)))
+            elif isinstance(shape, coal.Box):
+                heights.append(centre - sum(float(shape.halfSide[j]) * ca.fabs(rotation[2, j]) for j in range(3)))
+            else:
+                return None
+        function = ca.Function("floor_heights", [s, q_pre, u], [ca.vertcat(*heights)])
+        return Blocked(function, self._floor_name, shared=2)
+
+    def _floor_closed_form(self, q_pre: np.ndarray, u: np.ndarray, s_lo: float, s_hi: float,
+                           rate: float) -> tuple[float, str, float] | None:
+        """The floor certificate from closed-form heights at evenly spaced path samples, dense
+        enough that a clearance :data:`FLOOR_SLACK` above the margin certifies each interval (the
+        same rule as :func:`_certify`). The lowest height, its link and path fraction; ``None``
+        when some interval is not certified (coal's adaptive samples decide then)."""
+        heights_of = self._floor_heights
+        if heights_of is None:
+            return None
+        n = min(max(math.ceil(rate * (s_hi - s_lo) / (2.0 * FLOOR_SLACK)) + 1, 2), FLOOR_SAMPLES)
+        s = np.linspace(s_lo, s_hi, n)
+        heights = heights_of(s, shared=(q_pre, u))
+        self.samples += n
+        lowest = heights.min(axis=1)
+        clear = lowest - FLOOR_MARGIN
+        if clear.min() <= 0.0 or np.any(clear[:-1] + clear[1:] < rate * np.diff(s)):
+            return None
+        i = int(np.argmin(lowest))
+        return float(lowest[i]), self.names[self.floor_geometries[int(np.argmin(heights[i]))]], float(s[i])
 
     def joint_ranges(self) -> dict[int, tuple[float, float]]:
         """Per joint (0-based index), the widest range ``(lower, upper)`` [rad] about 0 in which
@@ -354,12 +415,16 @@ class SafetyChecker:
                                 f"(about {d * 1e3:.1f} mm) with A{table.joint} between {math.degrees(ends[0]):.0f}° "
                                 f"and {math.degrees(ends[1]):.0f}°")
         rate = float(np.abs(u[1:]) @ self.reach[1:])
-        floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u, rate),
-                                            s_lo, s_hi, FLOOR_MARGIN)
-        floor_link = self._pair_name(k)[0]
-        if not ok:
-            problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
-                            f"(sampled {floor * 1e3:.1f} mm) at {s_floor:.0%} of the stroke")
+        closed_form = self._floor_closed_form(q_pre, u, s_lo, s_hi, rate)
+        if closed_form is not None:
+            floor, floor_link, s_floor = closed_form
+        else:  # some link comes close to the base plane: coal's adaptive certificate decides
+            floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u, rate),
+                                                s_lo, s_hi, FLOOR_MARGIN)
+            floor_link = self._pair_name(k)[0]
+            if not ok:
+                problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
+                                f"(sampled {floor * 1e3:.1f} mm) at {s_floor:.0%} of the stroke")
         ball, k, t_ball, ok = self._check_ball(trajectory, np.asarray(release_position, float),
                                                np.asarray(release_velocity, float))
         ball_link = self._pair_name(k)[0]

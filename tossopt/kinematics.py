@@ -66,6 +66,26 @@ def frame_placement(model: pin.Model, frame: str, q: ca.SX) -> tuple[ca.SX, ca.S
     return rotation, translation
 
 
+def joint_placements(model: pin.Model, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
+    """World rotation (3, 3) and translation (3,) of every joint of ``model`` (index 0: the
+    universe), as CasADi expressions of ``q``; the same walk as :func:`frame_placement`."""
+    placements: list[tuple[ca.SX, ca.SX]] = [(ca.SX.eye(3), ca.SX.zeros(3))]
+    for joint_id in range(1, model.njoints):
+        rotation, translation = placements[model.parents[joint_id]]
+        placement = model.jointPlacements[joint_id]
+        translation = translation + rotation @ ca.DM(placement.translation)
+        rotation = rotation @ ca.DM(placement.rotation)
+        joint = model.joints[joint_id]
+        axis, kind = _axis_and_kind(joint)
+        angle = q[joint.idx_q]
+        if kind == "revolute":
+            rotation = rotation @ _rotation(axis, angle)
+        else:
+            translation = translation + rotation @ (ca.DM(axis) * angle)
+        placements.append((rotation, translation))
+    return placements
+
+
 @dataclass(frozen=True)
 class FrameKinematics:
     """CasADi functions of one frame of a model.

@@ -77,6 +77,12 @@ class _Segment:
         self._v = np.array(profile.v, dtype=float)
         self._p = np.array(profile.p, dtype=float)
 
+    def end_state(self) -> tuple[float, float]:
+        """(s, ṡ) at the end: the last jerk phase's polynomials at ``duration`` (as :meth:`sample`)."""
+        h = self.duration - float(self._t[6])
+        j, a, v, p = (float(x[6]) for x in (self._j, self._a, self._v, self._p))
+        return p + h * (v + h * (a / 2 + h * j / 6)), v + h * (a + h * j / 2)
+
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, ...]:
         """(s, ṡ, s̈, s⃛) at times ``t`` in [0, duration]."""
         t = np.clip(t, 0.0, self.duration)
@@ -169,13 +175,16 @@ class ThrowTrajectory:
 
     def release_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint position [rad] and velocity [rad/s] where the ramp ends (the release), read off Ruckig's ramp."""
-        s, ds, _, _ = self.segments[0].sample(np.array([self.release_time]))
-        return self.q_pre + s[0] * self.stroke, ds[0] * self.stroke
+        s, ds = self.segments[0].end_state()
+        return self.q_pre + s * self.stroke, ds * self.stroke
 
     def times(self, dt: float = 1e-3) -> np.ndarray:
         """Sample times every ``dt`` [s], with the release instant and the end included."""
-        grid = np.arange(0.0, self.duration, dt)
-        return np.unique(np.concatenate([grid, [self.release_time, self.duration]]))
+        grid = np.arange(0.0, self.duration, dt)  # all below the duration, which comes last
+        k = int(np.searchsorted(grid, self.release_time))
+        if (k < grid.size and grid[k] == self.release_time) or self.release_time >= self.duration:
+            return np.append(grid, self.duration)
+        return np.concatenate([grid[:k], [self.release_time], grid[k:], [self.duration]])
 
 
 @dataclass(frozen=True)
