@@ -434,8 +434,9 @@ def parameters(
                "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
     if objective not in weights:
         raise ValueError(f"objective must be one of {sorted(weights)}, got {objective!r}")
-    return np.r_[np.asarray(target, float), heading, tan_low, tan_high, weights[objective], finger_drift,
-                 np.sin(clean_release_angle)]
+    x, y, z = (float(v) for v in np.asarray(target, float).reshape(3))
+    return np.array([x, y, z, heading, tan_low, tan_high, *weights[objective], finger_drift,
+                     math.sin(clean_release_angle)], dtype=float)
 
 
 def complete(x: np.ndarray) -> np.ndarray:
