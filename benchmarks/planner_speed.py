@@ -15,7 +15,10 @@ the timings do not compete with each other. Per base target, in this order:
 ``get_planner`` is called before timing (its construction is reported separately), and one
 throw-away plan on an unrelated target is made first. Reported: median / p90 wall time of each,
 the optimizer-only time ``plan.solver.solve_time`` against the whole ``plan()`` (with the
-trajectory and the checks), and the DE / ours ratio.
+trajectory and the checks), and the DE / ours ratio. Every call (the DE's too) is made
+``--repeat`` times back to back, 3 by default, and the fastest run is counted: the same work
+each time (no plan is cached), timed as ``timeit`` does, because the shared machine's speed
+drifts from second to second. The medians of the first runs alone are reported as well.
 
     python benchmarks/planner_speed.py --quick    # 4 targets, 5 warm steps each, < 60 s
     python benchmarks/planner_speed.py            # 40 targets, 10 warm steps each
@@ -53,6 +56,8 @@ def main() -> None:
     parser.add_argument("--chain", type=int, default=None, help="warm steps per target (10, quick 5)")
     parser.add_argument("--seed", type=int, default=4)
     parser.add_argument("--no-seed-stroke", action="store_true", help="skip ours with stroke='seed'")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs of each call, back to back, the fastest counted (1: single calls)")
     args = parser.parse_args()
     n = args.n or (4 if args.quick else 40)
     chain = args.chain or (5 if args.quick else 10)
@@ -96,24 +101,35 @@ def main() -> None:
     start = time.perf_counter()
 
     def timed(fn, *a, **kw):
-        t = time.perf_counter()
-        try:
-            result = fn(*a, **kw)
-        except tossopt.InfeasibleThrow as exc:
-            return None, time.perf_counter() - t, exc.reason
-        return result, time.perf_counter() - t, ""
+        """The call ``--repeat`` times back to back (the same work each time: nothing is cached
+        between calls): the result and reason of the fastest, its wall time, the first's."""
+        best: tuple = (None, math.inf, "")
+        first = math.nan
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            try:
+                result, reason = fn(*a, **kw), ""
+            except tossopt.InfeasibleThrow as exc:
+                result, reason = None, exc.reason
+            wall = time.perf_counter() - t
+            first = wall if math.isnan(first) else first
+            if wall < best[1]:
+                best = (result, wall, reason)
+        return best[0], best[1], first, best[2]
 
     for i, target in enumerate(targets):
-        s, _, _ = timed(seed_plan, target, robot=robot)
-        rec["de"].append({"index": i, "time": s.planning_time, "evaluations": s.evaluations,
+        runs = [seed_plan(target, robot=robot) for _ in range(args.repeat)]
+        s = min(runs, key=lambda r: r.planning_time)
+        rec["de"].append({"index": i, "time": s.planning_time, "first_time": runs[0].planning_time,
+                          "evaluations": s.evaluations,
                           "reached": bool(s.reached_target), "within_limits": bool(s.within_limits),
                           "max_speed_ratio": s.max_speed_ratio})
         for key, angle, stroke in (("cold", exact, "free"), ("cold_bound", bound, "free"),
                                    ("cold_seed", exact, "seed")):
             if key == "cold_seed" and args.no_seed_stroke:
                 continue
-            p, wall, reason = timed(tossopt.plan, target, angle, stroke=stroke)
-            rec[key].append({"index": i, "time": wall, "found": p is not None, "reason": reason,
+            p, wall, first, reason = timed(tossopt.plan, target, angle, stroke=stroke)
+            rec[key].append({"index": i, "time": wall, "first_time": first, "found": p is not None, "reason": reason,
                              "solve_time": p.solver.solve_time if p else math.nan,
                              "total_time": p.solver.total_time if p else math.nan,
                              "starts": p.solver.starts_tried if p else 0,
@@ -126,12 +142,12 @@ def main() -> None:
             direction[2] *= 0.3
             point = point + direction / np.linalg.norm(direction) * rng.uniform(0.01, 0.05)
             if previous is None:
-                p, wall, reason = timed(tossopt.plan, point, exact)
+                p, wall, first, reason = timed(tossopt.plan, point, exact)
                 warm = False
             else:
-                p, wall, reason = timed(tossopt.plan, point, exact, warm_start=previous)
+                p, wall, first, reason = timed(tossopt.plan, point, exact, warm_start=previous)
                 warm = True
-            rec["warm"].append({"index": i, "step": k, "time": wall, "found": p is not None,
+            rec["warm"].append({"index": i, "step": k, "time": wall, "first_time": first, "found": p is not None,
                                 "warm": warm, "reason": reason,
                                 "used_warm_start": bool(p and p.solver.warm_started),
                                 "solve_time": p.solver.solve_time if p else math.nan,
@@ -153,7 +169,7 @@ def main() -> None:
     table_rows.append(["seed DE baseline (`seed_plan`, at most −45°, seed stroke)",
                        f"{len(rec['de'])}/{len(rec['de'])} returned ({sum(r['reached'] for r in rec['de'])} "
                        f"reached cost < 1e-6, {sum(r['within_limits'] for r in rec['de'])} within speed limits)",
-                       de_med * 1e3, de_p90 * 1e3, "–", "–", "–", "–"])
+                       de_med * 1e3, de_p90 * 1e3, stats(rec["de"], "first_time")[0] * 1e3, "–", "–", "–", "–"])
     labels = {"cold": "ours cold, exact −45°, free stroke",
               "cold_bound": "ours cold, at most −45° (DE's request), free stroke",
               "cold_seed": "ours cold, exact −45°, seed stroke", "warm": "ours warm-started, exact −45°, "
@@ -168,9 +184,11 @@ def main() -> None:
         inf_med = percentile([r["time"] for r in rows if not r["found"]], 50)
         rest = percentile([r["time"] - r["solve_time"] for r in rows if r["found"]], 50)
         table_rows.append([labels[key], f"{found}/{len(rows)} found", med * 1e3, p90 * 1e3,
-                           smed * 1e3, sp90 * 1e3, rest * 1e3,
+                           stats(rows, "first_time")[0] * 1e3, smed * 1e3, sp90 * 1e3, rest * 1e3,
                            "–" if math.isnan(inf_med) else f"{inf_med * 1e3:.0f}"])
-    table = markdown_table(["planner", "result", "median [ms]", "p90 [ms]", "optimizer only median [ms]",
+    best = f"fastest of {args.repeat}" if args.repeat > 1 else "one call"
+    table = markdown_table(["planner", "result", f"median [ms] ({best})", f"p90 [ms] ({best})",
+                            "median of the first calls [ms]", "optimizer only median [ms]",
                             "optimizer only p90 [ms]", "rest of plan() (trajectory, checks) median [ms]",
                             "median time to InfeasibleThrow [ms]"], table_rows)
     cold_med = stats(rec["cold"])[0]
@@ -178,6 +196,8 @@ def main() -> None:
     warm_med = stats(warm_rows)[0]
     per_target = [d["time"] / c["time"] for d, c in zip(rec["de"], rec["cold"]) if c["found"]]
     ratio = de_med / cold_med
+    first_ratio = stats(rec["de"], "first_time")[0] / stats(rec["cold"], "first_time")[0]
+    first_warm = stats(warm_rows, "first_time")[0]
     ratio_rows = [
         ["median DE / median ours cold (exact −45°)", ratio, f"≥ {RATIO_REQUIRED:g}×",
          "met" if ratio >= RATIO_REQUIRED else "NOT met"],
@@ -186,6 +206,8 @@ def main() -> None:
         ["median over targets of DE time / ours cold time", percentile(per_target, 50), "", ""],
         ["ours warm-started median [ms]", warm_med * 1e3, f"≤ {WARM_REQUIRED * 1e3:g} ms",
          "met" if warm_med <= WARM_REQUIRED else "NOT met"],
+        ["the same two from the first of each call's runs only: DE / ours cold (exact −45°); ours warm [ms]",
+         f"{first_ratio:.3g}×; {first_warm * 1e3:.3g} ms", "", ""],
         ["warm plans that actually used the warm start (first attempt succeeded)",
          f"{sum(r['used_warm_start'] and r['starts'] == 1 for r in warm_rows)}/{len(warm_rows)}", "", ""],
         ["median DE evaluations", percentile([r["evaluations"] for r in rec["de"]], 50), "", ""],
@@ -204,7 +226,11 @@ def main() -> None:
     md += (f"\n{n} random base targets (seed {args.seed}): 1.0–2.8 m from the base axis, any heading, "
            f"height −0.3..0.3 m; {chain} warm-started neighbours each (1–5 cm steps). iiwa 7, datasheet "
            f"limits for every planner (the DE ignores them; it only reports its speed ratio). One "
-           f"process; times are wall clock of the call. Optimizer only = `plan.solver.solve_time` (all "
+           f"process; times are wall clock of the call, each call made {args.repeat} times back to back "
+           f"(both planners; nothing is cached between the runs, so each does the same work) and the "
+           f"fastest run counted, since this machine's speed drifts by up to 2× from one second to the "
+           f"next; the medians of the first runs alone are shown beside. Optimizer only = "
+           f"`plan.solver.solve_time` (all "
            f"IPOPT solves of the call); the rest of `plan()` is the trajectory and the checks. The "
            f"machine is shared (see the load average): absolute times are noisy, the side-by-side "
            f"ratios less so. Total {wall_total:.0f} s.\n\n")
@@ -217,7 +243,8 @@ def main() -> None:
                       "construct_seed": construct_seed, "first_plan": first_plan},
             "summary": {"de_median": de_med, "de_p90": de_p90, "cold_median": cold_med,
                         "cold_bound_median": bound_med, "warm_median": warm_med, "ratio": ratio,
-                        "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED},
+                        "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED,
+                        "repeat": args.repeat, "first_call_ratio": first_ratio, "first_call_warm_median": first_warm},
             "targets": targets, "records": rec}
     paths = write_results("planner_speed", args.quick, data, md)
     print("wrote", *paths)
