@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dgetrf as _dgetrf
+from scipy.linalg.lapack import dgetrs as _dgetrs
 
 from .codegen import CompiledFunction
 
@@ -23,6 +24,9 @@ ACTIVE = 1e-9
 REGULARISATION = 1e-8
 SLACK = 1e-6
 """A constraint or bound within this of its bound in the warm start starts out active."""
+CONTRACTION = 0.1
+"""A factorisation of the KKT matrix is kept for the next steps (the chord method) while each
+step shrinks the KKT residual at least this many times; otherwise the next step is Newton's."""
 DIVERGENCE = 50.0
 """Newton's method gives up once the KKT residual exceeds this many times its first value (or 1,
 if that is smaller): from a start it can reach, the residual of these problems stays within a
@@ -53,6 +57,11 @@ class KKTNewton:
         packed = ca.cse(packed)
         kkt = ca.Function(name, [x, p, lam], [packed])
         self._kkt = CompiledFunction(kkt, name)
+        # The constraints, their Jacobian and the gradient alone (a quarter of the instructions):
+        # what a step with a factorization kept from an earlier iteration needs.
+        first_order = ca.cse(ca.vertcat(g, ca.vec(ca.densify(ca.jacobian(g, x))), ca.gradient(f, x)))
+        self._first_order = CompiledFunction(ca.Function(name + "_first_order", [x, p, lam], [first_order]),
+                                             name + "_first_order")
         self.n_x, self.n_g = x.numel(), g.numel()
         self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
         # The output, and one zero after it: the KKT matrix is gathered from this buffer by index
@@ -62,14 +71,22 @@ class KKTNewton:
         cuts = np.cumsum([0, self.n_g, self.n_g * self.n_x, self.n_x, self.n_x * self.n_x])
         self._slices = [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
         self._offsets = {"jac": int(cuts[1]), "grad": int(cuts[2]), "hess": int(cuts[3]), "zero": int(cuts[4])}
+        self._out_first_order = self._buffer[:int(cuts[3])]  # the same layout, without the Hessian
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
-        return self._kkt.wait(timeout)
+        first_order = self._first_order.wait(timeout)
+        return self._kkt.wait(timeout) and first_order
 
-    def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
+                  ) -> tuple[np.ndarray, ...]:
+        """g, ∂g/∂x, ∇f and ∇²L at a point; with ``hessian=False`` the Hessian is left as it was
+        (stale) and only the rest is evaluated."""
         for buffer, value in zip(self._in, (x, p, lam)):
             buffer[:] = value
-        self._kkt.evaluate(self._in, self._out)
+        if hessian:
+            self._kkt.evaluate(self._in, self._out)
+        else:
+            self._first_order.evaluate(self._in, self._out_first_order)
         # Views of the output buffer, valid until the next evaluation (each caller is done with an
         # evaluation before it asks for the next).
         g, jac, grad, hess = (self._out[cut] for cut in self._slices)
@@ -155,7 +172,7 @@ class KKTNewton:
                 ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
         """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
         evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
-        the last evaluation of g, ∂g/∂x, ∇f, ∇²L)."""
+        the last evaluation of g, ∂g/∂x, ∇f, ∇²L: the Hessian may be an earlier point's)."""
         free = ~fixed
         free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
         n_f = free_idx.size
@@ -163,9 +180,11 @@ class KKTNewton:
         grad_free = self._offsets["grad"] + free_idx
         buffer = self._buffer
         diagonal = np.arange(n_f)
-        give_up = math.inf
+        give_up, previous = math.inf, math.inf
+        factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
         for it in range(1, max_iter + 1):
-            last = first if it == 1 and first is not None else self._evaluate(x, p, lam)
+            # The Hessian only when the KKT matrix is to be factorised afresh.
+            last = first if it == 1 and first is not None else self._evaluate(x, p, lam, hessian=factors is None)
             g = last[0]
             # [[∇²L + δI, J_aᵀ], [J_a, 0]] over the free variables and the active rows, gathered
             # from the output in one step. It is symmetric: LAPACK (column-major) takes it as it is.
@@ -195,18 +214,30 @@ class KKTNewton:
                 give_up = DIVERGENCE * max(residual, 1.0)
             elif residual > give_up:
                 return False, lam, it, f"diverged (KKT residual {residual:.0e})", last
-            rhs[:n_f] = -grad
-            # A little primal regularisation, as IPOPT's inertia correction: the objective is
-            # flat along some directions of the stroke, which makes the plain KKT matrix singular.
-            kkt[diagonal, diagonal] += REGULARISATION
-            # LAPACK's dgesv directly (a quarter faster than numpy.linalg.solve at this size), on
-            # the transpose, which is the same matrix in the column-major order it wants: no copy.
-            sol, info = _dgesv(kkt.T, rhs, overwrite_a=1)[2:]
+            if factors is not None and residual > CONTRACTION * previous:
+                # The kept factorisation no longer contracts fast: a full Newton step from here.
+                last = self._evaluate(x, p, lam)
+                kkt, factors = buffer[index], None
+            previous = residual
+            if factors is None:
+                # A little primal regularisation, as IPOPT's inertia correction: the objective is
+                # flat along some directions of the stroke, which makes the plain KKT matrix singular.
+                kkt[diagonal, diagonal] += REGULARISATION
+                # LAPACK on the transpose, which is the same matrix in the column-major order it
+                # wants: no copy.
+                lu, pivots, info = _dgetrf(kkt.T, overwrite_a=1)
+                if info != 0:
+                    return False, lam, it, "singular KKT matrix", last
+                factors = (lu, pivots)
+            # The step (Δx, Δλ) solves K·(Δx, Δλ) = −(∇L, g − target): Newton's with a fresh K,
+            # the chord method's with one kept from an earlier iteration (while it contracts the
+            # residual at least CONTRACTION-fold per step, cheaper: no Hessian, no factorisation).
+            step, info = _dgetrs(*factors, rhs)
             if info != 0:
                 return False, lam, it, "singular KKT matrix", last
-            x[free] += sol[:n_f]
-            lam = np.zeros(self.n_g)
-            lam[rows] = sol[n_f:]
+            x[free] += step[:n_f]
+            lam = lam.copy()
+            lam[rows] += step[n_f:]
             if not np.all(np.isfinite(x)):
                 return False, lam, it, "diverged", last
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
