@@ -72,6 +72,7 @@ class KKTNewton:
         self._slices = [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
         self._offsets = {"jac": int(cuts[1]), "grad": int(cuts[2]), "hess": int(cuts[3]), "zero": int(cuts[4])}
         self._out_first_order = self._buffer[:int(cuts[3])]  # the same layout, without the Hessian
+        self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         first_order = self._first_order.wait(timeout)
@@ -159,12 +160,19 @@ class KKTNewton:
         """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the
         active constraint rows ``rows`` (CasADi's matrices are column-major: entry (i, j) of an
         m-row block is at ``j·m + i``)."""
+        key = (free.tobytes(), rows.tobytes())
+        if key in self._indices:  # neighbouring requests mostly share their active set
+            return self._indices[key]
         n_x, n_g, off = self.n_x, self.n_g, self._offsets
         n_f, n = free.size, free.size + rows.size
         index = np.full((n, n), off["zero"], dtype=np.intp)
         index[:n_f, :n_f] = off["hess"] + free[None, :] * n_x + free[:, None]
         index[:n_f, n_f:] = off["jac"] + free[:, None] * n_g + rows[None, :]  # J_aᵀ
         index[n_f:, :n_f] = off["jac"] + free[None, :] * n_g + rows[:, None]  # J_a
+        index.setflags(write=False)
+        if len(self._indices) >= 16:
+            self._indices.pop(next(iter(self._indices)))  # the oldest
+        self._indices[key] = index
         return index
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
