@@ -15,10 +15,11 @@ the timings do not compete with each other. Per base target, in this order:
 ``get_planner`` is called before timing (its construction is reported separately), and one
 throw-away plan on an unrelated target is made first. Reported: median / p90 wall time of each,
 the optimizer-only time ``plan.solver.solve_time`` against the whole ``plan()`` (with the
-trajectory and the checks), and the DE / ours ratio. Every call (the DE's too) is made
-``--repeat`` times back to back, 3 by default, and the fastest run is counted: the same work
-each time (no plan is cached), timed as ``timeit`` does, because the shared machine's speed
-drifts from second to second. The medians of the first runs alone are reported as well.
+trajectory and the checks), and the DE / ours ratio. Every call (the DE's too) is made in
+``--repeat`` passes over the whole list of calls, 3 by default, and its fastest run is counted:
+the same arguments and the same work each time (no plan is cached; a call that answered
+differently would be counted and reported), timed as ``timeit`` does, because the shared
+machine's speed drifts over seconds. The medians of the first pass alone are reported as well.
 
     python benchmarks/planner_speed.py --quick    # 4 targets, 5 warm steps each, < 60 s
     python benchmarks/planner_speed.py            # 40 targets, 10 warm steps each
@@ -30,7 +31,9 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +60,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=4)
     parser.add_argument("--no-seed-stroke", action="store_true", help="skip ours with stroke='seed'")
     parser.add_argument("--repeat", type=int, default=3,
-                        help="runs of each call, back to back, the fastest counted (1: single calls)")
+                        help="passes over all calls, each call's fastest run counted (1: one pass)")
     args = parser.parse_args()
     n = args.n or (4 if args.quick else 40)
     chain = args.chain or (5 if args.quick else 10)
@@ -100,40 +103,51 @@ def main() -> None:
     progress = Progress(n, "speed", every=10.0)
     start = time.perf_counter()
 
-    def timed(fn, *a, **kw):
-        """The call ``--repeat`` times back to back (the same work each time: nothing is cached
-        between calls): the result and reason of the fastest, its wall time, the first's."""
-        best: tuple = (None, math.inf, "")
-        first = math.nan
-        for _ in range(args.repeat):
+    # Every call is a job: run once in the first pass (which builds the warm chains from its own
+    # plans), then again, with the same arguments, in each later pass over the whole list; a
+    # call's time is its fastest run. Passes, not back-to-back repeats: the machine's speed drifts
+    # over seconds, and a pass takes tens of them.
+    jobs: list[tuple[str, dict, Callable[[], tuple[Any, float, str]]]] = []
+
+    def plan_call(*a, **kw) -> Callable[[], tuple[Any, float, str]]:
+        def run() -> tuple[Any, float, str]:
             t = time.perf_counter()
             try:
-                result, reason = fn(*a, **kw), ""
+                result, reason = tossopt.plan(*a, **kw), ""
             except tossopt.InfeasibleThrow as exc:
                 result, reason = None, exc.reason
-            wall = time.perf_counter() - t
-            first = wall if math.isnan(first) else first
-            if wall < best[1]:
-                best = (result, wall, reason)
-        return best[0], best[1], first, best[2]
+            return result, time.perf_counter() - t, reason
+        return run
+
+    def de_call(target: np.ndarray) -> Callable[[], tuple[Any, float, str]]:
+        def run() -> tuple[Any, float, str]:
+            result = seed_plan(target, robot=robot)
+            return result, result.planning_time, ""
+        return run
+
+    def solver_fields(p: Any) -> dict:
+        return {"solve_time": p.solver.solve_time if p else math.nan,
+                "total_time": p.solver.total_time if p else math.nan,
+                "starts": p.solver.starts_tried if p else 0, "iterations": p.solver.iterations if p else 0}
 
     for i, target in enumerate(targets):
-        runs = [seed_plan(target, robot=robot) for _ in range(args.repeat)]
-        s = min(runs, key=lambda r: r.planning_time)
-        rec["de"].append({"index": i, "time": s.planning_time, "first_time": runs[0].planning_time,
-                          "evaluations": s.evaluations,
-                          "reached": bool(s.reached_target), "within_limits": bool(s.within_limits),
-                          "max_speed_ratio": s.max_speed_ratio})
+        run = de_call(target)
+        s, wall, _ = run()
+        row = {"index": i, "time": wall, "first_time": wall, "evaluations": s.evaluations,
+               "reached": bool(s.reached_target), "within_limits": bool(s.within_limits),
+               "max_speed_ratio": s.max_speed_ratio}
+        rec["de"].append(row)
+        jobs.append(("de", row, run))
         for key, angle, stroke in (("cold", exact, "free"), ("cold_bound", bound, "free"),
                                    ("cold_seed", exact, "seed")):
             if key == "cold_seed" and args.no_seed_stroke:
                 continue
-            p, wall, first, reason = timed(tossopt.plan, target, angle, stroke=stroke)
-            rec[key].append({"index": i, "time": wall, "first_time": first, "found": p is not None, "reason": reason,
-                             "solve_time": p.solver.solve_time if p else math.nan,
-                             "total_time": p.solver.total_time if p else math.nan,
-                             "starts": p.solver.starts_tried if p else 0,
-                             "iterations": p.solver.iterations if p else 0})
+            run = plan_call(target, angle, stroke=stroke)
+            p, wall, reason = run()
+            row = {"index": i, "time": wall, "first_time": wall, "found": p is not None, "reason": reason,
+                   **solver_fields(p)}
+            rec[key].append(row)
+            jobs.append((key, row, run))
             if key == "cold":
                 previous = p
         point = target.copy()
@@ -141,22 +155,28 @@ def main() -> None:
             direction = rng.normal(size=3)
             direction[2] *= 0.3
             point = point + direction / np.linalg.norm(direction) * rng.uniform(0.01, 0.05)
-            if previous is None:
-                p, wall, first, reason = timed(tossopt.plan, point, exact)
-                warm = False
-            else:
-                p, wall, first, reason = timed(tossopt.plan, point, exact, warm_start=previous)
-                warm = True
-            rec["warm"].append({"index": i, "step": k, "time": wall, "first_time": first, "found": p is not None,
-                                "warm": warm, "reason": reason,
-                                "used_warm_start": bool(p and p.solver.warm_started),
-                                "solve_time": p.solver.solve_time if p else math.nan,
-                                "total_time": p.solver.total_time if p else math.nan,
-                                "starts": p.solver.starts_tried if p else 0,
-                                "iterations": p.solver.iterations if p else 0})
+            warm = previous is not None
+            run = plan_call(point.copy(), exact, warm_start=previous) if warm else plan_call(point.copy(), exact)
+            p, wall, reason = run()
+            row = {"index": i, "step": k, "time": wall, "first_time": wall, "found": p is not None,
+                   "warm": warm, "reason": reason, "used_warm_start": bool(p and p.solver.warm_started),
+                   **solver_fields(p)}
+            rec["warm"].append(row)
+            jobs.append(("warm", row, run))
             if p is not None:
                 previous = p
         progress.step()
+    changed = 0
+    for repeat in range(1, args.repeat):
+        print(f"  [speed] pass {repeat + 1}/{args.repeat} over the {len(jobs)} calls", flush=True)
+        for key, row, run in jobs:
+            result, wall, _ = run()
+            if key != "de" and (result is not None) != row["found"]:
+                changed += 1  # the same call must give the same answer: counted, reported
+            if wall < row["time"]:
+                row["time"] = wall
+                if key != "de":
+                    row.update(solver_fields(result))
     wall_total = time.perf_counter() - start
 
     def stats(rows: list[dict], field: str = "time", only_found: bool = True) -> tuple[float, float]:
@@ -186,9 +206,9 @@ def main() -> None:
         table_rows.append([labels[key], f"{found}/{len(rows)} found", med * 1e3, p90 * 1e3,
                            stats(rows, "first_time")[0] * 1e3, smed * 1e3, sp90 * 1e3, rest * 1e3,
                            "–" if math.isnan(inf_med) else f"{inf_med * 1e3:.0f}"])
-    best = f"fastest of {args.repeat}" if args.repeat > 1 else "one call"
+    best = f"fastest of {args.repeat} passes" if args.repeat > 1 else "one pass"
     table = markdown_table(["planner", "result", f"median [ms] ({best})", f"p90 [ms] ({best})",
-                            "median of the first calls [ms]", "optimizer only median [ms]",
+                            "median, first pass [ms]", "optimizer only median [ms]",
                             "optimizer only p90 [ms]", "rest of plan() (trajectory, checks) median [ms]",
                             "median time to InfeasibleThrow [ms]"], table_rows)
     cold_med = stats(rec["cold"])[0]
@@ -206,7 +226,7 @@ def main() -> None:
         ["median over targets of DE time / ours cold time", percentile(per_target, 50), "", ""],
         ["ours warm-started median [ms]", warm_med * 1e3, f"≤ {WARM_REQUIRED * 1e3:g} ms",
          "met" if warm_med <= WARM_REQUIRED else "NOT met"],
-        ["the same two from the first of each call's runs only: DE / ours cold (exact −45°); ours warm [ms]",
+        ["the same two from the first pass alone: DE / ours cold (exact −45°); ours warm [ms]",
          f"{first_ratio:.3g}×; {first_warm * 1e3:.3g} ms", "", ""],
         ["warm plans that actually used the warm start (first attempt succeeded)",
          f"{sum(r['used_warm_start'] and r['starts'] == 1 for r in warm_rows)}/{len(warm_rows)}", "", ""],
@@ -226,10 +246,11 @@ def main() -> None:
     md += (f"\n{n} random base targets (seed {args.seed}): 1.0–2.8 m from the base axis, any heading, "
            f"height −0.3..0.3 m; {chain} warm-started neighbours each (1–5 cm steps). iiwa 7, datasheet "
            f"limits for every planner (the DE ignores them; it only reports its speed ratio). One "
-           f"process; times are wall clock of the call, each call made {args.repeat} times back to back "
-           f"(both planners; nothing is cached between the runs, so each does the same work) and the "
-           f"fastest run counted, since this machine's speed drifts by up to 2× from one second to the "
-           f"next; the medians of the first runs alone are shown beside. Optimizer only = "
+           f"process; times are wall clock of the call, each call made in {args.repeat} passes over the "
+           f"whole list of calls (both planners; nothing is cached between the runs, so each does the "
+           f"same work; calls that answered differently in a later pass: {changed}) and its fastest run "
+           f"counted, since this machine's speed drifts by up to 2× over seconds; the medians of the "
+           f"first pass alone are shown beside. Optimizer only = "
            f"`plan.solver.solve_time` (all "
            f"IPOPT solves of the call); the rest of `plan()` is the trajectory and the checks. The "
            f"machine is shared (see the load average): absolute times are noisy, the side-by-side "
@@ -244,7 +265,8 @@ def main() -> None:
             "summary": {"de_median": de_med, "de_p90": de_p90, "cold_median": cold_med,
                         "cold_bound_median": bound_med, "warm_median": warm_med, "ratio": ratio,
                         "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED,
-                        "repeat": args.repeat, "first_call_ratio": first_ratio, "first_call_warm_median": first_warm},
+                        "repeat": args.repeat, "changed_answers": changed, "first_call_ratio": first_ratio,
+                        "first_call_warm_median": first_warm},
             "targets": targets, "records": rec}
     paths = write_results("planner_speed", args.quick, data, md)
     print("wrote", *paths)

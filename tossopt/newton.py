@@ -28,7 +28,7 @@ CONTRACTION = 0.1
 """A factorisation of the KKT matrix is kept for the next steps (the chord method) while each
 step shrinks the KKT residual at least this many times; otherwise the next step is Newton's."""
 DIVERGENCE = 50.0
-"""Newton's method gives up once the KKT residual exceeds this many times its first value (or 1,
+"""A quick try of Newton's method gives up once the KKT residual exceeds this many times its first value (or 1,
 if that is smaller): from a start it can reach, the residual of these problems stays within a
 few times its first value; from one it cannot, it grows by orders of magnitude in a few steps."""
 
@@ -96,13 +96,16 @@ class KKTNewton:
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-              *, max_iter: int = 15, tol: float = 1e-9, max_changes: int = 6) -> NewtonResult:
+              *, max_iter: int = 15, tol: float = 1e-9, max_changes: int = 6, chord: bool = True,
+              give_up_diverging: bool = False) -> NewtonResult:
         """Refine a warm start; ``success`` only for a verified KKT point of the full problem.
 
         Newton's method runs on the warm start's active set. When it converges to a point that
         violates an inactive constraint, that constraint joins the active set; when an active
         inequality's multiplier has the wrong sign, it leaves; then Newton runs again, at most
-        ``max_changes`` times (a primal–dual active-set method).
+        ``max_changes`` times (a primal–dual active-set method). ``chord``: keep a factorisation
+        while it contracts (:data:`CONTRACTION`); ``give_up_diverging``: stop once the residual
+        grows :data:`DIVERGENCE`-fold (a quick try; otherwise ``max_iter`` steps are taken).
         """
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         # The active set: constraints and bounds the warm start sits on (an interior-point
@@ -127,7 +130,7 @@ class KKTNewton:
                 return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
             x[fixed] = bound_x[fixed]
             converged, lam, iters, reason, last = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol,
-                                                               first)
+                                                               first, chord=chord, give_up_diverging=give_up_diverging)
             first = None  # the warm start's own evaluation serves the first round only
             total += iters
             if not converged:
@@ -176,7 +179,8 @@ class KKTNewton:
         return index
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
-                fixed: np.ndarray, max_iter: int, tol: float, first: tuple[np.ndarray, ...] | None = None
+                fixed: np.ndarray, max_iter: int, tol: float, first: tuple[np.ndarray, ...] | None = None,
+                *, chord: bool = True, give_up_diverging: bool = False
                 ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
         """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
         evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
@@ -218,11 +222,11 @@ class KKTNewton:
                 return False, lam, it, "diverged", last
             if residual < tol:
                 return True, lam, it - 1, "converged", last
-            if it == 1:
+            if it == 1 and give_up_diverging:
                 give_up = DIVERGENCE * max(residual, 1.0)
             elif residual > give_up:
                 return False, lam, it, f"diverged (KKT residual {residual:.0e})", last
-            if factors is not None and residual > CONTRACTION * previous:
+            if factors is not None and (not chord or residual > CONTRACTION * previous):
                 # The kept factorisation no longer contracts fast: a full Newton step from here.
                 last = self._evaluate(x, p, lam)
                 kkt, factors = buffer[index], None

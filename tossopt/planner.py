@@ -61,9 +61,10 @@ LIBRARY_MAX_ITER = 60
 """IPOPT's iteration cap when Newton's method fails from a library throw inside the library's
 span (the next start is likely better than a long solve). Outside it: IPOPT's 400."""
 QUICK_LIBRARY_STARTS = 6
-"""Library throws nearest a request that Newton's method alone is tried from (about a
-millisecond each, failing or not) before any start gets the continuation and IPOPT (tens of ms):
-where the nearest throw's active set does not carry over, a neighbour's often does."""
+"""Library throws nearest a request inside the library's span that Newton's method alone is
+tried from (about a millisecond each, failing or not) before any start gets the continuation
+and IPOPT (tens of ms): where the nearest throw's active set does not carry over, a neighbour's
+often does."""
 LIBRARY_PATTERNS = 2
 """Pattern starts tried for a request inside the library's span (all five outside it)."""
 SEARCH_BUDGET = 400
@@ -337,7 +338,10 @@ class Planner:
             # Nothing found at all says little (the quick reach is capped): go on to the other starts.
             if 0.0 < heading_reach[0] < distance:
                 return None, heading_reach, "beyond reach"
-        result = attempt.first(itertools.chain(quick_starts(), library_starts(near), pattern_starts(near)))
+        # The quick Newton tries inside the library's span only: outside it the neighbours are far
+        # (a sparse library), and the budget is better spent on full solves.
+        result = attempt.first(itertools.chain(quick_starts() if near else iter(()), library_starts(near),
+                                               pattern_starts(near)))
         if result is not None:
             return result, heading_reach, ""
         # Before giving up: the farthest throw at this heading and height is itself a start,

@@ -332,7 +332,10 @@ class ThrowProblem:
         x0 = np.clip(x0, lbx, ubx)
         newton_iterations, newton_failed = 0, "Newton_Failed: no multipliers"
         if warm is not None and newton and "newton" in stages:
-            result = self.newton.solve(x0, warm["lam_g"], warm["lam_x"], params, lbx, ubx, lbg, ubg)
+            # A Newton-only try gives up on a diverging start at once; before continuation and
+            # IPOPT, Newton takes its full steps (the budget it would leave goes to IPOPT otherwise).
+            result = self.newton.solve(x0, warm["lam_g"], warm["lam_x"], params, lbx, ubx, lbg, ubg,
+                                       give_up_diverging=tuple(stages) == ("newton",))
             self._spend(result.iterations)
             if result.success:
                 mult = {"lam_x": result.lam_x, "lam_g": result.lam_g}
@@ -343,7 +346,7 @@ class ThrowProblem:
             for k in range(1, continuation_steps + 1):
                 t = k / continuation_steps
                 step = self.newton.solve(x_c, lam_g, lam_x, (1 - t) * warm_params + t * params,
-                                         lbx, ubx, lbg, ubg, max_iter=6)
+                                         lbx, ubx, lbg, ubg, max_iter=6, chord=False)
                 total += step.iterations
                 self._spend(step.iterations)
                 if not step.success:
