@@ -37,6 +37,22 @@ def _rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
     return ca.DM.eye(3) + ca.sin(angle) * kx + (1 - ca.cos(angle)) * (kx @ kx)
 
 
+def _through_joint(model: pin.Model, joint_id: int, rotation: ca.SX, translation: ca.SX, q: ca.SX
+                   ) -> tuple[ca.SX, ca.SX]:
+    """The world placement of joint ``joint_id`` from its parent's (``rotation``, ``translation``)."""
+    placement = model.jointPlacements[joint_id]
+    translation = translation + rotation @ ca.DM(placement.translation)
+    rotation = rotation @ ca.DM(placement.rotation)
+    joint = model.joints[joint_id]
+    axis, kind = _axis_and_kind(joint)
+    angle = q[joint.idx_q]
+    if kind == "revolute":
+        rotation = rotation @ _rotation(axis, angle)
+    else:
+        translation = translation + rotation @ (ca.DM(axis) * angle)
+    return rotation, translation
+
+
 def frame_placement(model: pin.Model, frame: str, q: ca.SX) -> tuple[ca.SX, ca.SX]:
     """World rotation (3, 3) and translation (3,) of ``frame`` as CasADi expressions of ``q``."""
     frame_id = model.getFrameId(frame)
@@ -51,16 +67,7 @@ def frame_placement(model: pin.Model, frame: str, q: ca.SX) -> tuple[ca.SX, ca.S
     rotation: ca.SX = ca.SX.eye(3)
     translation: ca.SX = ca.SX.zeros(3)
     for joint_id in reversed(chain):
-        placement = model.jointPlacements[joint_id]
-        translation = translation + rotation @ ca.DM(placement.translation)
-        rotation = rotation @ ca.DM(placement.rotation)
-        joint = model.joints[joint_id]
-        axis, kind = _axis_and_kind(joint)
-        angle = q[joint.idx_q]
-        if kind == "revolute":
-            rotation = rotation @ _rotation(axis, angle)
-        else:
-            translation = translation + rotation @ (ca.DM(axis) * angle)
+        rotation, translation = _through_joint(model, joint_id, rotation, translation, q)
     translation = translation + rotation @ ca.DM(target.placement.translation)
     rotation = rotation @ ca.DM(target.placement.rotation)
     return rotation, translation
@@ -72,17 +79,7 @@ def joint_placements(model: pin.Model, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
     placements: list[tuple[ca.SX, ca.SX]] = [(ca.SX.eye(3), ca.SX.zeros(3))]
     for joint_id in range(1, model.njoints):
         rotation, translation = placements[model.parents[joint_id]]
-        placement = model.jointPlacements[joint_id]
-        translation = translation + rotation @ ca.DM(placement.translation)
-        rotation = rotation @ ca.DM(placement.rotation)
-        joint = model.joints[joint_id]
-        axis, kind = _axis_and_kind(joint)
-        angle = q[joint.idx_q]
-        if kind == "revolute":
-            rotation = rotation @ _rotation(axis, angle)
-        else:
-            translation = translation + rotation @ (ca.DM(axis) * angle)
-        placements.append((rotation, translation))
+        placements.append(_through_joint(model, joint_id, rotation, translation, q))
     return placements
 
 
