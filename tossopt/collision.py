@@ -275,6 +275,11 @@ class SafetyChecker:
         function = ca.Function("floor_heights", [s, q_pre, u], [ca.vertcat(*heights)])
         return Blocked(function, self._floor_name, shared=2)
 
+    def floor_heights_compiled(self, timeout: float | None = None) -> bool:
+        """Block until the closed-form floor heights run compiled; True if they do (or need not)."""
+        heights_of = self._floor_heights
+        return heights_of is None or heights_of.wait(timeout)
+
     def _floor_closed_form(self, q_pre: np.ndarray, u: np.ndarray, s_lo: float, s_hi: float,
                            rate: float) -> tuple[float, str, float] | None:
         """The floor certificate from closed-form heights at evenly spaced path samples, dense

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .ballistics import GRAVITY, descending_crossing
-from .collision import check_motion
+from .collision import check_motion, safety_checker
 from .dynamics import Blocked, sampled_dynamics
 from .errors import PlanCheckFailed
 from .kinematics import frame_placement
@@ -161,7 +161,8 @@ def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
     machine compiles them in the background; later processes load them from the cache). True if
     they are."""
     dynamics = sampled_dynamics(robot.model, robot.object_frame).wait_compiled(timeout)
-    return _exit_gaps(robot).wait(timeout) and dynamics
+    floor = safety_checker(robot).floor_heights_compiled(timeout)
+    return _exit_gaps(robot).wait(timeout) and dynamics and floor
 
 
 def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, path: tuple[np.ndarray, ...],
