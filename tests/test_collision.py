@@ -1,6 +1,7 @@
 import math
 import time
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -189,7 +190,8 @@ def test_closed_form_floor_heights_are_coal_distances_to_the_base_plane(checker,
     above = 0
     for _ in range(60):
         q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
-        heights = heights_of(np.array([1.0]), shared=(np.zeros(7), q))[0]
+        heights_of.share(np.zeros(7), q)
+        heights = heights_of.values(1.0).copy()
         pin.updateGeometryPlacements(checker.model, checker.data, checker.geometry, data, q)
         for height, geometry in zip(heights, checker.floor_geometries):
             distance = pin.computeDistance(checker.geometry, data, pair_of[geometry]).min_distance
@@ -201,17 +203,82 @@ def test_closed_form_floor_heights_are_coal_distances_to_the_base_plane(checker,
     assert above > 100
 
 
-def test_where_the_closed_form_cannot_certify_the_floor_coal_decides(checker, typical_plan, monkeypatch):
-    """Too few closed-form samples to certify the floor: coal's adaptive certificate takes over
-    and finds the same lowest link and height."""
+def test_closed_form_self_bounds_never_exceed_coal_distances(checker, robot):
+    """The self check's closed-form bounds (capsules holding the links) are lower bounds of coal's
+    distances, exact where a sphere is involved, and not far off elsewhere."""
+    rng = np.random.default_rng(4)
+    looseness, exact = [], 0
+    for _ in range(100):
+        q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
+        for bound, group in zip(checker._self_bounds, checker.self_groups):
+            bound.share(np.zeros(7), q)
+            values = bound.values(1.0).copy()
+            pin.computeDistances(checker.model, checker.data, checker.geometry, group.data, q)
+            for value, k in zip(values, group.pairs):
+                distance = group.data.distanceResults[k].min_distance
+                if distance <= 0:
+                    assert value <= 1e-12
+                    continue
+                assert value <= distance + 1e-9
+                pair = checker.geometry.collisionPairs[k]
+                if any(isinstance(checker.geometry.geometryObjects[i].geometry, coal.Sphere)
+                       for i in (pair.first, pair.second)):
+                    exact += 1
+                    assert value == pytest.approx(distance, abs=1e-9)
+                looseness.append(distance - value)
+    assert exact > 100
+    assert np.median(looseness) < 0.03  # capsules: loose by at most a radius at the cylinders' ends
+
+
+def test_closed_form_ball_gaps_are_coal_distances(checker, robot):
+    """The ball check's closed-form gaps equal coal's sphere distances to every link and the hand."""
+    rng = np.random.default_rng(5)
+    group, bound = checker.ball_all, checker._ball_bounds
+    compared = 0
+    for _ in range(100):
+        q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
+        position = rng.uniform([-1.0, -1.0, 0.0], [1.0, 1.0, 1.5])
+        bound.share(np.zeros(7), q, position, np.zeros(3))
+        values = bound.values((1.0, 0.0)).copy()
+        pin.updateGeometryPlacements(checker.model, checker.data, checker.geometry, group.data, q)
+        group.data.oMg[checker.ball].translation = position
+        pin.computeDistances(checker.geometry, group.data)
+        for value, k in zip(values, group.pairs):
+            distance = group.data.distanceResults[k].min_distance
+            if distance > 0:
+                compared += 1
+                assert value == pytest.approx(distance, abs=1e-9)
+    assert compared > 1000
+
+
+@pytest.mark.parametrize("which", ["_floor_heights", "_self_bounds", "_ball_bounds"])
+def test_without_the_closed_forms_coal_decides_the_same(checker, typical_plan, monkeypatch, which):
+    """With a closed form missing (a link of another shape), coal's distances decide: the same verdict,
+    and the same clearances where the closed form is exact."""
     args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
     closed_form = checker.check(*args)
-    monkeypatch.setattr(collision, "FLOOR_SAMPLES", 2)
-    trajectory = typical_plan.trajectory
-    rate = float(np.abs(trajectory.stroke[1:]) @ checker.reach[1:])
-    assert checker._floor_closed_form(trajectory.q_pre, trajectory.stroke, 0.0, 1.0, rate) is None
+    monkeypatch.setitem(checker.__dict__, which, None)
     by_coal = checker.check(*args)
     assert closed_form.safe and by_coal.safe
-    assert by_coal.floor_link == closed_form.floor_link
-    assert by_coal.floor_height == pytest.approx(closed_form.floor_height, abs=2e-3)
-    assert by_coal.floor_height >= closed_form.floor_height - 1e-9  # the denser samples find the lower point
+    assert (by_coal.floor_link, by_coal.ball_link) == (closed_form.floor_link, closed_form.ball_link)
+    assert by_coal.floor_height == pytest.approx(closed_form.floor_height, abs=1e-9)
+    assert by_coal.ball_distance == pytest.approx(closed_form.ball_distance, abs=1e-9)
+    # The capsules' bound is below coal's distance, by less than a link's radius.
+    assert closed_form.self_distance - 1e-9 <= by_coal.self_distance <= closed_form.self_distance + 0.07
+
+
+def test_where_the_capsules_do_not_certify_coal_decides(checker, typical_plan, monkeypatch):
+    """Capsule bounds too low to certify a stroke hand the group to coal, which passes it."""
+    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
+    low, self_bounds = collision._Bounds.__call__, checker._self_bounds
+
+    def too_low(self, sample, columns=None):
+        d, k = low(self, sample, columns)
+        return (d - 1.0, k) if self in self_bounds else (d, k)
+
+    monkeypatch.setattr(collision._Bounds, "__call__", too_low)
+    report = checker.check(*args)
+    monkeypatch.setitem(checker.__dict__, "_self_bounds", None)
+    by_coal = checker.check(*args)
+    assert report.safe and by_coal.safe
+    assert report.self_distance == by_coal.self_distance and report.self_pair == by_coal.self_pair

@@ -45,7 +45,7 @@ class CompiledFunction:
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._bound: tuple[object, Callable[[], None]] = (None, lambda: None)
-        self._bound_key: tuple[int, ...] = ()
+        self._bound_to: tuple[object, object, object, tuple[np.ndarray, ...]] = (None, None, None, ())
         self._optimisation = optimisation
         source = self._source(function)
         digest = hashlib.sha256((optimisation + source).encode()).hexdigest()[:16]
@@ -116,12 +116,15 @@ class CompiledFunction:
         conversions, which cost more than evaluating the compiled code itself.
         """
         function = self._compiled or self._function
-        key = (id(function), *(id(a) for a in inputs), id(output))
-        if self._bound_key != key:
+        bound = self._bound_to
+        # Callers keep one list of input arrays and fill them in place: the binding holds while the
+        # function, the list and the arrays in it are the same.
+        if bound[0] is not function or bound[1] is not inputs or bound[2] is not output or any(
+                a is not b for a, b in zip(bound[3], inputs)):
             buffer, trigger = function.buffer()
             for i, array in enumerate(inputs):
                 buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg, arg-type]
             buffer.set_res(0, memoryview(output))  # type: ignore[call-arg, arg-type]
             self._bound = (buffer, trigger)
-            self._bound_key = key
+            self._bound_to = (function, inputs, output, tuple(inputs))
         self._bound[1]()

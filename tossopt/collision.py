@@ -11,12 +11,16 @@ and the base plane z = 0. Pairs checked (:func:`self_pairs` documents the exclus
   never comes near, otherwise the stroke's range of that joint is checked against the sweep (only
   link 5–link 7 remains: the primitive wrist cylinders meet for |A6| beyond about 105°);
 * floor: every link from A2 on, the hand and the grasped ball against the halfspace z <= 0 (the
-  base link stands on it, link 1 turns upright on it), from each primitive's lowest point in
-  closed form at evenly spaced samples (compiled; equal to coal's distance), with coal's own
-  adaptive samples where that does not certify the stroke (a link within a centimetre or two);
+  base link stands on it, link 1 turns upright on it);
 * ball: the flying ball against every link, the palm and fingers only after
   :data:`GRIPPER_EXIT_WINDOW` (until then ``verify.release_exit_margin`` checks them with the
   fingers opening; this model's fingers stay closed on the released ball).
+
+Each sample's distances come from closed forms of the primitives, compiled (in about half of
+coal's time): the floor from each primitive's lowest point and the ball from its
+distance to each primitive, both exact (equal to coal's); two links from capsules holding them, a
+lower bound (exact where one is a sphere). Where the capsules do not certify a stroke (two links
+within a few centimetres), coal's own distances decide.
 
 Continuity, not just samples: the stroke is the joint line ``q(s) = q_pre + s·u``, and a point of
 link b moves relative to link a by at most ``Σ |u_i| ρ_i`` per unit of ``s`` (joints between them;
@@ -41,7 +45,7 @@ import numpy as np
 import pinocchio as pin
 
 from .ballistics import GRAVITY
-from .dynamics import Blocked
+from .codegen import CompiledFunction
 from .errors import PlanCheckFailed
 from .kinematics import joint_placements
 from .robot import Robot
@@ -61,11 +65,6 @@ BALL_FAR = 0.5
 """The ball check ends once the ball is this far [m] from every link it is checked against."""
 GRIPPER_EXIT_WINDOW = 0.25
 """The palm and fingers are left to ``verify.release_exit_margin`` for this long after release [s]."""
-FLOOR_SLACK = 0.015
-"""Clearance [m] beyond :data:`FLOOR_MARGIN` that the closed-form floor check needs between its
-samples; where a link comes closer than that, coal's certificate decides."""
-FLOOR_SAMPLES = 512
-"""Most samples [-] of the closed-form floor check."""
 TWIST_JOINTS = (1, 3, 5, 7)
 """Joints that turn the link cylinders on both sides of them about the cylinders' own axes."""
 TABLE_STEP = math.radians(0.5)
@@ -167,8 +166,39 @@ class _Group:
         for k in pairs:
             self.data.activateCollisionPair(k)
         self.joints = np.array(joints, dtype=int) - 1  # indices into q
+        self.pairs = list(pairs)
         self.size = len(pairs)
         self.results = self.data.distanceResults  # held once: each attribute read makes a new proxy
+
+
+class _Bounds:
+    """A compiled function of one sample giving a bound per collision pair (the sample first, then
+    the inputs shared by a check's samples, set once by :meth:`share`)."""
+
+    def __init__(self, function: ca.Function, name: str, pairs: list[int]) -> None:
+        self._compiled = CompiledFunction(function, name, optimisation="-O3")
+        self._inputs = [np.zeros(int(function.numel_in(i))) for i in range(function.n_in())]
+        self._output = np.zeros(int(function.numel_out(0)))
+        self.pairs = pairs
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self._compiled.wait(timeout)
+
+    def share(self, *values: np.ndarray) -> None:
+        for buffer, value in zip(self._inputs[1:], values):
+            buffer[:] = value
+
+    def values(self, sample: float | tuple[float, float]) -> np.ndarray:
+        """Every pair's bound at ``sample`` (a view, valid until the next evaluation)."""
+        self._inputs[0][:] = sample
+        self._compiled.evaluate(self._inputs, self._output)
+        return self._output
+
+    def __call__(self, sample: float | tuple[float, float], columns: int | None = None) -> tuple[float, int]:
+        """The smallest bound (over the first ``columns`` pairs, or all) at ``sample``, and its pair."""
+        values = self.values(sample)[:columns]
+        k = int(values.argmin())
+        return float(values[k]), self.pairs[k]
 
 
 class SafetyChecker:
@@ -220,6 +250,7 @@ class SafetyChecker:
         self.floor_group = _Group(gm, floor_pairs, list(range(2, 8)))
         self.floor_geometries = movers
         self._floor_name = f"floor_heights_{robot.name}"
+        self._robot_name = robot.name
         self.ball_arm = _Group(gm, arm_pairs, list(range(1, 8)))
         self.ball_all = _Group(gm, arm_pairs + hand_pairs, list(range(1, 8)))
         self.data = self.model.createData()
@@ -247,8 +278,8 @@ class SafetyChecker:
         return _JointTable(pair, joint, angles.tolist(), distances.tolist(), unsafe)
 
     @functools.cached_property
-    def _floor_heights(self) -> Blocked | None:
-        """Per path sample ``s`` (the stroke ``q_pre, u`` shared), the lowest point's height [m]
+    def _floor_heights(self) -> _Bounds | None:
+        """At a path position ``s`` of the stroke ``q_pre, u``, the lowest point's height [m]
         of each moving link (:attr:`floor_geometries`) in closed form, compiled: a sphere's centre
         less its radius, a cylinder's centre less ``h·|a_z| + r·sqrt(1 − a_z²)`` (axis ``a``, half
         length ``h``, radius ``r``), a box's centre less ``Σ h_j |R_zj|`` (what coal's distance to
@@ -273,32 +304,74 @@ class SafetyChecker:
             else:
                 return None
         function = ca.Function("floor_heights", [s, q_pre, u], [ca.vertcat(*heights)])
-        return Blocked(function, self._floor_name, shared=2)
+        return _Bounds(function, self._floor_name, self.floor_group.pairs)
 
-    def floor_heights_compiled(self, timeout: float | None = None) -> bool:
-        """Block until the closed-form floor heights run compiled; True if they do (or need not)."""
-        heights_of = self._floor_heights
-        return heights_of is None or heights_of.wait(timeout)
+    @functools.cached_property
+    def _self_bounds(self) -> list[_Bounds] | None:
+        """Per self group (:attr:`self_groups`), at a path position ``s`` of the stroke ``q_pre, u``:
+        a lower bound [m] of each of the group's pairs' distances, compiled
+        (:func:`_clearance_bound`: exact against a sphere, capsules holding the links otherwise).
+        ``None`` if a link has another shape."""
+        s, q_pre, u = ca.SX.sym("s"), ca.SX.sym("q_pre", self.model.nq), ca.SX.sym("u", self.model.nq)
+        placements = joint_placements(self.model, q_pre + s * u)
+        primitives = [_primitive(g, placements) for g in self.geometry.geometryObjects]
+        out = []
+        for n, group in enumerate(self.self_groups):
+            rows = []
+            for k in group.pairs:
+                pair = self.geometry.collisionPairs[k]
+                first, second = primitives[pair.first], primitives[pair.second]
+                if first is None or second is None:
+                    return None
+                rows.append(_clearance_bound(first, second))
+            function = ca.Function("self_bounds", [s, q_pre, u], [ca.vertcat(*rows)])
+            out.append(_Bounds(function, f"self_bounds_{self._robot_name}_{n}", group.pairs))
+        return out
 
-    def _floor_closed_form(self, q_pre: np.ndarray, u: np.ndarray, s_lo: float, s_hi: float,
-                           rate: float) -> tuple[float, str, float] | None:
-        """The floor certificate from closed-form heights at evenly spaced path samples, dense
-        enough that a clearance :data:`FLOOR_SLACK` above the margin certifies each interval (the
-        same rule as :func:`_certify`). The lowest height, its link and path fraction; ``None``
-        when some interval is not certified (coal's adaptive samples decide then)."""
-        heights_of = self._floor_heights
-        if heights_of is None:
-            return None
-        n = min(max(math.ceil(rate * (s_hi - s_lo) / (2.0 * FLOOR_SLACK)) + 1, 2), FLOOR_SAMPLES)
-        s = np.linspace(s_lo, s_hi, n)
-        heights = heights_of(s, shared=(q_pre, u))
-        self.samples += n
-        lowest = heights.min(axis=1)
-        clear = lowest - FLOOR_MARGIN
-        if clear.min() <= 0.0 or np.any(clear[:-1] + clear[1:] < rate * np.diff(s)):
-            return None
-        i = int(np.argmin(lowest))
-        return float(lowest[i]), self.names[self.floor_geometries[int(np.argmin(heights[i]))]], float(s[i])
+    @functools.cached_property
+    def _ball_bounds(self) -> _Bounds | None:
+        """At ``(s, t)`` (path position, time since release; the stroke ``q_pre, u`` and the
+        release state ``p0, v0`` shared): the flying ball's exact gap [m] to each link of
+        :attr:`ball_all` (the arm's first, as in :attr:`ball_arm`), compiled. ``None`` if a link
+        has another shape."""
+        sample, q_pre, u = ca.SX.sym("sample", 2), ca.SX.sym("q_pre", self.model.nq), ca.SX.sym("u", self.model.nq)
+        p0, v0 = ca.SX.sym("p0", 3), ca.SX.sym("v0", 3)
+        t = sample[1]
+        ball = p0 + v0 * t + ca.DM([0.0, 0.0, -0.5 * GRAVITY]) * t**2
+        placements = joint_placements(self.model, q_pre + sample[0] * u)
+        radius = float(self.geometry.geometryObjects[self.ball].geometry.radius)
+        rows = []
+        for k in self.ball_all.pairs:
+            pair = self.geometry.collisionPairs[k]
+            link = pair.first if pair.second == self.ball else pair.second
+            primitive = _primitive(self.geometry.geometryObjects[link], placements)
+            if primitive is None:
+                return None
+            rows.append(primitive.point_distance(ball) - radius)
+        function = ca.Function("ball_bounds", [sample, q_pre, u, p0, v0], [ca.vertcat(*rows)])
+        return _Bounds(function, f"ball_bounds_{self._robot_name}", self.ball_all.pairs)
+
+    def closed_form_compiled(self, timeout: float | None = None) -> bool:
+        """Block until the closed-form checks (floor, self, ball) run compiled; True if they do (or need not)."""
+        functions = [self._floor_heights, self._ball_bounds, *(self._self_bounds or [])]
+        return all([f.wait(timeout) for f in functions if f is not None])
+
+    def _along_stroke(self, bound: _Bounds | None, group: _Group, q_pre: np.ndarray, u: np.ndarray,
+                      s_lo: float, s_hi: float, rate: float, margin: float) -> tuple[float, int, float, bool]:
+        """:func:`_certify` on the stroke's line for one group: from the closed-form ``bound`` (a
+        fraction of coal's time per sample) where it certifies, otherwise from coal's distances."""
+        if bound is not None:
+            bound.share(q_pre, u)
+
+            def bounded(s: float) -> tuple[float, int, float]:
+                self.samples += 1
+                return (*bound(s), rate)
+
+            d, k, s, ok, _ = _certify(bounded, s_lo, s_hi, margin)
+            if ok:
+                return d, k, s, ok
+        d, k, s, ok, _ = _certify(lambda s: self._evaluate(group, q_pre + s * u, rate), s_lo, s_hi, margin)
+        return d, k, s, ok
 
     def joint_ranges(self) -> dict[int, tuple[float, float]]:
         """Per joint (0-based index), the widest range ``(lower, upper)`` [rad] about 0 in which
@@ -397,12 +470,12 @@ class SafetyChecker:
         q_pre = trajectory.q_pre
         problems = []
         worst_self = (math.inf, ("", ""), 0.0)
-        for group in self.self_groups:
+        self_bounds = self._self_bounds
+        for n, group in enumerate(self.self_groups):
             rate = float(np.abs(u[group.joints]) @ self.reach[group.joints])
-            def along(s: float, group: _Group = group, rate: float = rate) -> tuple[float, int, float]:
-                return self._evaluate(group, q_pre + s * u, rate)
-
-            d, k, s, ok, _ = _certify(along, s_lo, s_hi, SELF_MARGIN)
+            # The capsules' lower bounds first; where two links come close, coal's distances.
+            d, k, s, ok = self._along_stroke(None if self_bounds is None else self_bounds[n], group, q_pre, u,
+                                             s_lo, s_hi, rate, SELF_MARGIN)
             if d < worst_self[0] or not ok:
                 worst_self = (d, self._pair_name(k), s)
             if not ok:
@@ -420,16 +493,12 @@ class SafetyChecker:
                                 f"(about {d * 1e3:.1f} mm) with A{table.joint} between {math.degrees(ends[0]):.0f}° "
                                 f"and {math.degrees(ends[1]):.0f}°")
         rate = float(np.abs(u[1:]) @ self.reach[1:])
-        closed_form = self._floor_closed_form(q_pre, u, s_lo, s_hi, rate)
-        if closed_form is not None:
-            floor, floor_link, s_floor = closed_form
-        else:  # some link comes close to the base plane: coal's adaptive certificate decides
-            floor, k, s_floor, ok, _ = _certify(lambda s: self._evaluate(self.floor_group, q_pre + s * u, rate),
-                                                s_lo, s_hi, FLOOR_MARGIN)
-            floor_link = self._pair_name(k)[0]
-            if not ok:
-                problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
-                                f"(sampled {floor * 1e3:.1f} mm) at {s_floor:.0%} of the stroke")
+        floor, k, s_floor, ok = self._along_stroke(self._floor_heights, self.floor_group, q_pre, u, s_lo, s_hi,
+                                                   rate, FLOOR_MARGIN)
+        floor_link = self._pair_name(k)[0]
+        if not ok:
+            problems.append(f"{floor_link} comes within {FLOOR_MARGIN * 1e3:.0f} mm of the base plane z = 0 "
+                            f"(sampled {floor * 1e3:.1f} mm) at {s_floor:.0%} of the stroke")
         ball, k, t_ball, ok = self._check_ball(trajectory, np.asarray(release_position, float),
                                                np.asarray(release_velocity, float))
         ball_link = self._pair_name(k)[0]
@@ -447,6 +516,11 @@ class SafetyChecker:
         ball_speed = max(np.linalg.norm(v0), np.linalg.norm(v0 + gravity * BALL_WINDOW))
         # After release the path speed ṡ never rises, so the robot's speed bound at t holds after t.
         robot_speed = float(np.abs(u) @ self.reach)
+        # The ball's gaps in closed form where the links are primitives: exact, as coal's, at a
+        # fraction of its time per sample.
+        bounds = self._ball_bounds
+        if bounds is not None:
+            bounds.share(trajectory.q_pre, u, p0, v0)
         best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
         for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
                                   (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):
@@ -454,12 +528,15 @@ class SafetyChecker:
 
             def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int, float]:
                 s, ds, _ = path.at_time(t)
+                self.samples += 1
+                rate = ball_speed + abs(ds[0]) * robot_speed
+                if bounds is not None:  # the arm's links come first in the bounds' columns
+                    return (*bounds((s[0], t), group.size), rate)
                 pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s[0] * u)
                 self._placements(self.model, self.data, self.geometry, group.data)
                 placement.translation = p0 + t * (v0 + (0.5 * t) * gravity)
-                self.samples += 1
                 k = pin.computeDistances(self.geometry, group.data)
-                return group.results[k].min_distance, k, ball_speed + abs(ds[0]) * robot_speed
+                return group.results[k].min_distance, k, rate
 
             d, k, t, ok, last = _certify(evaluate, start, end, BALL_MARGIN, stop_at=BALL_FAR)
             if d < best[0] or not ok:
@@ -467,6 +544,92 @@ class SafetyChecker:
             if not ok or last < end:  # unsafe, or the ball is far from every link
                 break
         return best
+
+
+@dataclass(frozen=True)
+class _Primitive:
+    """A collision primitive in the world frame, as CasADi expressions: a sphere (``kind``
+    ``"sphere"``: ``centre``, ``radius``), a cylinder (``rotation`` with its axis as the third
+    column, ``half_length``) or a box (``half_sides``)."""
+
+    kind: str
+    centre: ca.SX
+    rotation: ca.SX
+    radius: float = 0.0
+    half_length: float = 0.0
+    half_sides: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def capsule(self) -> tuple[ca.SX, ca.SX, float]:
+        """A capsule holding the primitive: its segment's ends and its radius (a box's along its
+        longest side, with the radius of its cross-section's diagonal)."""
+        if self.kind == "sphere":
+            return self.centre, self.centre, self.radius
+        if self.kind == "cylinder":
+            axis = self.rotation[:, 2] * self.half_length
+            return self.centre - axis, self.centre + axis, self.radius
+        longest = int(np.argmax(self.half_sides))
+        rest = [h for j, h in enumerate(self.half_sides) if j != longest]
+        axis = self.rotation[:, longest] * self.half_sides[longest]
+        return self.centre - axis, self.centre + axis, math.hypot(*rest)
+
+    def point_distance(self, point: ca.SX) -> ca.SX:
+        """Distance [m] from a point to the primitive (0 inside): exact for each kind."""
+        local = self.rotation.T @ (point - self.centre)
+        if self.kind == "sphere":
+            return ca.fmax(ca.norm_2(local) - self.radius, 0.0)
+        if self.kind == "cylinder":
+            radial = ca.fmax(ca.sqrt(local[0] ** 2 + local[1] ** 2) - self.radius, 0.0)
+            axial = ca.fmax(ca.fabs(local[2]) - self.half_length, 0.0)
+            return ca.sqrt(radial**2 + axial**2)
+        return ca.norm_2(ca.fmax(ca.fabs(local) - ca.DM(self.half_sides), 0.0))
+
+
+def _primitive(geometry: pin.GeometryObject, placements: list[tuple[ca.SX, ca.SX]]) -> _Primitive | None:
+    """A geometry object of a sphere, cylinder or box at the joint placements; None for other shapes."""
+    joint_rotation, joint_origin = placements[geometry.parentJoint]
+    rotation = joint_rotation @ ca.DM(geometry.placement.rotation)
+    centre = joint_origin + joint_rotation @ ca.DM(geometry.placement.translation)
+    shape = geometry.geometry
+    if isinstance(shape, coal.Sphere):
+        return _Primitive("sphere", centre, rotation, radius=float(shape.radius))
+    if isinstance(shape, coal.Cylinder):
+        return _Primitive("cylinder", centre, rotation, radius=float(shape.radius),
+                          half_length=float(shape.halfLength))
+    if isinstance(shape, coal.Box):
+        half = shape.halfSide
+        return _Primitive("box", centre, rotation, half_sides=(float(half[0]), float(half[1]), float(half[2])))
+    return None
+
+
+def _segment_distance(p1: ca.SX, q1: ca.SX, p2: ca.SX, q2: ca.SX) -> ca.SX:
+    """Distance [m] between the segments ``p1–q1`` and ``p2–q2`` (both of positive length): the
+    closest points by clamped projections (Ericson, *Real-Time Collision Detection*, 5.1.9)."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = ca.dot(d1, d1), ca.dot(d2, d2), ca.dot(d2, r)
+    c, b = ca.dot(d1, r), ca.dot(d1, d2)
+    denominator = a * e - b * b
+
+    def clamp(x: ca.SX) -> ca.SX:
+        return ca.fmin(ca.fmax(x, 0.0), 1.0)
+
+    # Parallel segments (denominator 0): any s will do, s = 0.
+    s = ca.if_else(denominator > 1e-12 * a * e, clamp((b * f - c * e) / denominator), 0.0)
+    t = (b * s + f) / e
+    s = ca.if_else(t < 0.0, clamp(-c / a), ca.if_else(t > 1.0, clamp((b - c) / a), s))
+    t = clamp(t)
+    return ca.norm_2(p1 + d1 * s - p2 - d2 * t)
+
+
+def _clearance_bound(first: _Primitive, second: _Primitive) -> ca.SX:
+    """A lower bound [m] of the distance between two primitives: exact where one is a sphere,
+    otherwise the distance of capsules holding them (which never exceeds theirs)."""
+    if second.kind == "sphere":
+        first, second = second, first
+    if first.kind == "sphere":
+        return second.point_distance(first.centre) - first.radius
+    a0, a1, ra = first.capsule()
+    b0, b1, rb = second.capsule()
+    return _segment_distance(a0, a1, b0, b1) - ra - rb
 
 
 def _certify(evaluate: Callable[[float], tuple[float, int, float]], x0: float, x1: float, margin: float,

@@ -161,8 +161,8 @@ def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
     machine compiles them in the background; later processes load them from the cache). True if
     they are."""
     dynamics = sampled_dynamics(robot.model, robot.object_frame).wait_compiled(timeout)
-    floor = safety_checker(robot).floor_heights_compiled(timeout)
-    return _exit_gaps(robot).wait(timeout) and dynamics and floor
+    closed_form = safety_checker(robot).closed_form_compiled(timeout)
+    return _exit_gaps(robot).wait(timeout) and dynamics and closed_form
 
 
 def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, path: tuple[np.ndarray, ...],
