@@ -185,8 +185,16 @@ class KKTNewton:
         """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
         evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
         the last evaluation of g, ∂g/∂x, ∇f, ∇²L: the Hessian may be an earlier point's)."""
-        free = ~fixed
-        free_idx, rows = np.flatnonzero(free), np.flatnonzero(act_g)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging step is caught in the loop
+            return self._newton_steps(x, p, lam.copy(), act_g, target_g, fixed, max_iter, tol, first, chord,
+                                      give_up_diverging)
+
+    def _newton_steps(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray,
+                      target_g: np.ndarray, fixed: np.ndarray, max_iter: int, tol: float,
+                      first: tuple[np.ndarray, ...] | None, chord: bool, give_up_diverging: bool
+                      ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
+        """The loop of :meth:`_newton`; ``lam`` is its own copy, updated in place."""
+        free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
         index = self._kkt_index(free_idx, rows)
         grad_free = self._offsets["grad"] + free_idx
@@ -194,6 +202,8 @@ class KKTNewton:
         diagonal = np.arange(n_f)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
+        rhs = np.empty(n_f + rows.size)
+        target_rows = target_g[rows]
         for it in range(1, max_iter + 1):
             # The Hessian only when the KKT matrix is to be factorised afresh.
             last = first if it == 1 and first is not None else self._evaluate(x, p, lam, hessian=factors is None)
@@ -209,15 +219,16 @@ class KKTNewton:
                 if np.any(empty):
                     if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
                         return False, lam, it, "an active constraint on fixed variables is violated", last
-                    lam = lam.copy()
                     lam[rows[empty]] = 0.0
                     rows = rows[~empty]
                     index = self._kkt_index(free_idx, rows)
                     kkt = buffer[index]
-            grad = buffer[grad_free]
-            with np.errstate(over="ignore", invalid="ignore"):  # a diverging step: caught just below
-                rhs = np.concatenate([-grad - kkt[:n_f, n_f:] @ lam[rows], target_g[rows] - g[rows]])
-            residual = float(np.max(np.abs(rhs), initial=0.0))
+                    rhs, target_rows = np.empty(n_f + rows.size), target_g[rows]
+            # The right-hand side −(∇L, g − target) over the free variables and the active rows.
+            np.negative(buffer[grad_free], out=rhs[:n_f])
+            rhs[:n_f] -= kkt[:n_f, n_f:] @ lam[rows]
+            np.subtract(target_rows, g[rows], out=rhs[n_f:])
+            residual = float(np.abs(rhs).max(initial=0.0))
             if not math.isfinite(residual):
                 return False, lam, it, "diverged", last
             if residual < tol:
@@ -247,9 +258,8 @@ class KKTNewton:
             step, info = _dgetrs(*factors, rhs)
             if info != 0:
                 return False, lam, it, "singular KKT matrix", last
-            x[free] += step[:n_f]
-            lam = lam.copy()
-            lam[rows] += step[n_f:]
-            if not np.all(np.isfinite(x)):
+            if not math.isfinite(float(step.sum())):  # x and lam were finite: so they stay
                 return False, lam, it, "diverged", last
+            x[free_idx] += step[:n_f]
+            lam[rows] += step[n_f:]
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
