@@ -12,6 +12,10 @@ the timings do not compete with each other. Per base target, in this order:
 5. a chain of neighbouring targets, each 1–5 cm from the previous one, planned with
    ``warm_start=`` the previous plan.
 
+After all base targets, the cold exact −45° calls once more, one after the other with no DE run
+between them (reported beside, not for the ratio: a DE run just before a call evicts our
+compiled code from the processor's caches; the difference shows what that costs).
+
 ``get_planner`` is called before timing (its construction is reported separately), and one
 throw-away plan on an unrelated target is made first. Reported: median / p90 wall time of each,
 the optimizer-only time ``plan.solver.solve_time`` against the whole ``plan()`` (with the
@@ -98,7 +102,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     targets = random_targets(rng, n, (1.0, 2.8), (-0.3, 0.3))
     exact, bound = math.radians(-45.0), (math.radians(-89.0), math.radians(-45.0))
-    rec: dict[str, list] = {k: [] for k in ("de", "cold", "cold_bound", "cold_seed", "warm")}
+    rec: dict[str, list] = {k: [] for k in ("de", "cold", "cold_bound", "cold_seed", "warm", "cold_in_a_row")}
     print(f"planner speed: {n} targets, {chain} warm steps each, one process", flush=True)
     progress = Progress(n, "speed", every=10.0)
     start = time.perf_counter()
@@ -166,6 +170,13 @@ def main() -> None:
             if p is not None:
                 previous = p
         progress.step()
+    for i, target in enumerate(targets):  # the cold calls again, in a row
+        run = plan_call(target, exact)
+        p, wall, reason = run()
+        row = {"index": i, "time": wall, "first_time": wall, "found": p is not None, "reason": reason,
+               **solver_fields(p)}
+        rec["cold_in_a_row"].append(row)
+        jobs.append(("cold_in_a_row", row, run))
     changed = 0
     for repeat in range(1, args.repeat):
         print(f"  [speed] pass {repeat + 1}/{args.repeat} over the {len(jobs)} calls", flush=True)
@@ -193,8 +204,9 @@ def main() -> None:
     labels = {"cold": "ours cold, exact −45°, free stroke",
               "cold_bound": "ours cold, at most −45° (DE's request), free stroke",
               "cold_seed": "ours cold, exact −45°, seed stroke", "warm": "ours warm-started, exact −45°, "
-              "free stroke, neighbour 1–5 cm away"}
-    for key in ("cold", "cold_bound", "cold_seed", "warm"):
+              "free stroke, neighbour 1–5 cm away",
+              "cold_in_a_row": "ours cold, exact −45°, free stroke, the calls in a row (no DE run between)"}
+    for key in ("cold", "cold_bound", "cold_seed", "warm", "cold_in_a_row"):
         rows = warm_rows if key == "warm" else rec[key]
         if not rows:
             continue
@@ -224,6 +236,8 @@ def main() -> None:
         ["median DE / median ours cold (at most −45°)", de_med / bound_med, f"≥ {RATIO_REQUIRED:g}×",
          "met" if de_med / bound_med >= RATIO_REQUIRED else "NOT met"],
         ["median over targets of DE time / ours cold time", percentile(per_target, 50), "", ""],
+        ["median DE / median ours cold, the calls in a row (no DE run between; not the issue's measure)",
+         de_med / stats(rec["cold_in_a_row"])[0], "", ""],
         ["ours warm-started median [ms]", warm_med * 1e3, f"≤ {WARM_REQUIRED * 1e3:g} ms",
          "met" if warm_med <= WARM_REQUIRED else "NOT met"],
         ["the same two from the first pass alone: DE / ours cold (exact −45°); ours warm [ms]",
@@ -264,6 +278,7 @@ def main() -> None:
                       "construct_seed": construct_seed, "first_plan": first_plan},
             "summary": {"de_median": de_med, "de_p90": de_p90, "cold_median": cold_med,
                         "cold_bound_median": bound_med, "warm_median": warm_med, "ratio": ratio,
+                        "cold_in_a_row_median": stats(rec["cold_in_a_row"])[0],
                         "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED,
                         "repeat": args.repeat, "changed_answers": changed, "first_call_ratio": first_ratio,
                         "first_call_warm_median": first_warm},

@@ -52,6 +52,8 @@ class Start:
     source: str
     max_iter: int | None = None
     stages: tuple[str, ...] = pr.SOLVE_STAGES
+    tightening: float = 1.0
+    """The share of the default finger cone and drift bound to solve with (see :meth:`Planner._tightened`)."""
 
 
 PATTERN_MAX_ITER = 200
@@ -296,6 +298,11 @@ class Planner:
             if warm_start is not None:
                 x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
                 x_warm[pr.IDX_REACH] = 0.0
+                if warm_start.release_tightening < 1.0:
+                    # Solved with a tighter release (its ball would have grazed a finger): a neighbour
+                    # usually needs the same, and from the warm start's own settings Newton gets there.
+                    yield Start(x_warm.copy(), warm_start.multipliers, None, "warm start", stages=("newton",),
+                                tightening=warm_start.release_tightening)
                 yield Start(x_warm, warm_start.multipliers, None, "warm start")
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
@@ -361,6 +368,13 @@ class Planner:
         st = self.problem.settings
         return {"finger_drift": float(st.max_finger_drift), "clean_release_angle": float(st.clean_release_angle)}
 
+    def _tightened(self, params: np.ndarray, fraction: float) -> np.ndarray:
+        """``params`` with the finger cone and the drift bound at ``fraction`` of their defaults."""
+        tight = params.copy()
+        tight[pr.IDX_P_DRIFT] = fraction * self.problem.settings.max_finger_drift
+        tight[pr.IDX_P_CONE] = math.sin(fraction * self.problem.settings.clean_release_angle)
+        return tight
+
     def _tighten_release(self, target: np.ndarray, request: AngleRequest, params: np.ndarray,
                          x: np.ndarray) -> Plan | None:
         """Re-solve from ``x`` with a tighter finger cone and drift bound; the first plan that passes.
@@ -368,20 +382,17 @@ class Planner:
         Without the multipliers: a warm start stays near the grazing solution, a cold one from
         it finds a clean throw more often."""
         for fraction in RELEASE_TIGHTENING:
-            tight = params.copy()
-            tight[pr.IDX_P_DRIFT] = fraction * self.problem.settings.max_finger_drift
-            tight[pr.IDX_P_CONE] = math.sin(fraction * self.problem.settings.clean_release_angle)
-            x_t, mult, ok, _, _ = self.problem.solve(x, tight, exact_angle=request.exact)
+            x_t, mult, ok, _, _ = self.problem.solve(x, self._tightened(params, fraction), exact_angle=request.exact)
             if not ok:
                 continue
             try:
-                return self._finish(target, request, x_t, mult)
+                return self._finish(target, request, x_t, mult, tightening=fraction)
             except PlanCheckFailed:
                 x = x_t
         return None
 
     def _finish(self, target: np.ndarray, request: AngleRequest, x: np.ndarray,
-                multipliers: dict[str, np.ndarray]) -> Plan:
+                multipliers: dict[str, np.ndarray], tightening: float = 1.0) -> Plan:
         q_pre, q_post = x[pr.IDX_PRE], x[pr.IDX_POST]
         lam, tau, flight = float(x[pr.IDX_LAM]), float(x[pr.IDX_TAU]), float(x[pr.IDX_FLIGHT])
         trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits)
@@ -396,7 +407,7 @@ class Planner:
             landing=_readonly(checks.landing), trajectory=trajectory, robot=self.robot,
             stroke=self.stroke, checks=checks,
             solver=SolverReport("", 0, 0, False, 0.0, 0.0), solution=_readonly(x),
-            multipliers={k: v.copy() for k, v in multipliers.items()},
+            multipliers={k: v.copy() for k, v in multipliers.items()}, release_tightening=tightening,
         )
 
     # -- what the robot can do (see tossopt.diagnosis) --------------------------------------------
@@ -435,8 +446,9 @@ class _Attempt:
         for start in starts:
             self.tried += 1
             t0 = time.perf_counter()
+            params = self.params if start.tightening == 1.0 else planner._tightened(self.params, start.tightening)
             x, mult, ok, status, iters = planner.problem.solve(
-                start.x, self.params, exact_angle=request.exact, warm=start.multipliers,
+                start.x, params, exact_angle=request.exact, warm=start.multipliers,
                 warm_params=start.params, max_iter=start.max_iter, stages=start.stages)
             self.solve_time += time.perf_counter() - t0
             if not ok:
@@ -445,7 +457,7 @@ class _Attempt:
                     return None
                 continue
             try:
-                result = planner._finish(self.target, request, x, mult)
+                result = planner._finish(self.target, request, x, mult, tightening=start.tightening)
             except PlanCheckFailed as exc:
                 self.failures.append(f"check failed: {exc}")
                 if "after release" not in str(exc):

@@ -95,6 +95,9 @@ class Plan:
         stroke: ``"free"`` or ``"seed"``.
         checks: the independent checks' residuals. solver: how it was solved.
         solution: the optimiser's variable vector, and ``multipliers`` for warm starts.
+        release_tightening: the share of the default finger cone and finger drift bound the
+            throw was solved with: 1, or less where the default's ball would have grazed a finger
+            on its way out (a warm start from this plan tries the same share first).
     """
 
     target: np.ndarray
@@ -110,6 +113,7 @@ class Plan:
     solver: SolverReport
     solution: np.ndarray
     multipliers: dict[str, np.ndarray] = field(repr=False)
+    release_tightening: float = 1.0
 
     @property
     def heading(self) -> float:
@@ -143,6 +147,7 @@ class Plan:
                        "solve_time": self.solver.solve_time, "total_time": self.solver.total_time},
             "solution": self.solution.tolist(),
             "multipliers": {k: v.tolist() for k, v in self.multipliers.items()},
+            "release_tightening": self.release_tightening,
         }
 
     def save(self, path: str | Path) -> None:
