@@ -15,6 +15,7 @@ rerunning gives the same files. Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -42,14 +43,15 @@ GRIDS = {
     "seed-free": {"distance": np.arange(0.6, 7.61, 0.5), "height": [-4.0, -2.0, 0.0, 2.0, 4.0],
                   "angle_deg": np.arange(-15.0, -76.0, -15.0), "start_misses": 15},
 }
-# The default arm's datasheet grid has heights every 0.125 m: a request then starts within about
-# 6 cm of height from a solved throw (within 12.5 cm on the 0.25 m grid), a few Newton steps less.
-DENSE = {"iiwa7-datasheet-free": {"height": np.arange(-2.5, 2.01, 0.125)}}
 CONFIGS = ["iiwa7-datasheet-free", "iiwa7-seed-free", "iiwa7-datasheet-seed", "iiwa14-datasheet-free"]
-# iiwa14 uses the iiwa7 grid of its limits profile (the 0.25 m heights).
+# iiwa14 uses the iiwa7 grid of its limits profile.
 
 
 def _plan(planner: Planner, target: tuple[float, float, float], angle: float, previous: Plan | None) -> Plan | None:
+    if previous is not None and previous.release_tightening < 1.0:
+        # Each throw with the default release first (a warm start's tighter release would be
+        # tried first otherwise): the library holds the gentlest throw wherever it leaves cleanly.
+        previous = dataclasses.replace(previous, release_tightening=1.0)
     try:  # the warm start first, then the planner's own pattern starts
         return planner.plan(target, angle, warm_start=previous, diagnose=False, budget=None)
     except TossoptError:
@@ -79,7 +81,7 @@ def build(robot_name: str, limits: str, stroke: str) -> StartLibrary:
     # No library, the pattern starts given IPOPT's full 400 iterations and no search budget:
     # thoroughness over speed.
     planner = Planner(load_robot(robot_name, limits), stroke=stroke, library=False, pattern_max_iter=None)
-    grid = {**GRIDS[f"{limits}-{stroke}"], **DENSE.get(f"{robot_name}-{limits}-{stroke}", {})}
+    grid = GRIDS[f"{limits}-{stroke}"]
     # The seed's stroke throws over the arm's back (A1 = heading − π): solve it at heading π.
     heading = math.pi if stroke == "seed" else 0.0
     rows: dict[str, list[np.ndarray]] = {k: [] for k in ("keys", "x", "lg", "lx", "mx", "mlg", "mlx")}
