@@ -460,8 +460,8 @@ class _Attempt:
                 result = planner._finish(self.target, request, x, mult, tightening=start.tightening)
             except PlanCheckFailed as exc:
                 self.failures.append(f"check failed: {exc}")
-                if "after release" not in str(exc):
-                    continue
+                if "after release" not in str(exc) or start.tightening < 1.0:
+                    continue  # (a tightened warm start that grazes: the plain one comes next)
                 # The ball would graze a finger on its way out: the same throw with a tighter finger
                 # cone and drift bound at release usually leaves cleanly.
                 t0 = time.perf_counter()
