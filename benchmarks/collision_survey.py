@@ -100,7 +100,8 @@ def main() -> None:
     md.append("\nClosest self pair per plan: " + ", ".join(f"{k} {v}" for k, v in closest.most_common()) + ".\n")
     md.append(markdown_table(
         ["quantity", "min", "median", "max"],
-        [["self distance [mm]", *(1e3 * f(np.array([r["self"] for r in rows])) for f in (np.min, np.median, np.max))],
+        [["self distance [mm] (a lower bound from capsules where they certify)",
+          *(1e3 * f(np.array([r["self"] for r in rows])) for f in (np.min, np.median, np.max))],
          ["lowest link height [mm]", *(1e3 * f(np.array([r["floor"] for r in rows]))
                                        for f in (np.min, np.median, np.max))],
          ["ball gap after release [mm]", *(1e3 * f(np.array([r["ball"] for r in rows]))

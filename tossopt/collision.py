@@ -77,7 +77,8 @@ class SafetyReport:
     """Clearances of one plan's motion; every one must be positive for the plan to be safe.
 
     Attributes:
-        self_distance: smallest sampled distance [m] between two links along the stroke, and
+        self_distance: smallest sampled distance [m] between two links along the stroke (where
+            the capsules holding the links certified the stroke, their lower bound of it), and
             ``self_pair`` (link names), at path fraction ``self_at`` of the stroke.
         ball_distance: smallest sampled gap [m] between the flying ball and the robot, against
             ``ball_link``, at ``ball_at`` [s] after release.
