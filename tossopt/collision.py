@@ -289,21 +289,10 @@ class SafetyChecker:
         placements = joint_placements(self.model, q_pre + s * u)
         heights = []
         for i in self.floor_geometries:
-            geometry = self.geometry.geometryObjects[i]
-            joint_rotation, joint_origin = placements[geometry.parentJoint]
-            rotation = joint_rotation @ ca.DM(geometry.placement.rotation)
-            centre = (joint_origin + joint_rotation @ ca.DM(geometry.placement.translation))[2]
-            shape = geometry.geometry
-            if isinstance(shape, coal.Sphere):
-                heights.append(centre - shape.radius)
-            elif isinstance(shape, coal.Cylinder):
-                axis = rotation[2, 2]
-                heights.append(centre - shape.halfLength * ca.fabs(axis)
-                               - shape.radius * ca.sqrt(ca.fmax(1.0 - axis**2, 0.0)))
-            elif isinstance(shape, coal.Box):
-                heights.append(centre - sum(float(shape.halfSide[j]) * ca.fabs(rotation[2, j]) for j in range(3)))
-            else:
+            primitive = _primitive(self.geometry.geometryObjects[i], placements)
+            if primitive is None:
                 return None
+            heights.append(primitive.lowest())
         function = ca.Function("floor_heights", [s, q_pre, u], [ca.vertcat(*heights)])
         return _Bounds(function, self._floor_name, self.floor_group.pairs)
 
@@ -572,6 +561,16 @@ class _Primitive:
         rest = [h for j, h in enumerate(self.half_sides) if j != longest]
         axis = self.rotation[:, longest] * self.half_sides[longest]
         return self.centre - axis, self.centre + axis, math.hypot(*rest)
+
+    def lowest(self) -> ca.SX:
+        """Height [m] of the primitive's lowest point."""
+        centre, rotation = self.centre[2], self.rotation
+        if self.kind == "sphere":
+            return centre - self.radius
+        if self.kind == "cylinder":
+            axis = rotation[2, 2]
+            return centre - self.half_length * ca.fabs(axis) - self.radius * ca.sqrt(ca.fmax(1.0 - axis**2, 0.0))
+        return centre - sum(h * ca.fabs(rotation[2, j]) for j, h in enumerate(self.half_sides))
 
     def point_distance(self, point: ca.SX) -> ca.SX:
         """Distance [m] from a point to the primitive (0 inside): exact for each kind."""
