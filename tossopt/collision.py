@@ -581,7 +581,13 @@ class _Primitive:
             radial = ca.fmax(ca.sqrt(local[0] ** 2 + local[1] ** 2) - self.radius, 0.0)
             axial = ca.fmax(ca.fabs(local[2]) - self.half_length, 0.0)
             return ca.sqrt(radial**2 + axial**2)
-        return ca.norm_2(ca.fmax(ca.fabs(local) - ca.DM(self.half_sides), 0.0))
+        return box_distance(local, 0.0, ca.DM(self.half_sides))
+
+
+def box_distance(point: ca.SX, centre: ca.SX | ca.DM | float, half: ca.SX | ca.DM) -> ca.SX:
+    """Distance from a point (3,) to an axis-aligned box (0 inside)."""
+    excess = ca.fmax(ca.fabs(point - centre) - half, 0.0)
+    return ca.norm_2(excess)
 
 
 def _primitive(geometry: pin.GeometryObject, placements: list[tuple[ca.SX, ca.SX]]) -> _Primitive | None:

@@ -140,7 +140,7 @@ class Planner:
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the compiled versions of this planner's hot functions (Newton's KKT system,
-        the checks' dynamics, exit gaps and floor heights) are in use. On a machine's first use they compile in
+        the checks' dynamics, exit gaps and collision bounds) are in use. On a machine's first use they compile in
         the background (tens of seconds) while CasADi's slower virtual machine serves; later
         processes load them from the cache at once. True if all are compiled."""
         newton = self.problem.newton.wait_compiled(timeout)

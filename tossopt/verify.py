@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .ballistics import GRAVITY, descending_crossing
-from .collision import check_motion, safety_checker
+from .collision import box_distance, check_motion, safety_checker
 from .dynamics import Blocked, sampled_dynamics
 from .errors import PlanCheckFailed
 from .kinematics import frame_placement
@@ -227,18 +227,12 @@ def _exit_gaps(robot: Robot) -> Blocked:
     opened = ca.if_else(t < t_full, 0.5 * acc * t**2, 0.5 * acc * t_full**2 + speed * (t - t_full))
     face = ca.fmin(radius + opened, grip["stroke_per_finger"])  # inner face of each finger
     finger_h = ca.DM(grip["finger_box"]["half_size"])
-    gaps = [_box_distance(local, ca.DM(grip["palm_box"]["center"]), ca.DM(grip["palm_box"]["half_size"]))]
+    gaps = [box_distance(local, ca.DM(grip["palm_box"]["center"]), ca.DM(grip["palm_box"]["half_size"]))]
     for side in (-1.0, 1.0):
         centre = ca.vertcat(side * (face + finger_h[0]), grip["finger_box"]["center_y"], 0.0)
-        gaps.append(_box_distance(local, centre, finger_h))
+        gaps.append(box_distance(local, centre, finger_h))
     # At release the fingers still touch the ball: the gap required grows with the fingers'
     # own retreat, to EXIT_CLEARANCE.
     margin = ca.mmin(ca.vertcat(*gaps)) - radius - ca.fmin(EXIT_CLEARANCE, 0.2 * opened)
     name = f"exit_gaps_{robot.name}_{robot.limits.name}"
     return Blocked(ca.Function("exit_gaps", [sample, q_pre, u, p0, v0], [margin]), name, shared=4)
-
-
-def _box_distance(point: ca.SX, centre: ca.SX | ca.DM, half: ca.SX | ca.DM) -> ca.SX:
-    """Distance from a point (3,) to an axis-aligned box (0 inside)."""
-    excess = ca.fmax(ca.fabs(point - centre) - half, 0.0)
-    return ca.norm_2(excess)
