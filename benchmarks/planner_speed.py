@@ -134,6 +134,15 @@ def main() -> None:
                 "total_time": p.solver.total_time if p else math.nan,
                 "starts": p.solver.starts_tried if p else 0, "iterations": p.solver.iterations if p else 0}
 
+    def record(key: str, run: Callable[[], tuple[Any, float, str]], **fields: Any) -> Any:
+        """Make a plan call for the first time, keep its row and its job; the plan (or None)."""
+        p, wall, reason = run()
+        row = {**fields, "time": wall, "first_time": wall, "found": p is not None, "reason": reason,
+               **solver_fields(p)}
+        rec[key].append(row)
+        jobs.append((key, row, run))
+        return p
+
     for i, target in enumerate(targets):
         run = de_call(target)
         s, wall, _ = run()
@@ -146,12 +155,7 @@ def main() -> None:
                                    ("cold_seed", exact, "seed")):
             if key == "cold_seed" and args.no_seed_stroke:
                 continue
-            run = plan_call(target, angle, stroke=stroke)
-            p, wall, reason = run()
-            row = {"index": i, "time": wall, "first_time": wall, "found": p is not None, "reason": reason,
-                   **solver_fields(p)}
-            rec[key].append(row)
-            jobs.append((key, row, run))
+            p = record(key, plan_call(target, angle, stroke=stroke), index=i)
             if key == "cold":
                 previous = p
         point = target.copy()
@@ -161,22 +165,13 @@ def main() -> None:
             point = point + direction / np.linalg.norm(direction) * rng.uniform(0.01, 0.05)
             warm = previous is not None
             run = plan_call(point.copy(), exact, warm_start=previous) if warm else plan_call(point.copy(), exact)
-            p, wall, reason = run()
-            row = {"index": i, "step": k, "time": wall, "first_time": wall, "found": p is not None,
-                   "warm": warm, "reason": reason, "used_warm_start": bool(p and p.solver.warm_started),
-                   **solver_fields(p)}
-            rec["warm"].append(row)
-            jobs.append(("warm", row, run))
+            p = record("warm", run, index=i, step=k, warm=warm)
+            rec["warm"][-1]["used_warm_start"] = bool(p and p.solver.warm_started)
             if p is not None:
                 previous = p
         progress.step()
     for i, target in enumerate(targets):  # the cold calls again, in a row
-        run = plan_call(target, exact)
-        p, wall, reason = run()
-        row = {"index": i, "time": wall, "first_time": wall, "found": p is not None, "reason": reason,
-               **solver_fields(p)}
-        rec["cold_in_a_row"].append(row)
-        jobs.append(("cold_in_a_row", row, run))
+        record("cold_in_a_row", plan_call(target, exact), index=i)
     changed = 0
     for repeat in range(1, args.repeat):
         print(f"  [speed] pass {repeat + 1}/{args.repeat} over the {len(jobs)} calls", flush=True)
@@ -226,6 +221,7 @@ def main() -> None:
     cold_med = stats(rec["cold"])[0]
     bound_med = stats(rec["cold_bound"])[0]
     warm_med = stats(warm_rows)[0]
+    in_a_row_med = stats(rec["cold_in_a_row"])[0]
     per_target = [d["time"] / c["time"] for d, c in zip(rec["de"], rec["cold"]) if c["found"]]
     ratio = de_med / cold_med
     first_ratio = stats(rec["de"], "first_time")[0] / stats(rec["cold"], "first_time")[0]
@@ -237,7 +233,7 @@ def main() -> None:
          "met" if de_med / bound_med >= RATIO_REQUIRED else "NOT met"],
         ["median over targets of DE time / ours cold time", percentile(per_target, 50), "", ""],
         ["median DE / median ours cold, the calls in a row (no DE run between; not the issue's measure)",
-         de_med / stats(rec["cold_in_a_row"])[0], "", ""],
+         de_med / in_a_row_med, "", ""],
         ["ours warm-started median [ms]", warm_med * 1e3, f"≤ {WARM_REQUIRED * 1e3:g} ms",
          "met" if warm_med <= WARM_REQUIRED else "NOT met"],
         ["the same two from the first pass alone: DE / ours cold (exact −45°); ours warm [ms]",
@@ -278,7 +274,7 @@ def main() -> None:
                       "construct_seed": construct_seed, "first_plan": first_plan},
             "summary": {"de_median": de_med, "de_p90": de_p90, "cold_median": cold_med,
                         "cold_bound_median": bound_med, "warm_median": warm_med, "ratio": ratio,
-                        "cold_in_a_row_median": stats(rec["cold_in_a_row"])[0],
+                        "cold_in_a_row_median": in_a_row_med,
                         "ratio_met": ratio >= RATIO_REQUIRED, "warm_met": warm_med <= WARM_REQUIRED,
                         "repeat": args.repeat, "changed_answers": changed, "first_call_ratio": first_ratio,
                         "first_call_warm_median": first_warm},
