@@ -51,27 +51,37 @@ class KKTNewton:
         lam = ca.SX.sym("lam_g", g.numel())
         lagrangian = f + ca.dot(lam, g)
         hess, _ = ca.hessian(lagrangian, x)
-        # One dense output: a single conversion per call (CasADi's per-output overhead dominates).
-        packed = ca.vertcat(g, ca.vec(ca.densify(ca.jacobian(g, x))), ca.gradient(f, x), ca.vec(ca.densify(hess)))
+        jac = ca.jacobian(g, x)
+        # Only the structural nonzeros of the Jacobian and of the Hessian's upper triangle: the KKT
+        # matrix is gathered from them by index (the rest point at a zero), so the compiled code
+        # stores no zeros and no entry twice. One output: a single conversion per call (CasADi's
+        # per-output overhead dominates).
+        upper = ca.triu(hess)
+        first_order = ca.vertcat(g, jac.nz[:], ca.gradient(f, x))
         # Common subexpressions shared: a fifth fewer instructions, so less code to run and to cache.
-        packed = ca.cse(packed)
-        kkt = ca.Function(name, [x, p, lam], [packed])
+        kkt = ca.Function(name, [x, p, lam], [ca.cse(ca.vertcat(first_order, upper.nz[:]))])
         self._kkt = CompiledFunction(kkt, name)
-        # The constraints, their Jacobian and the gradient alone (a quarter of the instructions):
+        # The constraints, their Jacobian and the gradient alone (a third of the instructions):
         # what a step with a factorization kept from an earlier iteration needs.
-        first_order = ca.cse(ca.vertcat(g, ca.vec(ca.densify(ca.jacobian(g, x))), ca.gradient(f, x)))
-        self._first_order = CompiledFunction(ca.Function(name + "_first_order", [x, p, lam], [first_order]),
+        self._first_order = CompiledFunction(ca.Function(name + "_first_order", [x, p, lam], [ca.cse(first_order)]),
                                              name + "_first_order")
         self.n_x, self.n_g = x.numel(), g.numel()
         self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
-        # The output, and one zero after it: the KKT matrix is gathered from this buffer by index
-        # (its multiplier block points at the zero).
+        # The output, and one zero after it, which the structural zeros of the KKT matrix point at.
         self._buffer = np.zeros(kkt.nnz_out(0) + 1)
-        self._out = self._buffer[:-1]
-        cuts = np.cumsum([0, self.n_g, self.n_g * self.n_x, self.n_x, self.n_x * self.n_x])
-        self._slices = [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
-        self._offsets = {"jac": int(cuts[1]), "grad": int(cuts[2]), "hess": int(cuts[3]), "zero": int(cuts[4])}
-        self._out_first_order = self._buffer[:int(cuts[3])]  # the same layout, without the Hessian
+        n_jac = jac.nnz()
+        cuts = np.cumsum([0, self.n_g, n_jac, self.n_x, upper.nnz()])
+        self._g, self._grad = self._buffer[cuts[0]:cuts[1]], self._buffer[cuts[2]:cuts[3]]
+        self._out, self._out_first_order = self._buffer[:-1], self._buffer[:int(cuts[3])]
+        zero = int(cuts[4])
+        # Where each entry of the dense Jacobian (n_g, n_x) and Hessian (n_x, n_x) sits in the buffer.
+        self._jac_at = np.full((self.n_g, self.n_x), zero, dtype=np.intp)
+        rows, cols = jac.sparsity().get_triplet()
+        self._jac_at[rows, cols] = cuts[1] + np.arange(n_jac)
+        self._hess_at = np.full((self.n_x, self.n_x), zero, dtype=np.intp)
+        rows, cols = upper.sparsity().get_triplet()
+        self._hess_at[rows, cols] = self._hess_at[cols, rows] = cuts[3] + np.arange(upper.nnz())
+        self._grad_at = int(cuts[2])
         self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
@@ -79,20 +89,22 @@ class KKTNewton:
         return self._kkt.wait(timeout) and first_order
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
-                  ) -> tuple[np.ndarray, ...]:
-        """g, ∂g/∂x, ∇f and ∇²L at a point; with ``hessian=False`` the Hessian is left as it was
-        (stale) and only the rest is evaluated."""
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """g and ∇f at a point (views of the output buffer, valid until the next evaluation: each
+        caller is done with one before it asks for the next); ∂g/∂x and ∇²L stay in the buffer
+        for :meth:`_jacobian` and the KKT gathers. With ``hessian=False`` the Hessian is left as
+        it was (stale) and only the rest is evaluated."""
         for buffer, value in zip(self._in, (x, p, lam)):
             buffer[:] = value
         if hessian:
             self._kkt.evaluate(self._in, self._out)
         else:
             self._first_order.evaluate(self._in, self._out_first_order)
-        # Views of the output buffer, valid until the next evaluation (each caller is done with an
-        # evaluation before it asks for the next).
-        g, jac, grad, hess = (self._out[cut] for cut in self._slices)
-        # CasADi stores matrices column-major.
-        return g, jac.reshape(self.n_x, self.n_g).T, grad, hess.reshape(self.n_x, self.n_x).T
+        return self._g, self._grad
+
+    def _jacobian(self) -> np.ndarray:
+        """The dense ∂g/∂x (n_g, n_x) of the last evaluation."""
+        return self._buffer[self._jac_at]
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
@@ -135,7 +147,8 @@ class KKTNewton:
             total += iters
             if not converged:
                 return NewtonResult(x, lam, lam_x0, False, total, reason)
-            g, jac, grad, _ = last  # evaluated at the converged (x, lam)
+            g, grad = last  # evaluated at the converged (x, lam)
+            jac = self._jacobian()
             lam_x = np.zeros(self.n_x)
             lam_x[fixed] = -(grad + jac.T @ lam)[fixed]
             # Constraints and bounds that the point violates join the active set ...
@@ -161,17 +174,15 @@ class KKTNewton:
 
     def _kkt_index(self, free: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the
-        active constraint rows ``rows`` (CasADi's matrices are column-major: entry (i, j) of an
-        m-row block is at ``j·m + i``)."""
+        active constraint rows ``rows`` (structural zeros point at the zero after the output)."""
         key = (free.tobytes(), rows.tobytes())
         if key in self._indices:  # neighbouring requests mostly share their active set
             return self._indices[key]
-        n_x, n_g, off = self.n_x, self.n_g, self._offsets
         n_f, n = free.size, free.size + rows.size
-        index = np.full((n, n), off["zero"], dtype=np.intp)
-        index[:n_f, :n_f] = off["hess"] + free[None, :] * n_x + free[:, None]
-        index[:n_f, n_f:] = off["jac"] + free[:, None] * n_g + rows[None, :]  # J_aᵀ
-        index[n_f:, :n_f] = off["jac"] + free[None, :] * n_g + rows[:, None]  # J_a
+        index = np.full((n, n), self._buffer.size - 1, dtype=np.intp)
+        index[:n_f, :n_f] = self._hess_at[np.ix_(free, free)]
+        index[n_f:, :n_f] = self._jac_at[np.ix_(rows, free)]  # J_a
+        index[:n_f, n_f:] = index[n_f:, :n_f].T  # J_aᵀ
         index.setflags(write=False)
         if len(self._indices) >= 16:
             self._indices.pop(next(iter(self._indices)))  # the oldest
@@ -184,7 +195,7 @@ class KKTNewton:
                 ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
         """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
         evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
-        the last evaluation of g, ∂g/∂x, ∇f, ∇²L: the Hessian may be an earlier point's)."""
+        the last evaluation's g and ∇f, whose ∂g/∂x is still in the buffer)."""
         with np.errstate(over="ignore", invalid="ignore"):  # a diverging step is caught in the loop
             return self._newton_steps(x, p, lam.copy(), act_g, target_g, fixed, max_iter, tol, first, chord,
                                       give_up_diverging)
@@ -197,7 +208,7 @@ class KKTNewton:
         free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
         index = self._kkt_index(free_idx, rows)
-        grad_free = self._offsets["grad"] + free_idx
+        grad_free = self._grad_at + free_idx
         buffer = self._buffer
         diagonal = np.arange(n_f)
         give_up, previous = math.inf, math.inf

@@ -151,10 +151,15 @@ class ThrowProblem:
         reach = x[IDX_REACH]
         target = p[0:3] + ca.vertcat(reach * ca.cos(p[3]), reach * ca.sin(p[3]), 0.0)
         tan_low, tan_high = p[4], p[5]
-
-        pos = kin.position(q_rel)
-        vel = kin.jacobian(q_rel) @ dq_rel
         gvec = ca.DM([0.0, 0.0, -GRAVITY])
+
+        pos, rot = kin.position(q_rel), kin.rotation(q_rel)
+        # The release velocity and the ball's acceleration relative to the gripper in its own axes
+        # (carried along the chain in each link's axes: a third of the second derivatives of
+        # differentiating the position), and the world velocity from them.
+        local_vel = kin.local_velocity(q_rel, dq_rel)
+        local_acc = rot.T @ gvec - kin.local_centripetal(q_rel, dq_rel)
+        vel = rot @ local_vel
         groups: list[tuple[str, ca.SX, float | np.ndarray, float | np.ndarray]] = []
 
         def add(name: str, expr: ca.SX, lo: float | np.ndarray, hi: float | np.ndarray) -> None:
@@ -177,18 +182,15 @@ class ThrowProblem:
         add("ramp", ramp - lam, -ca.inf, -st.path_margin)
         add("stop", ramp - (1 - lam), -ca.inf, -st.path_margin)
         # Clean release: motion of the ball relative to the gripper, in the gripper frame.
-        rot = kin.rotation(q_rel)
-        rel_acc = gvec - kin.centripetal(q_rel, dq_rel)
         sin_a = p[IDX_P_CONE]
         sin_p = float(np.sin(st.palm_angle))
-        for name, vec in (("release_velocity", vel), ("release_acceleration", rel_acc)):
-            local = rot.T @ vec
-            norm = ca.sqrt(ca.sumsqr(vec) + 1e-9)
+        for name, local in (("release_velocity", local_vel), ("release_acceleration", local_acc)):
+            norm = ca.sqrt(ca.sumsqr(local) + 1e-9)
             add(f"clean_{name}_fingers", local[0] ** 2 - (sin_a * norm) ** 2, -ca.inf, 0.0)
             add(f"clean_{name}_palm", local[1] + sin_p * norm, 0.0, ca.inf)
         # After release the ball drifts towards a finger pad at the sideways part of its relative
         # acceleration; the opening finger must outrun it (the WSG 50 accelerates at 5 m/s²).
-        side = (rot.T @ rel_acc)[0]
+        side = local_acc[0]
         add("clean_release_finger_drift", side**2 - p[IDX_P_DRIFT] ** 2, -ca.inf, 0.0)
         # Heights at the stroke's ends, release and two lifted checkpoints; the checks sample it all.
         q_mid_ramp, q_mid_stop = x[IDX_QMID[0]], x[IDX_QMID[1]]
