@@ -214,3 +214,34 @@ def test_a_refusal_after_a_solve_cut_short_by_the_budget_says_the_budget_was_spe
     with pytest.raises(tossopt.InfeasibleThrow) as info:
         tossopt.plan((2.33441688319058, 0.5573069669045954, -0.48784711789787827), np.radians(-45.0))
     assert info.value.budget_spent and "budget" in info.value.reason
+
+
+def test_library_multipliers_turn_with_the_throw():
+    """A library throw turned to another heading is a KKT point of the turned request only with
+    its landing multipliers (a world-frame vector) turned too: the start Newton's method gets
+    is stationary, where the untouched multipliers leave an O(1) gradient of the Lagrangian."""
+    import casadi as ca
+
+    from tossopt import problem as pr
+    from tossopt.planner import get_planner
+    from tossopt.validation import parse_approach_angle
+
+    planner = get_planner()
+    lib = planner.library
+    nlp = planner.problem._nlp
+    lam = ca.SX.sym("lam", nlp["g"].numel())
+    gradient = ca.Function("grad", [nlp["x"], nlp["p"], lam], [ca.gradient(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])])
+    i = lib.nearest(2.0, 0.0, math.radians(-45), count=1)[0]
+    distance, height, angle = lib.keys[i]
+    for turn in (0.7, -1.3, 2.5):
+        heading = lib.heading + turn
+        target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
+        start = next(planner.library_starts(target, parse_approach_angle(angle), indices=[i], count=1))
+        x = start.x.copy()
+        x[pr.IDX_REACH] = 0.0
+        params = pr.parameters(target, math.tan(angle), math.tan(angle), **planner.release_settings)
+        free = np.arange(pr.N_X) != pr.IDX_REACH  # fixed at 0 outside the reach problem
+        residual = np.array(gradient(x, params, start.multipliers["lam_g"])).ravel() + start.multipliers["lam_x"]
+        assert np.max(np.abs(residual[free])) < 1e-6, (turn, np.max(np.abs(residual[free])))
+        untouched = np.array(gradient(x, params, lib.lam_g[i])).ravel() + start.multipliers["lam_x"]
+        assert np.max(np.abs(untouched[free])) > 1e-3

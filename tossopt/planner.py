@@ -137,6 +137,8 @@ class Planner:
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
         self.problem = pr.ThrowProblem(self.kinematics, _collision_free_limits(robot), stroke=stroke,
                                        settings=settings or pr.ProblemSettings())
+        landing = dict(self.problem.constraint_groups)["landing"]
+        self._landing_xy = [landing.start, landing.start + 1]
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the compiled versions of this planner's hot functions (Newton's KKT system,
@@ -212,13 +214,14 @@ class Planner:
             solved = pr.parameters(np.array([distance * math.cos(heading), distance * math.sin(heading), height]),
                                    math.tan(lib_angle), math.tan(lib_angle), **self.release_settings)
             if self._a1_in_range(x):
-                start = Start(x, {"lam_g": lib.lam_g[i], "lam_x": lib.lam_x[i]}, solved, "library")
+                start = Start(x, self._turned_multipliers(lib.lam_g[i], lib.lam_x[i], lib.heading, heading),
+                              solved, "library")
             elif lib.has_mirrored(i):
                 # Turned past A1's range: the throw's mirror image about its vertical plane,
                 # which turns the other way, with its own multipliers.
                 mirrored = self._turned(lib.mirrored[i], -lib.heading, heading)
-                start = Start(mirrored, {"lam_g": lib.mirrored_lam_g[i], "lam_x": lib.mirrored_lam_x[i]},
-                              solved, "library, mirrored")
+                start = Start(mirrored, self._turned_multipliers(lib.mirrored_lam_g[i], lib.mirrored_lam_x[i],
+                                                                 -lib.heading, heading), solved, "library, mirrored")
             else:  # the image without multipliers: a primal start, tried after the others
                 x = self._turned(pr.mirrored(lib.solutions[i]), -lib.heading, heading)
                 x[pr.IDX_REACH] = distance
@@ -232,6 +235,18 @@ class Planner:
     def _a1_in_range(self, x: np.ndarray) -> bool:
         a1 = x[_A1]
         return bool(np.all((a1 >= self.problem.lbx[0]) & (a1 <= self.problem.ubx[0])))
+
+    def _turned_multipliers(self, lam_g: np.ndarray, lam_x: np.ndarray, from_heading: float,
+                            to_heading: float) -> dict[str, np.ndarray]:
+        """The multipliers of a solution turned about the base axis (see :meth:`_turned`): the
+        landing constraint is a world-frame vector, so its multipliers turn with the throw (every
+        other constraint is the same in the turned frame)."""
+        lam_g = np.array(lam_g, dtype=float)
+        turn = to_heading - from_heading
+        c, s = math.cos(turn), math.sin(turn)
+        x, y = lam_g[self._landing_xy]
+        lam_g[self._landing_xy] = c * x - s * y, s * x + c * y
+        return {"lam_g": lam_g, "lam_x": np.array(lam_x, dtype=float)}
 
     @staticmethod
     def _turned(x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
@@ -298,12 +313,14 @@ class Planner:
             if warm_start is not None:
                 x_warm = self._turned(warm_start.solution, warm_start.heading, heading)
                 x_warm[pr.IDX_REACH] = 0.0
+                warm = self._turned_multipliers(warm_start.multipliers["lam_g"], warm_start.multipliers["lam_x"],
+                                                warm_start.heading, heading)
                 if warm_start.release_tightening < 1.0:
                     # Solved with a tighter release (its ball would have grazed a finger): a neighbour
                     # usually needs the same, and from the warm start's own settings Newton gets there.
-                    yield Start(x_warm.copy(), warm_start.multipliers, None, "warm start", stages=("newton",),
+                    yield Start(x_warm.copy(), warm, None, "warm start", stages=("newton",),
                                 tightening=warm_start.release_tightening)
-                yield Start(x_warm, warm_start.multipliers, None, "warm start")
+                yield Start(x_warm, warm, None, "warm start")
             if initial_guess is not None:
                 yield Start(np.asarray(initial_guess, float), initial_multipliers, None, "initial guess")
 
