@@ -57,11 +57,13 @@ class KKTNewton:
         # stores no zeros and no entry twice. One output: a single conversion per call (CasADi's
         # per-output overhead dominates).
         upper = ca.triu(hess)
-        first_order = ca.vertcat(g, jac.nz[:], ca.gradient(f, x))
+        # ∇L = ∇f + Jᵀλ from the Jacobian's own entries: the right-hand side of a step without
+        # gathering the Jacobian from the output.
+        first_order = ca.vertcat(g, jac.nz[:], ca.gradient(f, x) + ca.mtimes(jac.T, lam))
         # Common subexpressions shared: a fifth fewer instructions, so less code to run and to cache.
         kkt = ca.Function(name, [x, p, lam], [ca.cse(ca.vertcat(first_order, upper.nz[:]))])
         self._kkt = CompiledFunction(kkt, name)
-        # The constraints, their Jacobian and the gradient alone (a third of the instructions):
+        # The constraints, their Jacobian and ∇L alone (a third of the instructions):
         # what a step with a factorization kept from an earlier iteration needs.
         self._first_order = CompiledFunction(ca.Function(name + "_first_order", [x, p, lam], [ca.cse(first_order)]),
                                              name + "_first_order")
@@ -71,17 +73,16 @@ class KKTNewton:
         self._buffer = np.zeros(kkt.nnz_out(0) + 1)
         n_jac = jac.nnz()
         cuts = np.cumsum([0, self.n_g, n_jac, self.n_x, upper.nnz()])
-        self._g, self._grad = self._buffer[cuts[0]:cuts[1]], self._buffer[cuts[2]:cuts[3]]
+        self._g, self._grad_l = self._buffer[cuts[0]:cuts[1]], self._buffer[cuts[2]:cuts[3]]
         self._out, self._out_first_order = self._buffer[:-1], self._buffer[:int(cuts[3])]
         zero = int(cuts[4])
-        # Where each entry of the dense Jacobian (n_g, n_x) and Hessian (n_x, n_x) sits in the buffer.
+        # Where each entry of the Jacobian (n_g, n_x) and the Hessian (n_x, n_x) sits in the buffer.
         self._jac_at = np.full((self.n_g, self.n_x), zero, dtype=np.intp)
         rows, cols = jac.sparsity().get_triplet()
         self._jac_at[rows, cols] = cuts[1] + np.arange(n_jac)
         self._hess_at = np.full((self.n_x, self.n_x), zero, dtype=np.intp)
         rows, cols = upper.sparsity().get_triplet()
         self._hess_at[rows, cols] = self._hess_at[cols, rows] = cuts[3] + np.arange(upper.nnz())
-        self._grad_at = int(cuts[2])
         self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
@@ -90,21 +91,17 @@ class KKTNewton:
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """g and ∇f at a point (views of the output buffer, valid until the next evaluation: each
-        caller is done with one before it asks for the next); ∂g/∂x and ∇²L stay in the buffer
-        for :meth:`_jacobian` and the KKT gathers. With ``hessian=False`` the Hessian is left as
-        it was (stale) and only the rest is evaluated."""
+        """g and ∇L = ∇f + (∂g/∂x)ᵀλ at a point (views of the output buffer, valid until the next
+        evaluation: each caller is done with one before it asks for the next); ∂g/∂x and ∇²L stay
+        in the buffer for the KKT gathers. With ``hessian=False`` the Hessian is left as it was
+        (stale) and only the rest is evaluated."""
         for buffer, value in zip(self._in, (x, p, lam)):
             buffer[:] = value
         if hessian:
             self._kkt.evaluate(self._in, self._out)
         else:
             self._first_order.evaluate(self._in, self._out_first_order)
-        return self._g, self._grad
-
-    def _jacobian(self) -> np.ndarray:
-        """The dense ∂g/∂x (n_g, n_x) of the last evaluation."""
-        return self._buffer[self._jac_at]
+        return self._g, self._grad_l
 
     def solve(self, x0: np.ndarray, lam_g0: np.ndarray, lam_x0: np.ndarray, p: np.ndarray,
               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
@@ -126,9 +123,7 @@ class KKTNewton:
         fixed = (lbx == ubx) | x_upper | x_lower
         upper_x = x_upper & ~x_lower
         x[fixed] = np.where(lbx == ubx, lbx, np.where(upper_x, ubx, lbx))[fixed]
-        evaluation = self._evaluate(x, p, np.asarray(lam_g0, float))
-        first: tuple[np.ndarray, ...] | None = evaluation
-        g0 = evaluation[0]
+        g0 = self._evaluate(x, p, np.asarray(lam_g0, float), hessian=False)[0].copy()
         eq_g = lbg == ubg
         at_upper, at_lower = np.abs(g0 - ubg) < SLACK, np.abs(g0 - lbg) < SLACK
         act_g = eq_g | at_upper | at_lower
@@ -142,15 +137,13 @@ class KKTNewton:
                 return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
             x[fixed] = bound_x[fixed]
             converged, lam, iters, reason, last = self._newton(x, p, lam, act_g, target_g, fixed, max_iter, tol,
-                                                               first, chord=chord, give_up_diverging=give_up_diverging)
-            first = None  # the warm start's own evaluation serves the first round only
+                                                               chord=chord, give_up_diverging=give_up_diverging)
             total += iters
             if not converged:
                 return NewtonResult(x, lam, lam_x0, False, total, reason)
-            g, grad = last  # evaluated at the converged (x, lam)
-            jac = self._jacobian()
+            g, grad_l = last  # evaluated at the converged (x, lam)
             lam_x = np.zeros(self.n_x)
-            lam_x[fixed] = -(grad + jac.T @ lam)[fixed]
+            lam_x[fixed] = -grad_l[fixed]
             # Constraints and bounds that the point violates join the active set ...
             over, under = g > ubg + 1e-9, g < lbg - 1e-9
             x_over, x_under = x > ubx + 1e-12, x < lbx - 1e-12
@@ -160,7 +153,7 @@ class KKTNewton:
             bounds_ineq = fixed & (lbx != ubx)
             wrong_x = bounds_ineq & np.where(upper_x, lam_x < -ACTIVE, lam_x > ACTIVE)
             if not (over.any() or under.any() or x_over.any() or x_under.any() or wrong_g.any() or wrong_x.any()):
-                stationarity = np.max(np.abs((grad + jac.T @ lam + lam_x)[~fixed]), initial=0.0)
+                stationarity = np.max(np.abs(grad_l[~fixed]), initial=0.0)
                 if stationarity > 1e-7:
                     return NewtonResult(x, lam, lam_x, False, total, f"not stationary ({stationarity:.1e})")
                 return NewtonResult(x, lam, lam_x, True, total, "converged")
@@ -190,54 +183,47 @@ class KKTNewton:
         return index
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
-                fixed: np.ndarray, max_iter: int, tol: float, first: tuple[np.ndarray, ...] | None = None,
-                *, chord: bool = True, give_up_diverging: bool = False
-                ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
-        """Newton on the KKT system of one active set; updates ``x`` in place. ``first``: an
-        evaluation at ``x`` already made. Returns (converged, multipliers, iterations, reason,
-        the last evaluation's g and ∇f, whose ∂g/∂x is still in the buffer)."""
+                fixed: np.ndarray, max_iter: int, tol: float, *, chord: bool = True, give_up_diverging: bool = False
+                ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
+        """Newton on the KKT system of one active set; updates ``x`` in place. Returns (converged,
+        multipliers, iterations, reason, the last evaluation's g and ∇L)."""
         with np.errstate(over="ignore", invalid="ignore"):  # a diverging step is caught in the loop
-            return self._newton_steps(x, p, lam.copy(), act_g, target_g, fixed, max_iter, tol, first, chord,
+            return self._newton_steps(x, p, lam.copy(), act_g, target_g, fixed, max_iter, tol, chord,
                                       give_up_diverging)
 
     def _newton_steps(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray,
-                      target_g: np.ndarray, fixed: np.ndarray, max_iter: int, tol: float,
-                      first: tuple[np.ndarray, ...] | None, chord: bool, give_up_diverging: bool
-                      ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, ...]]:
-        """The loop of :meth:`_newton`; ``lam`` is its own copy, updated in place."""
+                      target_g: np.ndarray, fixed: np.ndarray, max_iter: int, tol: float, chord: bool,
+                      give_up_diverging: bool) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
+        """The loop of :meth:`_newton`; ``lam`` is its own copy (zero on the inactive rows, which
+        it stays), updated in place."""
         free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
         index = self._kkt_index(free_idx, rows)
-        grad_free = self._grad_at + free_idx
         buffer = self._buffer
-        diagonal = np.arange(n_f)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
         rhs = np.empty(n_f + rows.size)
         target_rows = target_g[rows]
         for it in range(1, max_iter + 1):
             # The Hessian only when the KKT matrix is to be factorised afresh.
-            last = first if it == 1 and first is not None else self._evaluate(x, p, lam, hessian=factors is None)
-            g = last[0]
-            # [[∇²L + δI, J_aᵀ], [J_a, 0]] over the free variables and the active rows, gathered
-            # from the output in one step. It is symmetric: LAPACK (column-major) takes it as it is.
-            kkt = buffer[index]
+            last = self._evaluate(x, p, lam, hessian=factors is None)
+            g, grad_l = last
             if it == 1:
                 # An active constraint on fixed variables only (a joint at its bound at both ends of
-                # the stroke: its lifted release and checkpoint rows) has an empty row here; it holds
-                # or not whatever the step, and would make the KKT matrix singular. Leave it out.
-                empty = ~np.any(kkt[n_f:, :n_f] != 0.0, axis=1)
+                # the stroke: its lifted release and checkpoint rows) has an empty row in the KKT
+                # matrix; it holds or not whatever the step, and would make the matrix singular.
+                # Leave it out (its multiplier adds nothing to ∇L on the free variables).
+                empty = ~np.any(buffer[index[n_f:, :n_f]] != 0.0, axis=1)
                 if np.any(empty):
                     if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
                         return False, lam, it, "an active constraint on fixed variables is violated", last
                     lam[rows[empty]] = 0.0
                     rows = rows[~empty]
                     index = self._kkt_index(free_idx, rows)
-                    kkt = buffer[index]
                     rhs, target_rows = np.empty(n_f + rows.size), target_g[rows]
-            # The right-hand side −(∇L, g − target) over the free variables and the active rows.
-            np.negative(buffer[grad_free], out=rhs[:n_f])
-            rhs[:n_f] -= kkt[:n_f, n_f:] @ lam[rows]
+            # The right-hand side −(∇L, g − target) over the free variables and the active rows
+            # (the multipliers of the inactive rows are zero: ∇L is over the active ones).
+            np.negative(grad_l[free_idx], out=rhs[:n_f])
             np.subtract(target_rows, g[rows], out=rhs[n_f:])
             residual = float(np.abs(rhs).max(initial=0.0))
             if not math.isfinite(residual):
@@ -251,14 +237,16 @@ class KKTNewton:
             if factors is not None and (not chord or residual > CONTRACTION * previous):
                 # The kept factorisation no longer contracts fast: a full Newton step from here.
                 last = self._evaluate(x, p, lam)
-                kkt, factors = buffer[index], None
+                factors = None
             previous = residual
             if factors is None:
+                # [[∇²L + δI, J_aᵀ], [J_a, 0]] over the free variables and the active rows, gathered
+                # from the output in one step. It is symmetric: LAPACK (column-major) takes it as it
+                # is, on the transpose, which is the same matrix in the order it wants: no copy.
+                kkt = buffer[index]
                 # A little primal regularisation, as IPOPT's inertia correction: the objective is
                 # flat along some directions of the stroke, which makes the plain KKT matrix singular.
-                kkt[diagonal, diagonal] += REGULARISATION
-                # LAPACK on the transpose, which is the same matrix in the column-major order it
-                # wants: no copy.
+                kkt.ravel()[:n_f * (kkt.shape[0] + 1):kkt.shape[0] + 1] += REGULARISATION
                 lu, pivots, info = _dgetrf(kkt.T, overwrite_a=1)
                 if info != 0:
                     return False, lam, it, "singular KKT matrix", last
