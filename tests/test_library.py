@@ -75,3 +75,38 @@ def test_a_request_far_beyond_the_librarys_throws_is_refused_within_a_second_say
     assert time.perf_counter() - start < 1.0
     assert err.value.reason.startswith("too far")
     assert 3.0 < err.value.max_distance < 3.5
+
+
+@pytest.mark.parametrize("config", [("iiwa7", "datasheet", "free"), ("iiwa7", "seed", "free"),
+                                    ("iiwa14", "datasheet", "free")])
+def test_the_grid_lookups_agree_with_the_searches_they_shortcut(config):
+    """The nearest entry as a grid lookup (each coordinate rounded to the grid) and the farthest
+    throw of the nearest cell, against the kd-tree search and the scan over the cells, at random
+    requests inside and around the grid, on it and halfway between its points."""
+    lib = load_library(*config)
+    assert lib._lattice is not None
+    origin, steps, _ = lib._lattice
+    rng = np.random.default_rng(3)
+    low, high = lib.keys.min(axis=0) - [0.5, 0.6, 0.3], lib.keys.max(axis=0) + [0.5, 0.6, 0.3]
+    shortcuts = 0
+    for k in range(3000):
+        request = rng.uniform(low, high)
+        if k % 3 == 0:
+            request[1:] = lib.keys[rng.integers(len(lib)), 1:]  # on a grid height and angle
+        if k % 7 == 0:
+            request[0] = origin[0] + (rng.integers(0, 20) + 0.5) * steps[0]  # halfway: two nearest
+        scaled = np.linalg.norm((lib.keys - request) * np.array([1.0, 2.0, 1.0 / math.radians(30.0)]), axis=1)
+        assert lib.nearest(*request, count=1) == [int(np.lexsort((np.arange(len(lib)), scaled))[0])]
+        assert lib.nearest(*request, count=1) == lib.nearest(*request, count=5)[:1]
+        cell = lib._farthest_at_cell(request[1], request[2])
+        if cell is not None:
+            shortcuts += 1
+            assert cell == lib.farthest(request[1], request[2], count=1)[0]
+        assert lib.covers(*request) == _covers_by_scan(lib, *request)
+    assert shortcuts > 1000
+
+
+def _covers_by_scan(lib, distance, height, angle, beyond=0.15, off_height=0.15, off_angle=math.radians(5.0)):
+    far = lib.farthest(height, angle, count=1)[0]
+    d, h, a = lib.keys[far]
+    return abs(h - height) <= off_height and abs(a - angle) <= off_angle and distance <= d + beyond

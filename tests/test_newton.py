@@ -61,3 +61,35 @@ def test_compiled_function_equals_the_virtual_machine(tmp_path, monkeypatch):
     value = np.array([0.3, -1.2, 2.0])
     assert np.allclose(np.array(compiled(value)), np.array(f(value)), atol=1e-14, rtol=0)
     assert compiled.library.is_file()
+
+
+def test_the_compiled_newton_loop_takes_the_python_loops_steps():
+    """Where the Newton loop runs compiled (with the KKT functions, in one library), it gives the
+    Python loop's iterates bit for bit: the same plans, iterations and failures on requests that
+    converge, change their active set, diverge and need several starts."""
+    newton = get_planner().problem.newton
+    if not newton.wait_compiled(900) or newton._compiled_steps() is None:
+        pytest.skip("no C compiler on this machine")
+    rng = np.random.default_rng(12)
+    requests = [((rng.uniform(0.9, 3.0) * math.cos(h), rng.uniform(0.9, 3.0) * math.sin(h), rng.uniform(-0.4, 0.4)),
+                 [math.radians(-45), (math.radians(-89), math.radians(-30))][k % 2])
+                for k, h in enumerate(rng.uniform(-math.pi, math.pi, 24))]
+
+    def outcomes() -> list[tuple]:
+        out = []
+        for target, angle in requests:
+            try:
+                p = tossopt.plan(target, angle)
+                out.append((p.solution.tobytes(), p.solver.iterations, p.solver.rejected))
+            except tossopt.InfeasibleThrow as exc:
+                out.append((None, 0, exc.reason))
+        return out
+
+    compiled = outcomes()
+    try:
+        newton.compiled_loop = False
+        in_python = outcomes()
+    finally:
+        newton.compiled_loop = True
+    assert compiled == in_python
+    assert any(len(rejected) > 0 for _, _, rejected in compiled), "some request should need several starts"

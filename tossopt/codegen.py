@@ -10,6 +10,7 @@ a stale library. Without a C compiler everything keeps running on the virtual ma
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -27,27 +28,31 @@ def cache_dir() -> Path:
     return Path(os.environ.get("TOSSOPT_CACHE", Path.home() / ".cache" / "tossopt"))
 
 
-class CompiledFunction:
-    """A CasADi function that switches to its compiled twin as soon as that exists.
+class CompiledLibrary:
+    """CasADi functions, and optionally C code of this package's own that calls them, compiled
+    into one shared library once per machine.
 
     Args:
-        function: the function (SX or MX).
+        functions: the functions (SX or MX).
         name: a readable stem for the cache file.
+        extra_source: C code appended to the generated code (it may call the functions by name);
+            its symbols are reached through :attr:`cdll`.
         background: compile in a thread (default) or block until compiled.
         optimisation: gcc's optimisation flag: ``-O1`` compiles the large derivative functions in
             about a minute; small, hot functions gain from ``-O3``.
     """
 
-    def __init__(self, function: ca.Function, name: str, *, background: bool = True,
-                 optimisation: str = "-O1") -> None:
-        self._function = function
-        self._compiled: ca.Function | None = None
+    def __init__(self, functions: list[ca.Function], name: str, *, extra_source: str = "",
+                 background: bool = True, optimisation: str = "-O1") -> None:
+        self._names = [f.name() for f in functions]
+        self._compiled: dict[str, ca.Function] = {}
+        self.cdll: ctypes.CDLL | None = None
+        """The library itself (``ctypes``), once compiled: for ``extra_source``'s functions."""
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
-        self._bound: tuple[object, Callable[[], None]] = (None, lambda: None)
-        self._bound_to: tuple[object, object, object, tuple[np.ndarray, ...]] = (None, None, None, ())
         self._optimisation = optimisation
-        source = self._source(function)
+        self._extra = bool(extra_source)
+        source = self._source(functions) + extra_source
         digest = hashlib.sha256((optimisation + source).encode()).hexdigest()[:16]
         self.library = cache_dir() / f"{name}-{digest}.so"
         if self.library.is_file():
@@ -60,10 +65,11 @@ class CompiledFunction:
                 self._compile(source)
 
     @staticmethod
-    def _source(function: ca.Function) -> str:
+    def _source(functions: list[ca.Function]) -> str:
         with tempfile.TemporaryDirectory() as tmp:
             cg = ca.CodeGenerator("f.c", {"with_header": False})
-            cg.add(function)
+            for function in functions:
+                cg.add(function)
             path = Path(tmp) / "f.c"
             cwd = os.getcwd()
             try:
@@ -80,7 +86,7 @@ class CompiledFunction:
                 c_file = Path(tmp) / "f.c"
                 c_file.write_text(source)
                 out = Path(tmp) / "f.so"
-                subprocess.run(["gcc", "-fPIC", "-shared", self._optimisation, str(c_file), "-o", str(out)],
+                subprocess.run(["gcc", "-fPIC", "-shared", self._optimisation, str(c_file), "-o", str(out), "-lm"],
                                check=True, capture_output=True, timeout=900)
                 # Atomic rename: a concurrent process never loads a half-written file.
                 part = self.library.with_suffix(f".{os.getpid()}.part")
@@ -91,9 +97,53 @@ class CompiledFunction:
             return  # the virtual machine keeps serving
 
     def _load(self) -> None:
-        compiled = ca.external(self._function.name(), str(self.library))
+        compiled = {name: ca.external(name, str(self.library)) for name in self._names}
+        cdll = ctypes.CDLL(str(self.library)) if self._extra else None
         with self._lock:
-            self._compiled = compiled
+            self._compiled, self.cdll = compiled, cdll
+
+    def function(self, name: str) -> ca.Function | None:
+        """The compiled twin of the function ``name``, or None until it is compiled."""
+        return self._compiled.get(name)
+
+    @property
+    def compiled(self) -> bool:
+        return bool(self._compiled)
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the compiled version is in use (or the compile failed); True if compiled."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return self.compiled
+
+
+class CompiledFunction:
+    """A CasADi function that switches to its compiled twin as soon as that exists.
+
+    Args:
+        function: the function (SX or MX).
+        name: a readable stem for the cache file.
+        background: compile in a thread (default) or block until compiled.
+        optimisation: gcc's optimisation flag (see :class:`CompiledLibrary`).
+        library: a :class:`CompiledLibrary` that holds the function (with others); by default one
+            of its own.
+    """
+
+    def __init__(self, function: ca.Function, name: str, *, background: bool = True,
+                 optimisation: str = "-O1", library: CompiledLibrary | None = None) -> None:
+        self._function = function
+        self._library = library or CompiledLibrary([function], name, background=background,
+                                                   optimisation=optimisation)
+        self._bound: tuple[object, Callable[[], None]] = (None, lambda: None)
+        self._bound_to: tuple[object, object, object, tuple[np.ndarray, ...]] = (None, None, None, ())
+
+    @property
+    def library(self) -> Path:
+        return self._library.library
+
+    @property
+    def _compiled(self) -> ca.Function | None:
+        return self._library.function(self._function.name())
 
     @property
     def compiled(self) -> bool:
@@ -101,8 +151,7 @@ class CompiledFunction:
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until the compiled version is in use (or the compile failed); True if compiled."""
-        if self._thread is not None:
-            self._thread.join(timeout)
+        self._library.wait(timeout)
         return self.compiled
 
     def __call__(self, *args: object) -> object:

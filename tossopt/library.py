@@ -78,11 +78,52 @@ class StartLibrary:
             members.append(own[np.argsort(-self.keys[own, 0], kind="stable")])
         return cells, members
 
+    @functools.cached_property
+    def _lattice(self) -> tuple[np.ndarray, np.ndarray, dict[tuple[int, ...], int]] | None:
+        """The grid the keys lie on, if they do: its origin and steps per key column, and the
+        entry at each of its points (the lowest index where several share one)."""
+        if self.keys.shape[0] == 0:
+            return None
+        origin, steps = self.keys.min(axis=0), np.ones(3)
+        for c in range(3):
+            values = np.unique(self.keys[:, c])
+            if values.size > 1:
+                steps[c] = np.diff(values).min()
+        cells = (self.keys - origin) / steps
+        points = np.round(cells)
+        if np.max(np.abs(cells - points)) > 1e-6:
+            return None
+        entries: dict[tuple[int, ...], int] = {}
+        for i, point in enumerate(points.astype(int).tolist()):
+            entries.setdefault(tuple(point), i)
+        return origin, steps, entries
+
+    def _on_lattice(self, request: tuple[float, ...], columns: slice) -> tuple[int, ...] | None:
+        """The grid point nearest to ``request`` (key columns ``columns``) when it is the only
+        nearest one (no coordinate halfway between two), else None. The scaled distance is a sum
+        over the columns, so the nearest grid point is each coordinate rounded on its own."""
+        lattice = self._lattice
+        if lattice is None:
+            return None
+        origin, steps, _ = lattice
+        point = []
+        for value, o, step in zip(request, origin[columns], steps[columns]):
+            cell = (value - o) / step
+            nearest = round(cell)
+            if abs(abs(cell - nearest) - 0.5) < 1e-9:
+                return None
+            point.append(nearest)
+        return tuple(point)
+
     def nearest(self, distance: float, height: float, angle: float, count: int = 2) -> list[int]:
         """Indices of the ``count`` entries nearest to a request, nearest first (ties by index)."""
         n = self.keys.shape[0]
         if n == 0:
             return []
+        if count == 1:  # the nearest grid point's entry, if it has one: the nearest entry
+            point = self._on_lattice((distance, height, angle), slice(0, 3))
+            if point is not None and self._lattice is not None and point in self._lattice[2]:
+                return [self._lattice[2][point]]
         request = np.array([distance, height, angle])
         # Candidates from the tree, a few more than asked (grid keys tie, and ties go by index);
         # their distances computed as for the whole library.
@@ -114,6 +155,22 @@ class StartLibrary:
             order = joined[np.argsort(-self.keys[joined, 0], kind="stable")]
         return [int(i) for i in order[:count]]
 
+    @functools.cached_property
+    def _farthest_by_cell(self) -> dict[tuple[int, ...], int]:
+        """The farthest entry of each (height, angle) grid cell (see :meth:`farthest`)."""
+        lattice = self._lattice
+        if lattice is None:
+            return {}
+        origin, steps, _ = lattice
+        cells, members = self._cells
+        points = np.round((cells - origin[1:3]) / steps[1:3]).astype(int).tolist()
+        return {tuple(point): int(own[0]) for point, own in zip(points, members)}
+
+    def _farthest_at_cell(self, height: float, angle: float) -> int | None:
+        """:meth:`farthest` with ``count=1`` where the request's nearest cell is one grid cell."""
+        point = self._on_lattice((height, angle), slice(1, 3))
+        return None if point is None else self._farthest_by_cell.get(point)
+
     def covers(self, distance: float, height: float, angle: float, *, beyond: float = 0.15,
                off_height: float = 0.15, off_angle: float = math.radians(5.0)) -> bool:
         """Whether a request lies inside the region the library's throws span: a grid cell within
@@ -121,7 +178,9 @@ class StartLibrary:
         cell's farthest throw."""
         if self.keys.shape[0] == 0:
             return False
-        far = self.farthest(height, angle, count=1)[0]
+        far = self._farthest_at_cell(height, angle)
+        if far is None:
+            far = self.farthest(height, angle, count=1)[0]
         d, h, a = self.keys[far]
         return abs(h - height) <= off_height and abs(a - angle) <= off_angle and distance <= d + beyond
 

@@ -9,15 +9,19 @@ right sign. Otherwise the caller falls back to IPOPT.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
 from scipy.linalg.lapack import dgetrf as _dgetrf
 from scipy.linalg.lapack import dgetrs as _dgetrs
 
-from .codegen import CompiledFunction
+from .codegen import CompiledFunction, CompiledLibrary
 
 ACTIVE = 1e-9
 """A multiplier of the wrong sign beyond this makes its inequality leave the active set."""
@@ -31,6 +35,30 @@ DIVERGENCE = 50.0
 """A quick try of Newton's method gives up once the KKT residual exceeds this many times its first value (or 1,
 if that is smaller): from a start it can reach, the residual of these problems stays within a
 few times its first value; from one it cannot, it grows by orders of magnitude in a few steps."""
+
+
+_STEPS_SOURCE = Path(__file__).with_name("newton_steps.c")
+"""The C twin of :meth:`KKTNewton._newton_steps`, compiled with the KKT functions it evaluates."""
+_STATUS = {1: "diverged", 3: "singular KKT matrix", 5: "the KKT functions failed"}
+"""Reasons of the compiled loop's failures (2, giving up, and 4, no convergence, are made below)."""
+
+
+@functools.cache
+def _lapack() -> tuple[int, int]:
+    """Addresses of SciPy's dgetrf and dgetrs (the functions :mod:`scipy.linalg.lapack` wraps),
+    for the compiled loop."""
+    from scipy.linalg import cython_lapack
+
+    name, pointer = ctypes.pythonapi.PyCapsule_GetName, ctypes.pythonapi.PyCapsule_GetPointer
+    name.restype, name.argtypes = ctypes.c_char_p, [ctypes.py_object]
+    pointer.restype, pointer.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
+    capsules = cython_lapack.__pyx_capi__  # type: ignore[attr-defined]
+    return tuple(int(pointer(capsules[f], name(capsules[f]))) for f in ("dgetrf", "dgetrs"))  # type: ignore[return-value]
+
+
+_ARGTYPES: list[Any] = ([ctypes.c_void_p] * 4 + [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_longlong]
+             + [ctypes.c_void_p] * 3 + [ctypes.c_longlong] * 2
+             + [ctypes.c_double, ctypes.c_int, ctypes.c_int] + [ctypes.c_double] * 3 + [ctypes.c_void_p] * 10)
 
 
 @dataclass(frozen=True)
@@ -62,11 +90,18 @@ class KKTNewton:
         first_order = ca.vertcat(g, jac.nz[:], ca.gradient(f, x) + ca.mtimes(jac.T, lam))
         # Common subexpressions shared: a fifth fewer instructions, so less code to run and to cache.
         kkt = ca.Function(name, [x, p, lam], [ca.cse(ca.vertcat(first_order, upper.nz[:]))])
-        self._kkt = CompiledFunction(kkt, name)
         # The constraints, their Jacobian and ∇L alone (a third of the instructions):
         # what a step with a factorization kept from an earlier iteration needs.
-        self._first_order = CompiledFunction(ca.Function(name + "_first_order", [x, p, lam], [ca.cse(first_order)]),
-                                             name + "_first_order")
+        first = ca.Function(name + "_first_order", [x, p, lam], [ca.cse(first_order)])
+        # Both compiled into one library with the C twin of the Newton loop, which calls them.
+        prologue = f"\n#define TOSSOPT_KKT {name}\n#define TOSSOPT_FIRST_ORDER {first.name()}\n"
+        self._library = CompiledLibrary([kkt, first], name, extra_source=prologue + _STEPS_SOURCE.read_text())
+        self._kkt = CompiledFunction(kkt, name, library=self._library)
+        self._first_order = CompiledFunction(first, first.name(), library=self._library)
+        self._sizes = [(f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()) for f in (kkt, first)]
+        self._steps: tuple[Any, tuple[int, ...]] | None = None  # the compiled loop, its work
+        self.compiled_loop = True
+        """Run the Newton loop in compiled code once it is compiled (``False``: always in Python)."""
         self.n_x, self.n_g = x.numel(), g.numel()
         self._in = [np.zeros(self.n_x), np.zeros(p.numel()), np.zeros(self.n_g)]
         # The output, and one zero after it, which the structural zeros of the KKT matrix point at.
@@ -74,6 +109,7 @@ class KKTNewton:
         n_jac = jac.nnz()
         cuts = np.cumsum([0, self.n_g, n_jac, self.n_x, upper.nnz()])
         self._g, self._grad_l = self._buffer[cuts[0]:cuts[1]], self._buffer[cuts[2]:cuts[3]]
+        self._grad_at = int(cuts[2])
         self._out, self._out_first_order = self._buffer[:-1], self._buffer[:int(cuts[3])]
         zero = int(cuts[4])
         # Where each entry of the Jacobian (n_g, n_x) and the Hessian (n_x, n_x) sits in the buffer.
@@ -86,8 +122,24 @@ class KKTNewton:
         self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
-        first_order = self._first_order.wait(timeout)
-        return self._kkt.wait(timeout) and first_order
+        return self._library.wait(timeout)
+
+    def _compiled_steps(self) -> tuple[Any, tuple[int, ...]] | None:
+        """The compiled Newton loop and the addresses of its work arrays, once compiled."""
+        if not self.compiled_loop:
+            return None
+        if self._steps is None and self._library.cdll is not None:
+            if max(max(size[:2]) for size in self._sizes) > 16:
+                return None  # more arguments than the C loop passes
+            function = self._library.cdll.tossopt_newton_steps
+            function.argtypes, function.restype = _ARGTYPES, ctypes.c_int
+            n = self.n_x + self.n_g
+            iw = max(size[2] for size in self._sizes)
+            w = max(size[3] for size in self._sizes)
+            self._work = (np.zeros(n * n), np.zeros(n, dtype=np.intc), np.zeros(n), np.zeros(n),
+                          np.zeros(max(iw, 1), dtype=np.int64), np.zeros(max(w, 1)))
+            self._steps = (function, (self._buffer.ctypes.data, *(a.ctypes.data for a in self._work), *_lapack()))
+        return self._steps
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
                   ) -> tuple[np.ndarray, np.ndarray]:
@@ -200,27 +252,32 @@ class KKTNewton:
         n_f = free_idx.size
         index = self._kkt_index(free_idx, rows)
         buffer = self._buffer
+        last = self._evaluate(x, p, lam)
+        g = last[0]
+        # An active constraint on fixed variables only (a joint at its bound at both ends of the
+        # stroke: its lifted release and checkpoint rows) has an empty row in the KKT matrix; it
+        # holds or not whatever the step, and would make the matrix singular. Leave it out (its
+        # multiplier adds nothing to ∇L on the free variables).
+        empty = ~np.any(buffer[index[n_f:, :n_f]] != 0.0, axis=1)
+        if np.any(empty):
+            if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
+                return False, lam, 1, "an active constraint on fixed variables is violated", last
+            lam[rows[empty]] = 0.0
+            rows = rows[~empty]
+            index = self._kkt_index(free_idx, rows)
+        target_rows = target_g[rows]
+        steps = self._compiled_steps()
+        if steps is not None:
+            return self._compiled_newton(steps, x, p, lam, free_idx, rows, target_rows, index, max_iter, tol,
+                                         chord, give_up_diverging)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
         rhs = np.empty(n_f + rows.size)
-        target_rows = target_g[rows]
         for it in range(1, max_iter + 1):
             # The Hessian only when the KKT matrix is to be factorised afresh.
-            last = self._evaluate(x, p, lam, hessian=factors is None)
+            if it > 1:
+                last = self._evaluate(x, p, lam, hessian=factors is None)
             g, grad_l = last
-            if it == 1:
-                # An active constraint on fixed variables only (a joint at its bound at both ends of
-                # the stroke: its lifted release and checkpoint rows) has an empty row in the KKT
-                # matrix; it holds or not whatever the step, and would make the matrix singular.
-                # Leave it out (its multiplier adds nothing to ∇L on the free variables).
-                empty = ~np.any(buffer[index[n_f:, :n_f]] != 0.0, axis=1)
-                if np.any(empty):
-                    if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
-                        return False, lam, it, "an active constraint on fixed variables is violated", last
-                    lam[rows[empty]] = 0.0
-                    rows = rows[~empty]
-                    index = self._kkt_index(free_idx, rows)
-                    rhs, target_rows = np.empty(n_f + rows.size), target_g[rows]
             # The right-hand side −(∇L, g − target) over the free variables and the active rows
             # (the multipliers of the inactive rows are zero: ∇L is over the active ones).
             np.negative(grad_l[free_idx], out=rhs[:n_f])
@@ -262,3 +319,26 @@ class KKTNewton:
             x[free_idx] += step[:n_f]
             lam[rows] += step[n_f:]
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
+
+    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, p: np.ndarray,
+                         lam: np.ndarray, free_idx: np.ndarray, rows: np.ndarray, target_rows: np.ndarray,
+                         index: np.ndarray, max_iter: int, tol: float, chord: bool, give_up_diverging: bool
+                         ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
+        """The loop of :meth:`_newton_steps` (after its first evaluation) in compiled code: the
+        same operations in the same order (``newton_steps.c``); ``x`` and ``lam`` updated in place."""
+        function, (buffer, kkt, pivots, rhs, step, iw, w, getrf, getrs) = steps
+        p = np.ascontiguousarray(p, dtype=float)
+        iterations, residual = ctypes.c_longlong(0), ctypes.c_double(0.0)
+        status = function(p.ctypes.data, x.ctypes.data, lam.ctypes.data, free_idx.ctypes.data, free_idx.size,
+                          rows.ctypes.data, rows.size, target_rows.ctypes.data, index.ctypes.data, buffer,
+                          self._grad_at, max_iter, tol, int(chord), int(give_up_diverging), CONTRACTION,
+                          DIVERGENCE, REGULARISATION, kkt, pivots, rhs, step, iw, w, getrf, getrs,
+                          ctypes.byref(iterations), ctypes.byref(residual))
+        last = (self._g, self._grad_l)
+        if status == 0:
+            return True, lam, iterations.value, "converged", last
+        if status == 2:
+            return False, lam, iterations.value, f"diverged (KKT residual {residual.value:.0e})", last
+        if status == 4:
+            return False, lam, max_iter, "no convergence", last
+        return False, lam, iterations.value, _STATUS[status], last

@@ -189,7 +189,7 @@ class Planner:
         return out
 
     def library_starts(self, target: np.ndarray, request: AngleRequest,
-                       indices: list[int] | None = None, count: int = 2) -> Iterator[Start]:
+                       indices: list[int] | Iterator[int] | None = None, count: int = 2) -> Iterator[Start]:
         """Solved throws near the request (or the library's entries ``indices``) from the start
         library, turned to the target's heading, with their multipliers; at most ``count``, made
         as they are asked for (the first one usually converges)."""
@@ -198,13 +198,7 @@ class Planner:
         heading = math.atan2(target[1], target[0])
         lib = self.library
         if indices is None:
-            distance, height = math.hypot(target[0], target[1]), float(target[2])
-            # A range of angles: the gentlest library throws of the request's cell within it are
-            # nearest the optimum (which need not lie on either bound).
-            indices = [] if request.exact else lib.gentlest(distance, height, request.low, request.high,
-                                                            pr.IDX_PEAK, count=count)
-            indices += [i for i in lib.nearest(distance, height, request.typical, count=3 * count)
-                        if i not in indices]
+            indices = self._library_candidates(target, request, count)
         given, primal_only = 0, []
         for i in indices:
             if given == count:
@@ -231,6 +225,27 @@ class Planner:
             given += 1
             yield start
         yield from primal_only[:count - given]
+
+    def _library_candidates(self, target: np.ndarray, request: AngleRequest, count: int) -> Iterator[int]:
+        """The library entries :meth:`library_starts` tries, in order: for a range of angles the
+        gentlest throws of the request's cell within it (nearest the optimum, which need not lie
+        on either bound), then the ``3 × count`` nearest; made as they are asked for (the
+        nearest alone is a grid lookup, and the first start usually converges)."""
+        assert self.library is not None
+        lib = self.library
+        distance, height = math.hypot(target[0], target[1]), float(target[2])
+        seen = [] if request.exact else lib.gentlest(distance, height, request.low, request.high, pr.IDX_PEAK,
+                                                     count=count)
+        yield from seen
+
+        def nearest() -> Iterator[int]:  # the nearest first, then (if asked for) the rest in order
+            yield from lib.nearest(distance, height, request.typical, count=1)
+            yield from lib.nearest(distance, height, request.typical, count=3 * count)
+
+        for i in nearest():
+            if i not in seen:
+                seen.append(i)
+                yield i
 
     def _a1_in_range(self, x: np.ndarray) -> bool:
         a1 = x[_A1]
