@@ -282,3 +282,62 @@ def test_where_the_capsules_do_not_certify_coal_decides(checker, typical_plan, m
     by_coal = checker.check(*args)
     assert report.safe and by_coal.safe
     assert report.self_distance == by_coal.self_distance and report.self_pair == by_coal.self_pair
+
+
+def test_the_compiled_certificate_takes_the_python_certificates_samples(robot, checker):
+    """Where the certificate runs compiled (over the compiled bound functions), each certificate
+    of the stroke (self groups, floor) and of the ball's flight equals the Python certificate's
+    over the same bounds: the same smallest distance, pair, place, verdict, end and sample count,
+    also where it fails. (Coal's own distances, which decide where the capsules do not certify,
+    depend on its earlier queries, so whole reports are not compared.)"""
+    if not checker.closed_form_compiled(900) or checker._floor_heights.certify(0.0, 1.0, 1.0, rate=1.0) is None:
+        pytest.skip("no C compiler on this machine")
+    rng = np.random.default_rng(8)
+    outcomes = set()
+    for _ in range(25):
+        q_pre = rng.uniform(robot.limits.position_lower, robot.limits.position_upper) * 0.8
+        q_post = np.clip(q_pre + rng.normal(0.0, 0.8, 7), robot.limits.position_lower, robot.limits.position_upper)
+        trajectory = ThrowTrajectory.build(q_pre, q_post, rng.uniform(0.3, 0.7), rng.uniform(0.5, 2.0), robot.limits)
+        p0, v0 = robot.object_state(*trajectory.release_state())
+        q_pre, u = trajectory.q_pre, trajectory.stroke
+        lines = [(bound, float(np.abs(u[group.joints]) @ checker.reach[group.joints]), collision.SELF_MARGIN)
+                 for bound, group in zip(checker._self_bounds, checker.self_groups)]
+        lines.append((checker._floor_heights, float(np.abs(u[1:]) @ checker.reach[1:]), collision.FLOOR_MARGIN))
+        for bound, rate, margin in lines:
+            bound.share(q_pre, u)
+            compiled = bound.certify(-0.05, 1.05, margin, rate=rate)
+            assert compiled == _python_certificate(lambda s, bound=bound, rate=rate: (*bound(s), rate),
+                                                   -0.05, 1.05, margin)
+            outcomes.add(compiled[3])
+        stop = trajectory.segments[1]
+        phases = np.concatenate([stop._t, stop._j[:7], stop._a[:7], stop._v[:7], stop._p[:7]])
+        ball = checker._ball_bounds
+        ball.share(q_pre, u, p0, v0)
+        speed, robot_speed = float(np.linalg.norm(v0)) + 5.0, float(np.abs(u) @ checker.reach)
+        for columns, start, end in ((checker.ball_arm.size, 0.0, 0.25), (checker.ball_all.size, 0.25, 0.5)):
+            compiled = ball.certify(start, end, collision.BALL_MARGIN, columns=columns, path=phases,
+                                    duration=stop.duration, ball_speed=speed, robot_speed=robot_speed,
+                                    stop_at=collision.BALL_FAR)
+            python = _python_certificate(_in_flight(ball, stop, columns, speed, robot_speed), start, end,
+                                         collision.BALL_MARGIN, stop_at=collision.BALL_FAR)
+            assert compiled[1:] == python[1:] and compiled[0] == pytest.approx(python[0], abs=1e-12)
+    assert outcomes == {True, False}
+
+
+def _python_certificate(evaluate, x0, x1, margin, **kwargs):
+    """:func:`collision._certify` with the number of samples it took."""
+    samples = []
+
+    def counted(x):
+        samples.append(x)
+        return evaluate(x)
+
+    return (*collision._certify(counted, x0, x1, margin, **kwargs), len(samples))
+
+
+def _in_flight(ball, stop, columns, speed, robot_speed):
+    """The ball check's evaluation at a time since release, the path from Ruckig's trajectory."""
+    def evaluate(t):
+        s, ds, _ = stop.trajectory.at_time(t)
+        return (*ball((s[0], t), columns), speed + abs(ds[0]) * robot_speed)
+    return evaluate

@@ -106,7 +106,8 @@ def test_the_grid_lookups_agree_with_the_searches_they_shortcut(config):
     assert shortcuts > 1000
 
 
-def _covers_by_scan(lib, distance, height, angle, beyond=0.15, off_height=0.15, off_angle=math.radians(5.0)):
+def _covers_by_scan(lib, distance, height, angle):
+    """:meth:`StartLibrary.covers` (its default margins) through the scan over the cells."""
     far = lib.farthest(height, angle, count=1)[0]
     d, h, a = lib.keys[far]
-    return abs(h - height) <= off_height and abs(a - angle) <= off_angle and distance <= d + beyond
+    return abs(h - height) <= 0.15 and abs(a - angle) <= math.radians(5.0) and distance <= d + 0.15

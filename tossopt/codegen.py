@@ -46,6 +46,7 @@ class CompiledLibrary:
                  background: bool = True, optimisation: str = "-O1") -> None:
         self._names = [f.name() for f in functions]
         self._compiled: dict[str, ca.Function] = {}
+        self._loaded = False
         self.cdll: ctypes.CDLL | None = None
         """The library itself (``ctypes``), once compiled: for ``extra_source``'s functions."""
         self._lock = threading.Lock()
@@ -66,6 +67,8 @@ class CompiledLibrary:
 
     @staticmethod
     def _source(functions: list[ca.Function]) -> str:
+        if not functions:
+            return ""
         with tempfile.TemporaryDirectory() as tmp:
             cg = ca.CodeGenerator("f.c", {"with_header": False})
             for function in functions:
@@ -100,7 +103,7 @@ class CompiledLibrary:
         compiled = {name: ca.external(name, str(self.library)) for name in self._names}
         cdll = ctypes.CDLL(str(self.library)) if self._extra else None
         with self._lock:
-            self._compiled, self.cdll = compiled, cdll
+            self._compiled, self.cdll, self._loaded = compiled, cdll, True
 
     def function(self, name: str) -> ca.Function | None:
         """The compiled twin of the function ``name``, or None until it is compiled."""
@@ -108,7 +111,7 @@ class CompiledLibrary:
 
     @property
     def compiled(self) -> bool:
-        return bool(self._compiled)
+        return self._loaded
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until the compiled version is in use (or the compile failed); True if compiled."""

@@ -34,10 +34,13 @@ The ball's rate is its speed plus the robot's fastest point, in time.
 from __future__ import annotations
 
 import bisect
+import ctypes
 import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import coal
@@ -45,7 +48,7 @@ import numpy as np
 import pinocchio as pin
 
 from .ballistics import GRAVITY
-from .codegen import CompiledFunction
+from .codegen import CompiledFunction, CompiledLibrary
 from .errors import PlanCheckFailed
 from .kinematics import joint_placements
 from .robot import Robot
@@ -172,6 +175,18 @@ class _Group:
         self.results = self.data.distanceResults  # held once: each attribute read makes a new proxy
 
 
+_CERTIFY_SOURCE = Path(__file__).with_name("certify.c")
+"""The C twin of :func:`_certify` over a compiled bound function (:meth:`_Bounds.certify`)."""
+_CERTIFY_ARGTYPES: list[Any] = ([ctypes.c_void_p, ctypes.c_longlong] + [ctypes.c_void_p] * 5 + [ctypes.c_double] * 9
+                     + [ctypes.c_void_p] * 4)
+
+
+@functools.cache
+def _certifier() -> CompiledLibrary:
+    """The compiled certificate (one small library, shared by every robot's bound functions)."""
+    return CompiledLibrary([], "certify", extra_source=_CERTIFY_SOURCE.read_text(), optimisation="-O2")
+
+
 class _Bounds:
     """A compiled function of one sample giving a bound per collision pair (the sample first, then
     the inputs shared by a check's samples, set once by :meth:`share`)."""
@@ -180,10 +195,12 @@ class _Bounds:
         self._compiled = CompiledFunction(function, name, optimisation="-O3")
         self._inputs = [np.zeros(int(function.numel_in(i))) for i in range(function.n_in())]
         self._output = np.zeros(int(function.numel_out(0)))
+        self._result = np.zeros(6)
+        self._native: tuple[int, np.ndarray, np.ndarray] | None = None  # see certify
         self.pairs = pairs
 
     def wait(self, timeout: float | None = None) -> bool:
-        return self._compiled.wait(timeout)
+        return _certifier().wait(timeout) and self._compiled.wait(timeout)
 
     def share(self, *values: np.ndarray) -> None:
         for buffer, value in zip(self._inputs[1:], values):
@@ -200,6 +217,36 @@ class _Bounds:
         values = self.values(sample)[:columns]
         k = int(values.argmin())
         return float(values[k]), self.pairs[k]
+
+    def certify(self, x0: float, x1: float, margin: float, *, rate: float = 0.0, columns: int | None = None,
+                path: np.ndarray | None = None, duration: float = 0.0, ball_speed: float = 0.0,
+                robot_speed: float = 0.0, stop_at: float = math.inf
+                ) -> tuple[float, int, float, bool, float, int] | None:
+        """:func:`_certify` of the smallest bound on ``[x0, x1]`` in compiled code, with the inputs
+        :meth:`share` set: on the stroke (``x = s``, a constant ``rate``), or with ``path`` (the stop
+        segment's jerk phases: starts, then j, a, v, p) on the ball's flight (``x = t``, the rate
+        ``ball_speed + |ṡ|·robot_speed``). The same samples and results as :func:`_certify`
+        with the bound's Python evaluation (to rounding: the path is evaluated here rather than by
+        Ruckig), and the number of samples; ``None`` where either is not compiled."""
+        certifier = _certifier()
+        if self._native is None:
+            compiled = self._compiled._compiled
+            if certifier.cdll is None or compiled is None:
+                return None
+            function = certifier.cdll.tossopt_certify
+            function.argtypes, function.restype = _CERTIFY_ARGTYPES, ctypes.c_int
+            address = ctypes.cast(ctypes.CDLL(str(self._compiled.library))[compiled.name()], ctypes.c_void_p).value
+            self._native = (int(address or 0), np.zeros(max(compiled.sz_iw(), 1), dtype=np.int64),
+                            np.zeros(max(compiled.sz_w(), 1)))
+        address, iw, w = self._native
+        shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
+        assert certifier.cdll is not None
+        certifier.cdll.tossopt_certify(
+            address, columns or len(self.pairs), *shared, None if path is None else path.ctypes.data, duration,
+            rate, ball_speed, robot_speed, x0, x1, margin, stop_at, RESOLUTION, self._output.ctypes.data,
+            iw.ctypes.data, w.ctypes.data, self._result.ctypes.data)
+        d, k, x, ok, last, samples = self._result.tolist()
+        return d, self.pairs[int(k)], x, ok != 0.0, last, int(samples)
 
 
 class SafetyChecker:
@@ -352,12 +399,16 @@ class SafetyChecker:
         fraction of coal's time per sample) where it certifies, otherwise from coal's distances."""
         if bound is not None:
             bound.share(q_pre, u)
+            native = bound.certify(s_lo, s_hi, margin, rate=rate)
+            if native is not None:
+                d, k, s, ok, _, samples = native
+                self.samples += samples
+            else:
+                def bounded(s: float) -> tuple[float, int, float]:
+                    self.samples += 1
+                    return (*bound(s), rate)
 
-            def bounded(s: float) -> tuple[float, int, float]:
-                self.samples += 1
-                return (*bound(s), rate)
-
-            d, k, s, ok, _ = _certify(bounded, s_lo, s_hi, margin)
+                d, k, s, ok, _ = _certify(bounded, s_lo, s_hi, margin)
             if ok:
                 return d, k, s, ok
         d, k, s, ok, _ = _certify(lambda s: self._evaluate(group, q_pre + s * u, rate), s_lo, s_hi, margin)
@@ -503,17 +554,31 @@ class SafetyChecker:
         u = trajectory.stroke
         path = trajectory.segments[1].trajectory  # release to rest; holds its end state past its duration
         gravity = np.array([0.0, 0.0, -GRAVITY])
-        ball_speed = max(np.linalg.norm(v0), np.linalg.norm(v0 + gravity * BALL_WINDOW))
+        ball_speed = float(max(np.linalg.norm(v0), np.linalg.norm(v0 + gravity * BALL_WINDOW)))
         # After release the path speed ṡ never rises, so the robot's speed bound at t holds after t.
         robot_speed = float(np.abs(u) @ self.reach)
         # The ball's gaps in closed form where the links are primitives: exact, as coal's, at a
         # fraction of its time per sample.
         bounds = self._ball_bounds
+        phases = None
         if bounds is not None:
             bounds.share(trajectory.q_pre, u, p0, v0)
+            stop = trajectory.segments[1]
+            phases = np.concatenate([stop._t, stop._j[:7], stop._a[:7], stop._v[:7], stop._p[:7]])
         best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
         for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
                                   (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):
+            native = None if bounds is None else bounds.certify(
+                start, end, BALL_MARGIN, columns=group.size, path=phases, duration=trajectory.segments[1].duration,
+                ball_speed=ball_speed, robot_speed=robot_speed, stop_at=BALL_FAR)
+            if native is not None:
+                d, k, t, ok, last, samples = native
+                self.samples += samples
+                if d < best[0] or not ok:
+                    best = (d, k, t, ok)
+                if not ok or last < end:
+                    break
+                continue
             placement = group.data.oMg[self.ball]
 
             def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int, float]:
