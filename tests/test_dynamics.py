@@ -4,8 +4,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tossopt.dynamics import BLOCK, SampledDynamics, sampled_dynamics
+import tossopt
+from tossopt.dynamics import BLOCK, LineSamples, SampledDynamics, sampled_dynamics
 from tossopt.robot import load_robot
+from tossopt.trajectory import ThrowTrajectory
 
 
 @pytest.mark.parametrize("name", ["iiwa7", "iiwa14"])
@@ -44,3 +46,27 @@ def test_the_ball_mass_is_in_the_compiled_torques():
 def test_the_shared_instance_is_built_once_per_model():
     robot = load_robot("iiwa7")
     assert sampled_dynamics(robot.model, robot.object_frame) is sampled_dynamics(robot.model, robot.object_frame)
+
+
+def test_the_compiled_pass_over_a_trajectory_equals_the_sampled_checks():
+    """The one compiled pass over a throw's 1 ms samples (times, path, torques, heights, and what
+    the checks keep of them) gives the numbers NumPy sampling and the blocked line dynamics give,
+    bit for bit, on strokes of every kind (a release on a sample, an uneven end)."""
+    robot = load_robot("iiwa7")
+    dynamics = sampled_dynamics(robot.model, robot.object_frame)
+    if not dynamics.wait_compiled(900) or dynamics.along_trajectory(
+            tossopt.plan((1.8, 0.6, 0.0), -0.785).trajectory, robot.limits.effort, 1e-3) is None:
+        pytest.skip("no C compiler on this machine")
+    rng = np.random.default_rng(9)
+    for k in range(30):
+        q_pre = rng.uniform(robot.limits.position_lower, robot.limits.position_upper) * 0.8
+        q_post = np.clip(q_pre + rng.normal(0.0, 0.8, 7), robot.limits.position_lower, robot.limits.position_upper)
+        trajectory = ThrowTrajectory.build(q_pre, q_post, rng.uniform(0.1, 0.9), rng.uniform(0.3, 3.0), robot.limits)
+        dt = 1e-3 if k % 3 else trajectory.release_time / 317  # the release on a sample
+        compiled = dynamics.along_trajectory(trajectory, robot.limits.effort, dt)
+        path = trajectory.sample_path(trajectory.times(dt))
+        torques, heights = dynamics.along_line(trajectory.q_pre, trajectory.stroke, *path[:3])
+        sampled = LineSamples.from_samples(path, torques, heights, robot.limits.effort)
+        assert compiled.count == sampled.count == trajectory.times(dt).size
+        for field in ("path_range", "path_peaks", "lowest", "peaks"):
+            assert np.array_equal(getattr(compiled, field), getattr(sampled, field)), field

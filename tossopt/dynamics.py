@@ -13,19 +13,63 @@ the samples that bind with ``pinocchio.rnea`` itself.
 
 from __future__ import annotations
 
+import ctypes
 import functools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .codegen import CompiledFunction
+from .codegen import CompiledFunction, CompiledLibrary
 from .kinematics import _axis_and_kind, _rotation, frame_placement
+
+if TYPE_CHECKING:
+    from .trajectory import ThrowTrajectory
 
 BLOCK = 256
 """Samples evaluated per call of the compiled function."""
 TAIL = 32
 """Samples per call for what is left of a batch after its full blocks."""
+_SAMPLES_SOURCE = Path(__file__).with_name("line_samples.c")
+"""The C pass over a trajectory's samples (:meth:`SampledDynamics.along_trajectory`)."""
+_SAMPLES_ARGTYPES: list[Any] = ([ctypes.c_void_p, ctypes.c_longlong] + [ctypes.c_double] * 3 + [ctypes.c_void_p] * 3
+                                + [ctypes.c_longlong] + [ctypes.c_void_p] * 5)
+
+
+@dataclass(frozen=True)
+class LineSamples:
+    """What the plan checks keep of a stroke's samples (every ``dt`` on the trajectory's clock,
+    the release and the end included; see :meth:`ThrowTrajectory.times`).
+
+    Attributes:
+        count: the samples.
+        path_range: (2,) the smallest and largest path position ``s``.
+        path_peaks: (3,) the largest ``|ṡ|``, ``|s̈|``, ``|s⃛|``.
+        lowest: the lowest ball-centre height [m].
+        peaks: (nq, 6 + nq) per joint: its largest ``|τ|`` over its effort limit, the sample
+            where it is (the first), the path ``(s, ṡ, s̈, s⃛)`` there and the torques there [N·m].
+    """
+
+    count: int
+    path_range: np.ndarray
+    path_peaks: np.ndarray
+    lowest: float
+    peaks: np.ndarray
+
+    @classmethod
+    def from_samples(cls, path: tuple[np.ndarray, ...], torques: np.ndarray, heights: np.ndarray,
+                     effort: np.ndarray) -> LineSamples:
+        """The same from every sample's path (s, ṡ, s̈, s⃛), torques (N, nq) and ball height (N,)."""
+        s, ds, dds, ddds = path
+        ratios = np.abs(torques) / effort
+        at = np.argmax(ratios, axis=0)
+        columns = np.arange(torques.shape[1])
+        peaks = np.column_stack([ratios[at, columns], at, *(x[at] for x in path), torques[at]])
+        return cls(int(s.size), np.array([np.min(s), np.max(s)]),
+                   np.array([np.max(np.abs(x)) for x in (ds, dds, ddds)]), float(np.min(heights)), peaks)
 
 
 def rnea_expression(model: pin.Model, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> ca.SX:
@@ -159,8 +203,14 @@ class SampledDynamics:
         tau_s = ca.substitute(rnea_expression(model, q, dq, ddq), ca.vertcat(q, dq, ddq),
                               ca.vertcat(q_s, path[1] * u, path[2] * u))
         height = ca.substitute(position[2], q, q_s)
-        self._line = Blocked(ca.Function("line_dynamics", [path, q_pre, u], [ca.vertcat(tau_s, height)]),
-                             f"line_dynamics_{self._stem}", shared=2)
+        line = ca.Function("line_dynamics", [path, q_pre, u], [ca.vertcat(tau_s, height)])
+        self._line = Blocked(line, f"line_dynamics_{self._stem}", shared=2)
+        # The same per-sample function, called sample by sample from the C pass over a trajectory.
+        self._samples = CompiledLibrary([line], f"line_samples_{self._stem}", optimisation="-O3",
+                                        extra_source=f"\n#define TOSSOPT_LINE {line.name()}\n"
+                                        + _SAMPLES_SOURCE.read_text())
+        self._samples_work: tuple[Any, tuple[np.ndarray, ...]] | None = None
+        self._line_sizes = (line.sz_arg(), line.sz_res(), line.sz_iw(), line.sz_w())
 
     @functools.cached_property
     def _dynamics(self) -> Blocked:
@@ -173,8 +223,35 @@ class SampledDynamics:
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the functions built so far are compiled; True if they are."""
-        built = [self._line] + ([self.__dict__["_dynamics"]] if "_dynamics" in self.__dict__ else [])
+        built: list[Blocked | CompiledLibrary] = [self._line, self._samples]
+        if "_dynamics" in self.__dict__:
+            built.append(self.__dict__["_dynamics"])
         return all([f.wait(timeout) for f in built])
+
+    def along_trajectory(self, trajectory: ThrowTrajectory, effort: np.ndarray, dt: float) -> LineSamples | None:
+        """:class:`LineSamples` of a throw's samples every ``dt`` [s] in one compiled pass (the
+        path from the trajectory's jerk phases, each sample's torques and ball height from the
+        line dynamics): the numbers :meth:`LineSamples.from_samples` gives from
+        :meth:`along_line`. ``None`` where the pass is not compiled."""
+        cdll = self._samples.cdll
+        if cdll is None or max(self._line_sizes[:2]) > 16:
+            return None
+        if self._samples_work is None:
+            function = cdll.tossopt_line_samples
+            function.argtypes, function.restype = _SAMPLES_ARGTYPES, ctypes.c_int
+            work = (np.zeros(max(self._line_sizes[2], 1), dtype=np.int64), np.zeros(max(self._line_sizes[3], 1)),
+                    np.zeros(self.nq + 1), np.zeros(7), np.zeros((self.nq, 6 + self.nq)))
+            self._samples_work = (function, work)
+        function, (iw, w, row, summary, peaks) = self._samples_work
+        starts, jerk, acc, vel, pos = trajectory._phases
+        phases = np.concatenate([starts[:jerk.size], jerk, acc, vel, pos])
+        q_pre, u = np.ascontiguousarray(trajectory.q_pre, float), np.ascontiguousarray(trajectory.stroke, float)
+        effort = np.ascontiguousarray(effort, float)
+        if function(phases.ctypes.data, jerk.size, trajectory.duration, trajectory.release_time, dt,
+                    q_pre.ctypes.data, u.ctypes.data, effort.ctypes.data, self.nq, iw.ctypes.data, w.ctypes.data,
+                    row.ctypes.data, summary.ctypes.data, peaks.ctypes.data):
+            return None
+        return LineSamples(int(summary[0]), summary[1:3].copy(), summary[3:6].copy(), float(summary[6]), peaks.copy())
 
     def along_line(self, q_pre: np.ndarray, u: np.ndarray, s: np.ndarray, ds: np.ndarray, dds: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:

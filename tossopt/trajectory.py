@@ -214,23 +214,33 @@ def limit_ratios(trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray 
             raise ValueError("limit_ratios needs times or path samples")
         path = trajectory.sample_path(times)
     s, ds, dds, ddds = path
+    return limit_ratios_of(trajectory, limits, (float(np.min(s)), float(np.max(s))),
+                           tuple(float(np.max(np.abs(x))) for x in (ds, dds, ddds)))
+
+
+def limit_ratios_of(trajectory: ThrowTrajectory, limits: Limits, path_range: tuple[float, float] | np.ndarray,
+                    path_peaks: tuple[float, ...] | np.ndarray) -> LimitRatios:
+    """:func:`limit_ratios` from the samples' smallest and largest ``s`` and largest ``|ṡ|``,
+    ``|s̈|``, ``|s⃛|`` (what a pass over the samples keeps: :class:`tossopt.dynamics.LineSamples`)."""
     u = np.abs(trajectory.stroke)
     middle = 0.5 * (limits.position_upper + limits.position_lower)
     half = 0.5 * (limits.position_upper - limits.position_lower)
-    ends = trajectory.q_pre + np.array([[np.min(s)], [np.max(s)]]) * trajectory.stroke  # q is linear in s
+    ends = trajectory.q_pre + np.array([[path_range[0]], [path_range[1]]]) * trajectory.stroke  # q is linear in s
+    speed, acceleration, jerk = (float(x) for x in path_peaks)
     return LimitRatios(
         position=np.max(np.abs(ends - middle), axis=0) / half,
-        velocity=float(np.max(np.abs(ds))) * u / limits.velocity,
-        acceleration=float(np.max(np.abs(dds))) * u / limits.acceleration,
-        jerk=float(np.max(np.abs(ddds))) * u / limits.jerk,
+        velocity=speed * u / limits.velocity,
+        acceleration=acceleration * u / limits.acceleration,
+        jerk=jerk * u / limits.jerk,
     )
 
 
 def limit_violations(
-    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray, tolerance: float = 1e-6,
+    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray | None, tolerance: float = 1e-6,
     ratios: LimitRatios | None = None,
 ) -> list[str]:
-    """Names of the joint limits exceeded at any of ``times``; empty when all hold.
+    """Names of the joint limits exceeded at any of ``times`` (or as ``ratios`` already found);
+    empty when all hold.
 
     ``tolerance`` is absolute for positions [rad] and relative for the rest."""
     r = ratios or limit_ratios(trajectory, limits, times)

@@ -22,10 +22,10 @@ import numpy as np
 
 from .ballistics import GRAVITY, descending_crossing
 from .collision import box_distance, check_motion, safety_checker
-from .dynamics import Blocked, sampled_dynamics
+from .dynamics import Blocked, LineSamples, sampled_dynamics
 from .errors import PlanCheckFailed
 from .kinematics import frame_placement
-from .trajectory import ThrowTrajectory, limit_ratios, limit_violations
+from .trajectory import ThrowTrajectory, limit_ratios_of, limit_violations
 
 if TYPE_CHECKING:
     from .problem import ProblemSettings
@@ -113,20 +113,16 @@ def verify_plan(
     if angle_error > ANGLE_TOLERANCE:
         raise PlanCheckFailed(f"approach angle {math.degrees(angle):.3f}° is off the request {request.describe()}")
 
-    times = trajectory.times(CHECK_STEP)
-    path = trajectory.sample_path(times)
-    ratios = limit_ratios(trajectory, lim, path=path)
-    problems = limit_violations(trajectory, lim, times, ratios=ratios)
+    samples = _line_samples(robot, trajectory)
+    ratios = limit_ratios_of(trajectory, lim, samples.path_range, samples.path_peaks)
+    problems = limit_violations(trajectory, lim, None, ratios=ratios)
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
-    s, ds, dds, _ = path
-    torques, ball_heights = sampled_dynamics(robot.model, robot.object_frame).along_line(
-        trajectory.q_pre, trajectory.stroke, s, ds, dds)
-    torque_ratio = _pinocchio_torque_ratio(robot, trajectory, path, torques)
+    torque_ratio = _pinocchio_torque_ratio(robot, trajectory, samples)
     if torque_ratio > 1 + 1e-9:
-        joint = int(np.argmax(np.max(np.abs(torques) / lim.effort, axis=0)))
+        joint = int(np.argmax(samples.peaks[:, 0]))
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x)")
-    min_height = float(np.min(ball_heights))
+    min_height = samples.lowest
     if min_height < robot.ball.radius:
         raise PlanCheckFailed(f"the ball dips to {min_height:.3f} m, below the robot's base plane")
     exit_margin = release_exit_margin(robot, trajectory, position, velocity)
@@ -152,7 +148,7 @@ def verify_plan(
         self_clearance=safety.self_distance,
         ball_clearance=safety.ball_distance,
         floor_clearance=safety.floor_height,
-        samples=int(times.size),
+        samples=samples.count,
     )
 
 
@@ -165,25 +161,38 @@ def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
     return _exit_gaps(robot).wait(timeout) and dynamics and closed_form
 
 
-def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, path: tuple[np.ndarray, ...],
-                            torques: np.ndarray) -> float:
+def _line_samples(robot: Robot, trajectory: ThrowTrajectory) -> LineSamples:
+    """The trajectory's :data:`CHECK_STEP` samples, their torques and ball heights: one compiled
+    pass where there is one, otherwise sampled with NumPy and evaluated in compiled blocks."""
+    dynamics = sampled_dynamics(robot.model, robot.object_frame)
+    samples = dynamics.along_trajectory(trajectory, robot.limits.effort, CHECK_STEP)
+    if samples is not None:
+        return samples
+    path = trajectory.sample_path(trajectory.times(CHECK_STEP))
+    torques, heights = dynamics.along_line(trajectory.q_pre, trajectory.stroke, *path[:3])
+    return LineSamples.from_samples(path, torques, heights, robot.limits.effort)
+
+
+def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, samples: LineSamples) -> float:
     """The largest |torque|/effort limit over the samples, judged by ``pinocchio.rnea``.
 
-    ``torques`` come from the model's compiled RNEA (:mod:`tossopt.dynamics`) at every path
-    sample; each joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's
-    mass), and a disagreement beyond rounding fails the check rather than being trusted.
+    The samples' torques come from the model's compiled RNEA (:mod:`tossopt.dynamics`); each
+    joint's worst sample is evaluated again with ``pinocchio.rnea`` (with the ball's mass), and
+    a disagreement beyond rounding fails the check rather than being trusted.
     """
-    effort = robot.limits.effort
-    ratios = np.abs(torques) / effort
+    effort, peaks = robot.limits.effort, samples.peaks
     # Each joint's worst sample, for the joints that come within 10 % of their limit (and the
-    # worst sample overall): a joint further off would need the compiled torques 10 % wrong,
-    # which the worst sample's own re-evaluation would show.
-    peaks = np.argmax(ratios, axis=0)
-    close = ratios[peaks, np.arange(ratios.shape[1])] > 0.9
-    picks = np.array(sorted({*peaks[close].tolist(), int(np.argmax(ratios)) // ratios.shape[1]}))
-    q, dq, ddq, _ = trajectory.joint_state(tuple(x[picks] for x in path))
+    # worst sample overall, the first where it is): a joint further off would need the compiled
+    # torques 10 % wrong, which the worst sample's own re-evaluation would show.
+    worst = peaks[:, 0] == np.max(peaks[:, 0])
+    overall = int(np.flatnonzero(worst)[np.argmin(peaks[worst, 1])])
+    picks = sorted({*np.flatnonzero(peaks[:, 0] > 0.9).tolist(), overall})
+    chosen = peaks[picks]
+    _, first = np.unique(chosen[:, 1], return_index=True)  # one row per sample
+    chosen = chosen[first]
+    q, dq, ddq, _ = trajectory.joint_state(tuple(chosen[:, 2 + c] for c in range(4)))
     tau = robot.torques(q, dq, ddq)  # pinocchio.rnea at each
-    if np.any(np.max(np.abs(tau - torques[picks]), axis=1) > 1e-6 * (1.0 + np.max(np.abs(tau), axis=1))):
+    if np.any(np.max(np.abs(tau - chosen[:, 6:]), axis=1) > 1e-6 * (1.0 + np.max(np.abs(tau), axis=1))):
         raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
     return float(np.max(np.abs(tau) / effort))
 
