@@ -245,3 +245,20 @@ def test_library_multipliers_turn_with_the_throw():
         assert np.max(np.abs(residual[free])) < 1e-6, (turn, np.max(np.abs(residual[free])))
         untouched = np.array(gradient(x, params, lib.lam_g[i])).ravel() + start.multipliers["lam_x"]
         assert np.max(np.abs(untouched[free])) > 1e-3
+
+
+def test_the_compiled_exit_check_equals_the_blocked_one(plan):
+    """The exit-gap check's one compiled pass over its samples gives the blocked evaluation's
+    smallest gap exactly, for throws and for a ball thrown into a finger."""
+    from tossopt import verify
+
+    robot, trajectory = plan.robot, plan.trajectory
+    if not verify.wait_compiled(robot, 900) or verify._exit_gap(robot).smallest_along(
+            trajectory.segments[1], verify.CHECK_STEP, verify.EXIT_WINDOW, verify.CHECK_STEP) is None:
+        pytest.skip("no C compiler on this machine")
+    after = np.arange(verify.CHECK_STEP, verify.EXIT_WINDOW, verify.CHECK_STEP)
+    s = trajectory.segments[1].sample(after)[0]
+    for velocity in (plan.checks.release_velocity, np.array([0.0, 0.0, 0.0]), plan.checks.release_velocity * -0.3):
+        shared = (trajectory.q_pre, trajectory.stroke, plan.checks.release_position, velocity)
+        blocked = float(np.min(verify._exit_gaps(robot)(np.stack([s, after], axis=1), shared=shared)))
+        assert verify.release_exit_margin(robot, trajectory, plan.checks.release_position, velocity) == blocked

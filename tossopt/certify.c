@@ -115,3 +115,23 @@ int tossopt_certify(void *function, long long columns, const double *q_pre, cons
   result[5] = (double)line.samples;
   return 0;
 }
+
+/* The smallest output of a compiled function of one sample (s(t), t) over the times
+ * t = t0 + k·((t0 + dt) − t0), k < n (as NumPy's arange(t0, ·, dt) makes them) on the stop
+ * segment, with the function's inputs after the sample: tossopt.verify's exit-gap check. */
+int tossopt_segment_min(void *function, const double *phases, double duration, double t0, double dt, long long n,
+                        const double *in1, const double *in2, const double *in3, const double *in4,
+                        double *values, tossopt_int *iw, double *w, double *result) {
+  double delta = (t0 + dt) - t0, smallest = INFINITY, ds;
+  for (long long k = 0; k < n; ++k) {
+    double sample[2];
+    sample[1] = t0 + (double)k * delta;
+    tossopt_path(phases, duration, sample[1], &sample[0], &ds);
+    const double *arg[16] = {sample, in1, in2, in3, in4};
+    double *res[16] = {values};
+    if (((tossopt_bound)function)(arg, res, iw, w, 0)) return 1;
+    if (values[0] < smallest) smallest = values[0];
+  }
+  result[0] = smallest;
+  return 0;
+}

@@ -52,7 +52,7 @@ from .codegen import CompiledFunction, CompiledLibrary
 from .errors import PlanCheckFailed
 from .kinematics import joint_placements
 from .robot import Robot
-from .trajectory import ThrowTrajectory
+from .trajectory import ThrowTrajectory, _Segment
 
 SELF_MARGIN = 5e-3
 """Smallest clearance [m] required between two links (and the grasped ball) along the stroke."""
@@ -178,7 +178,9 @@ class _Group:
 _CERTIFY_SOURCE = Path(__file__).with_name("certify.c")
 """The C twin of :func:`_certify` over a compiled bound function (:meth:`_Bounds.certify`)."""
 _CERTIFY_ARGTYPES: list[Any] = ([ctypes.c_void_p, ctypes.c_longlong] + [ctypes.c_void_p] * 5 + [ctypes.c_double] * 9
-                     + [ctypes.c_void_p] * 4)
+                                + [ctypes.c_void_p] * 4)
+_SEGMENT_ARGTYPES: list[Any] = ([ctypes.c_void_p] * 2 + [ctypes.c_double] * 3 + [ctypes.c_longlong]
+                                + [ctypes.c_void_p] * 8)
 
 
 @functools.cache
@@ -218,6 +220,35 @@ class _Bounds:
         k = int(values.argmin())
         return float(values[k]), self.pairs[k]
 
+    def _native_function(self) -> tuple[int, np.ndarray, np.ndarray] | None:
+        """The compiled function's address and work arrays, once it and the certifier are compiled."""
+        if self._native is None:
+            compiled = self._compiled._compiled
+            if _certifier().cdll is None or compiled is None:
+                return None
+            address = ctypes.cast(ctypes.CDLL(str(self._compiled.library))[compiled.name()], ctypes.c_void_p).value
+            self._native = (int(address or 0), np.zeros(max(compiled.sz_iw(), 1), dtype=np.int64),
+                            np.zeros(max(compiled.sz_w(), 1)))
+        return self._native
+
+    def smallest_along(self, segment: _Segment, start: float, stop: float, step: float) -> float | None:
+        """The smallest first output at the samples ``(s(t), t)`` of ``segment`` for ``t`` in
+        ``numpy.arange(start, stop, step)``, in compiled code (the inputs :meth:`share` set);
+        ``None`` where it is not compiled."""
+        native = self._native_function()
+        cdll = _certifier().cdll
+        if native is None or cdll is None:
+            return None
+        address, iw, w = native
+        function = cdll.tossopt_segment_min
+        function.argtypes, function.restype = _SEGMENT_ARGTYPES, ctypes.c_int
+        shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
+        count = max(int(math.ceil((stop - start) / step)), 0)
+        if function(address, segment.phase_table.ctypes.data, segment.duration, start, step, count, *shared,
+                    self._output.ctypes.data, iw.ctypes.data, w.ctypes.data, self._result.ctypes.data):
+            return None
+        return float(self._result[0])
+
     def certify(self, x0: float, x1: float, margin: float, *, rate: float = 0.0, columns: int | None = None,
                 path: np.ndarray | None = None, duration: float = 0.0, ball_speed: float = 0.0,
                 robot_speed: float = 0.0, stop_at: float = math.inf
@@ -228,20 +259,15 @@ class _Bounds:
         ``ball_speed + |ṡ|·robot_speed``). The same samples and results as :func:`_certify`
         with the bound's Python evaluation (to rounding: the path is evaluated here rather than by
         Ruckig), and the number of samples; ``None`` where either is not compiled."""
-        certifier = _certifier()
-        if self._native is None:
-            compiled = self._compiled._compiled
-            if certifier.cdll is None or compiled is None:
-                return None
-            function = certifier.cdll.tossopt_certify
-            function.argtypes, function.restype = _CERTIFY_ARGTYPES, ctypes.c_int
-            address = ctypes.cast(ctypes.CDLL(str(self._compiled.library))[compiled.name()], ctypes.c_void_p).value
-            self._native = (int(address or 0), np.zeros(max(compiled.sz_iw(), 1), dtype=np.int64),
-                            np.zeros(max(compiled.sz_w(), 1)))
-        address, iw, w = self._native
+        native = self._native_function()
+        cdll = _certifier().cdll
+        if native is None or cdll is None:
+            return None
+        address, iw, w = native
+        function = cdll.tossopt_certify
+        function.argtypes, function.restype = _CERTIFY_ARGTYPES, ctypes.c_int
         shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
-        assert certifier.cdll is not None
-        certifier.cdll.tossopt_certify(
+        function(
             address, columns or len(self.pairs), *shared, None if path is None else path.ctypes.data, duration,
             rate, ball_speed, robot_speed, x0, x1, margin, stop_at, RESOLUTION, self._output.ctypes.data,
             iw.ctypes.data, w.ctypes.data, self._result.ctypes.data)
@@ -563,8 +589,7 @@ class SafetyChecker:
         phases = None
         if bounds is not None:
             bounds.share(trajectory.q_pre, u, p0, v0)
-            stop = trajectory.segments[1]
-            phases = np.concatenate([stop._t, stop._j[:7], stop._a[:7], stop._v[:7], stop._p[:7]])
+            phases = trajectory.segments[1].phase_table
         best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
         for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
                                   (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):

@@ -77,6 +77,13 @@ class _Segment:
         self._v = np.array(profile.v, dtype=float)
         self._p = np.array(profile.p, dtype=float)
 
+    @functools.cached_property
+    def phase_table(self) -> np.ndarray:
+        """(36,) the 8 phase start times, then the jerk, acceleration, velocity and position at
+        the start of each of the 7 phases: what compiled code evaluates the segment from (as
+        :meth:`sample` does)."""
+        return np.concatenate([self._t, self._j[:7], self._a[:7], self._v[:7], self._p[:7]])
+
     def end_state(self) -> tuple[float, float]:
         """(s, ṡ) at the end: the last jerk phase's polynomials at ``duration`` (as :meth:`sample`)."""
         h = self.duration - float(self._t[6])

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .ballistics import GRAVITY, descending_crossing
-from .collision import box_distance, check_motion, safety_checker
+from .collision import _Bounds, box_distance, check_motion, safety_checker
 from .dynamics import Blocked, LineSamples, sampled_dynamics
 from .errors import PlanCheckFailed
 from .kinematics import frame_placement
@@ -158,7 +158,7 @@ def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
     they are."""
     dynamics = sampled_dynamics(robot.model, robot.object_frame).wait_compiled(timeout)
     closed_form = safety_checker(robot).closed_form_compiled(timeout)
-    return _exit_gaps(robot).wait(timeout) and dynamics and closed_form
+    return _exit_gap(robot).wait(timeout) and dynamics and closed_form
 
 
 def _line_samples(robot: Robot, trajectory: ThrowTrajectory) -> LineSamples:
@@ -212,18 +212,34 @@ def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.
         The smallest gap less the gap required at that instant (a fifth of the fingers' retreat, at most
         :data:`EXIT_CLEARANCE`) [m]: negative when the ball would come too close.
     """
+    shared = (trajectory.q_pre, trajectory.stroke, position, velocity)
+    one_pass = _exit_gap(robot)
+    one_pass.share(*shared)
+    smallest = one_pass.smallest_along(trajectory.segments[1], CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
+    if smallest is not None:
+        return smallest
     after = np.arange(CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
     s = trajectory.segments[1].sample(after)[0]
-    gaps = _exit_gaps(robot)(np.stack([s, after], axis=1),
-                             shared=(trajectory.q_pre, trajectory.stroke, position, velocity))
+    gaps = _exit_gaps(robot)(np.stack([s, after], axis=1), shared=shared)
     return float(np.min(gaps))
 
 
 @functools.lru_cache(maxsize=8)
 def _exit_gaps(robot: Robot) -> Blocked:
+    """:func:`_exit_gap_function` over blocks of samples, compiled."""
+    return Blocked(_exit_gap_function(robot), f"exit_gaps_{robot.name}_{robot.limits.name}", shared=4)
+
+
+@functools.lru_cache(maxsize=8)
+def _exit_gap(robot: Robot) -> _Bounds:
+    """:func:`_exit_gap_function` compiled on its own: a pass over the samples calls it one by one."""
+    return _Bounds(_exit_gap_function(robot), f"exit_gap_{robot.name}_{robot.limits.name}", [0])
+
+
+def _exit_gap_function(robot: Robot) -> ca.Function:
     """Per sample ``(s, t)`` (path position, time since release), with the stroke ``q_pre, u`` and
     the release state ``p0, v0`` shared: the ball's gap to the palm and the fingers less the gap
-    required (see :func:`release_exit_margin`), compiled."""
+    required (see :func:`release_exit_margin`)."""
     grip, radius = robot.gripper, robot.ball.radius
     sample, q_pre, u = ca.SX.sym("sample", 2), ca.SX.sym("q_pre", 7), ca.SX.sym("u", 7)
     p0, v0 = ca.SX.sym("p0", 3), ca.SX.sym("v0", 3)
@@ -243,5 +259,4 @@ def _exit_gaps(robot: Robot) -> Blocked:
     # At release the fingers still touch the ball: the gap required grows with the fingers'
     # own retreat, to EXIT_CLEARANCE.
     margin = ca.mmin(ca.vertcat(*gaps)) - radius - ca.fmin(EXIT_CLEARANCE, 0.2 * opened)
-    name = f"exit_gaps_{robot.name}_{robot.limits.name}"
-    return Blocked(ca.Function("exit_gaps", [sample, q_pre, u, p0, v0], [margin]), name, shared=4)
+    return ca.Function("exit_gaps", [sample, q_pre, u, p0, v0], [margin])
