@@ -310,14 +310,12 @@ def test_the_compiled_certificate_takes_the_python_certificates_samples(robot, c
                                                    -0.05, 1.05, margin)
             outcomes.add(compiled[3])
         stop = trajectory.segments[1]
-        phases = np.concatenate([stop._t, stop._j[:7], stop._a[:7], stop._v[:7], stop._p[:7]])
         ball = checker._ball_bounds
         ball.share(q_pre, u, p0, v0)
         speed, robot_speed = float(np.linalg.norm(v0)) + 5.0, float(np.abs(u) @ checker.reach)
         for columns, start, end in ((checker.ball_arm.size, 0.0, 0.25), (checker.ball_all.size, 0.25, 0.5)):
-            compiled = ball.certify(start, end, collision.BALL_MARGIN, columns=columns, path=phases,
-                                    duration=stop.duration, ball_speed=speed, robot_speed=robot_speed,
-                                    stop_at=collision.BALL_FAR)
+            compiled = ball.certify(start, end, collision.BALL_MARGIN, columns=columns, path=stop,
+                                    ball_speed=speed, robot_speed=robot_speed, stop_at=collision.BALL_FAR)
             python = _python_certificate(_in_flight(ball, stop, columns, speed, robot_speed), start, end,
                                          collision.BALL_MARGIN, stop_at=collision.BALL_FAR)
             assert compiled[1:] == python[1:] and compiled[0] == pytest.approx(python[0], abs=1e-12)

@@ -198,7 +198,7 @@ class _Bounds:
         self._inputs = [np.zeros(int(function.numel_in(i))) for i in range(function.n_in())]
         self._output = np.zeros(int(function.numel_out(0)))
         self._result = np.zeros(6)
-        self._native: tuple[int, np.ndarray, np.ndarray] | None = None  # see certify
+        self._native: tuple[Any, Any, tuple[int | None, ...]] | None = None  # see _native_function
         self.pairs = pairs
 
     def wait(self, timeout: float | None = None) -> bool:
@@ -220,15 +220,23 @@ class _Bounds:
         k = int(values.argmin())
         return float(values[k]), self.pairs[k]
 
-    def _native_function(self) -> tuple[int, np.ndarray, np.ndarray] | None:
-        """The compiled function's address and work arrays, once it and the certifier are compiled."""
+    def _native_function(self) -> tuple[Any, Any, tuple[int | None, ...]] | None:
+        """The compiled certificate and segment pass, and the addresses their calls pass for this
+        bound (its function, its shared inputs, output and work arrays, held by this object), once
+        it and the certifier are compiled."""
         if self._native is None:
-            compiled = self._compiled._compiled
-            if _certifier().cdll is None or compiled is None:
+            compiled, cdll = self._compiled._compiled, _certifier().cdll
+            if cdll is None or compiled is None:
                 return None
-            address = ctypes.cast(ctypes.CDLL(str(self._compiled.library))[compiled.name()], ctypes.c_void_p).value
-            self._native = (int(address or 0), np.zeros(max(compiled.sz_iw(), 1), dtype=np.int64),
-                            np.zeros(max(compiled.sz_w(), 1)))
+            certify, segment = cdll.tossopt_certify, cdll.tossopt_segment_min
+            certify.argtypes, certify.restype = _CERTIFY_ARGTYPES, ctypes.c_int
+            segment.argtypes, segment.restype = _SEGMENT_ARGTYPES, ctypes.c_int
+            function = ctypes.cast(ctypes.CDLL(str(self._compiled.library))[compiled.name()], ctypes.c_void_p).value
+            self._work = (np.zeros(max(compiled.sz_iw(), 1), dtype=np.int64), np.zeros(max(compiled.sz_w(), 1)))
+            shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
+            addresses = (function, *shared, self._output.ctypes.data, self._work[0].ctypes.data,
+                         self._work[1].ctypes.data, self._result.ctypes.data)
+            self._native = (certify, segment, addresses)
         return self._native
 
     def smallest_along(self, segment: _Segment, start: float, stop: float, step: float) -> float | None:
@@ -236,41 +244,31 @@ class _Bounds:
         ``numpy.arange(start, stop, step)``, in compiled code (the inputs :meth:`share` set);
         ``None`` where it is not compiled."""
         native = self._native_function()
-        cdll = _certifier().cdll
-        if native is None or cdll is None:
+        if native is None:
             return None
-        address, iw, w = native
-        function = cdll.tossopt_segment_min
-        function.argtypes, function.restype = _SEGMENT_ARGTYPES, ctypes.c_int
-        shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
+        _, function, (address, *shared, output, iw, w, result) = native
         count = max(int(math.ceil((stop - start) / step)), 0)
-        if function(address, segment.phase_table.ctypes.data, segment.duration, start, step, count, *shared,
-                    self._output.ctypes.data, iw.ctypes.data, w.ctypes.data, self._result.ctypes.data):
+        if function(address, segment.phase_address, segment.duration, start, step, count, *shared, output, iw, w,
+                    result):
             return None
         return float(self._result[0])
 
     def certify(self, x0: float, x1: float, margin: float, *, rate: float = 0.0, columns: int | None = None,
-                path: np.ndarray | None = None, duration: float = 0.0, ball_speed: float = 0.0,
-                robot_speed: float = 0.0, stop_at: float = math.inf
-                ) -> tuple[float, int, float, bool, float, int] | None:
+                path: _Segment | None = None, ball_speed: float = 0.0, robot_speed: float = 0.0,
+                stop_at: float = math.inf) -> tuple[float, int, float, bool, float, int] | None:
         """:func:`_certify` of the smallest bound on ``[x0, x1]`` in compiled code, with the inputs
         :meth:`share` set: on the stroke (``x = s``, a constant ``rate``), or with ``path`` (the stop
-        segment's jerk phases: starts, then j, a, v, p) on the ball's flight (``x = t``, the rate
+        segment, from its jerk phases) on the ball's flight (``x = t``, the rate
         ``ball_speed + |ṡ|·robot_speed``). The same samples and results as :func:`_certify`
         with the bound's Python evaluation (to rounding: the path is evaluated here rather than by
         Ruckig), and the number of samples; ``None`` where either is not compiled."""
         native = self._native_function()
-        cdll = _certifier().cdll
-        if native is None or cdll is None:
+        if native is None:
             return None
-        address, iw, w = native
-        function = cdll.tossopt_certify
-        function.argtypes, function.restype = _CERTIFY_ARGTYPES, ctypes.c_int
-        shared = [a.ctypes.data for a in self._inputs[1:]] + [None] * (5 - len(self._inputs))
-        function(
-            address, columns or len(self.pairs), *shared, None if path is None else path.ctypes.data, duration,
-            rate, ball_speed, robot_speed, x0, x1, margin, stop_at, RESOLUTION, self._output.ctypes.data,
-            iw.ctypes.data, w.ctypes.data, self._result.ctypes.data)
+        function, _, (address, *shared, output, iw, w, result) = native
+        function(address, columns or len(self.pairs), *shared, None if path is None else path.phase_address,
+                 0.0 if path is None else path.duration, rate, ball_speed, robot_speed, x0, x1, margin, stop_at,
+                 RESOLUTION, output, iw, w, result)
         d, k, x, ok, last, samples = self._result.tolist()
         return d, self.pairs[int(k)], x, ok != 0.0, last, int(samples)
 
@@ -586,16 +584,14 @@ class SafetyChecker:
         # The ball's gaps in closed form where the links are primitives: exact, as coal's, at a
         # fraction of its time per sample.
         bounds = self._ball_bounds
-        phases = None
         if bounds is not None:
             bounds.share(trajectory.q_pre, u, p0, v0)
-            phases = trajectory.segments[1].phase_table
         best: tuple[float, int, float, bool] = (math.inf, 0, 0.0, True)
         for group, start, end in ((self.ball_arm, 0.0, GRIPPER_EXIT_WINDOW),
                                   (self.ball_all, GRIPPER_EXIT_WINDOW, BALL_WINDOW)):
             native = None if bounds is None else bounds.certify(
-                start, end, BALL_MARGIN, columns=group.size, path=phases, duration=trajectory.segments[1].duration,
-                ball_speed=ball_speed, robot_speed=robot_speed, stop_at=BALL_FAR)
+                start, end, BALL_MARGIN, columns=group.size, path=trajectory.segments[1], ball_speed=ball_speed,
+                robot_speed=robot_speed, stop_at=BALL_FAR)
             if native is not None:
                 d, k, t, ok, last, samples = native
                 self.samples += samples

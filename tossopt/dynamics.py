@@ -209,7 +209,7 @@ class SampledDynamics:
         self._samples = CompiledLibrary([line], f"line_samples_{self._stem}", optimisation="-O3",
                                         extra_source=f"\n#define TOSSOPT_LINE {line.name()}\n"
                                         + _SAMPLES_SOURCE.read_text())
-        self._samples_work: tuple[Any, tuple[np.ndarray, ...]] | None = None
+        self._samples_work: tuple[Any, tuple[np.ndarray, ...], tuple[int, ...]] | None = None
         self._line_sizes = (line.sz_arg(), line.sz_res(), line.sz_iw(), line.sz_w())
 
     @functools.cached_property
@@ -239,18 +239,19 @@ class SampledDynamics:
         if self._samples_work is None:
             function = cdll.tossopt_line_samples
             function.argtypes, function.restype = _SAMPLES_ARGTYPES, ctypes.c_int
-            work = (np.zeros(max(self._line_sizes[2], 1), dtype=np.int64), np.zeros(max(self._line_sizes[3], 1)),
-                    np.zeros(self.nq + 1), np.zeros(7), np.zeros((self.nq, 6 + self.nq)))
-            self._samples_work = (function, work)
-        function, (iw, w, row, summary, peaks) = self._samples_work
-        starts, jerk, acc, vel, pos = trajectory._phases
-        phases = np.concatenate([starts[:jerk.size], jerk, acc, vel, pos])
-        q_pre, u = np.ascontiguousarray(trajectory.q_pre, float), np.ascontiguousarray(trajectory.stroke, float)
-        effort = np.ascontiguousarray(effort, float)
-        if function(phases.ctypes.data, jerk.size, trajectory.duration, trajectory.release_time, dt,
-                    q_pre.ctypes.data, u.ctypes.data, effort.ctypes.data, self.nq, iw.ctypes.data, w.ctypes.data,
-                    row.ctypes.data, summary.ctypes.data, peaks.ctypes.data):
+            # q_pre, u and the effort limits, the work arrays, one sample's outputs, and the results.
+            work: tuple[np.ndarray, ...] = (np.zeros(self.nq), np.zeros(self.nq), np.zeros(self.nq),
+                                            np.zeros(max(self._line_sizes[2], 1), dtype=np.int64),
+                                            np.zeros(max(self._line_sizes[3], 1)), np.zeros(self.nq + 1),
+                                            np.zeros(7), np.zeros((self.nq, 6 + self.nq)))
+            self._samples_work = (function, work, tuple(a.ctypes.data for a in work))
+        function, work, addresses = self._samples_work
+        work[0][:], work[1][:], work[2][:] = trajectory.q_pre, trajectory.stroke, effort
+        q_pre, u, limits, *rest = addresses
+        if function(trajectory.phase_address, trajectory.phase_table.size // 5, trajectory.duration,
+                    trajectory.release_time, dt, q_pre, u, limits, self.nq, *rest):
             return None
+        summary, peaks = work[6], work[7]
         return LineSamples(int(summary[0]), summary[1:3].copy(), summary[3:6].copy(), float(summary[6]), peaks.copy())
 
     def along_line(self, q_pre: np.ndarray, u: np.ndarray, s: np.ndarray, ds: np.ndarray, dds: np.ndarray

@@ -99,7 +99,7 @@ class KKTNewton:
         self._kkt = CompiledFunction(kkt, name, library=self._library)
         self._first_order = CompiledFunction(first, first.name(), library=self._library)
         self._sizes = [(f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()) for f in (kkt, first)]
-        self._steps: tuple[Any, tuple[int, ...]] | None = None  # the compiled loop, its work
+        self._steps: tuple[Any, tuple[int, ...]] | None = None  # the compiled loop, its arrays' addresses
         self.compiled_loop = True
         """Run the Newton loop in compiled code once it is compiled (``False``: always in Python)."""
         self.n_x, self.n_g = x.numel(), g.numel()
@@ -119,7 +119,8 @@ class KKTNewton:
         self._hess_at = np.full((self.n_x, self.n_x), zero, dtype=np.intp)
         rows, cols = upper.sparsity().get_triplet()
         self._hess_at[rows, cols] = self._hess_at[cols, rows] = cuts[3] + np.arange(upper.nnz())
-        self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
+        # Recent KKT gathers (see _kkt_gather), with the arrays their addresses point at.
+        self._indices: dict[tuple[bytes, bytes], tuple[np.ndarray, tuple[int, int, int], np.ndarray, np.ndarray]] = {}
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._library.wait(timeout)
@@ -136,9 +137,12 @@ class KKTNewton:
             n = self.n_x + self.n_g
             iw = max(size[2] for size in self._sizes)
             w = max(size[3] for size in self._sizes)
+            # Work arrays, the active rows' targets, and the iterations and last residual it returns.
             self._work = (np.zeros(n * n), np.zeros(n, dtype=np.intc), np.zeros(n), np.zeros(n),
-                          np.zeros(max(iw, 1), dtype=np.int64), np.zeros(max(w, 1)))
-            self._steps = (function, (self._buffer.ctypes.data, *(a.ctypes.data for a in self._work), *_lapack()))
+                          np.zeros(max(iw, 1), dtype=np.int64), np.zeros(max(w, 1)), np.zeros(self.n_g),
+                          np.zeros(1, dtype=np.int64), np.zeros(1))
+            self._steps = (function, (*(a.ctypes.data for a in self._in), self._buffer.ctypes.data,
+                                      *(a.ctypes.data for a in self._work), *_lapack()))
         return self._steps
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
@@ -220,19 +224,25 @@ class KKTNewton:
     def _kkt_index(self, free: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the
         active constraint rows ``rows`` (structural zeros point at the zero after the output)."""
+        return self._kkt_gather(free, rows)[0]
+
+    def _kkt_gather(self, free: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, tuple[int, int, int]]:
+        """:meth:`_kkt_index`, and where it, ``free`` and ``rows`` are in memory (for the compiled
+        loop: the cache holds its own copies of them)."""
         key = (free.tobytes(), rows.tobytes())
         if key in self._indices:  # neighbouring requests mostly share their active set
-            return self._indices[key]
+            return self._indices[key][:2]
         n_f, n = free.size, free.size + rows.size
         index = np.full((n, n), self._buffer.size - 1, dtype=np.intp)
         index[:n_f, :n_f] = self._hess_at[np.ix_(free, free)]
         index[n_f:, :n_f] = self._jac_at[np.ix_(rows, free)]  # J_a
         index[:n_f, n_f:] = index[n_f:, :n_f].T  # J_aᵀ
         index.setflags(write=False)
+        free, rows = np.array(free, dtype=np.intp), np.array(rows, dtype=np.intp)
         if len(self._indices) >= 16:
             self._indices.pop(next(iter(self._indices)))  # the oldest
-        self._indices[key] = index
-        return index
+        self._indices[key] = (index, (index.ctypes.data, free.ctypes.data, rows.ctypes.data), free, rows)
+        return self._indices[key][:2]
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
                 fixed: np.ndarray, max_iter: int, tol: float, *, chord: bool = True, give_up_diverging: bool = False
@@ -250,7 +260,7 @@ class KKTNewton:
         it stays), updated in place."""
         free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
-        index = self._kkt_index(free_idx, rows)
+        index, addresses = self._kkt_gather(free_idx, rows)
         buffer = self._buffer
         last = self._evaluate(x, p, lam)
         g = last[0]
@@ -264,12 +274,12 @@ class KKTNewton:
                 return False, lam, 1, "an active constraint on fixed variables is violated", last
             lam[rows[empty]] = 0.0
             rows = rows[~empty]
-            index = self._kkt_index(free_idx, rows)
+            index, addresses = self._kkt_gather(free_idx, rows)
         target_rows = target_g[rows]
         steps = self._compiled_steps()
         if steps is not None:
-            return self._compiled_newton(steps, x, p, lam, free_idx, rows, target_rows, index, max_iter, tol,
-                                         chord, give_up_diverging)
+            return self._compiled_newton(steps, x, lam, free_idx.size, rows.size, target_rows, addresses, max_iter,
+                                         tol, chord, give_up_diverging)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
         rhs = np.empty(n_f + rows.size)
@@ -320,25 +330,28 @@ class KKTNewton:
             lam[rows] += step[n_f:]
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
 
-    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, p: np.ndarray,
-                         lam: np.ndarray, free_idx: np.ndarray, rows: np.ndarray, target_rows: np.ndarray,
-                         index: np.ndarray, max_iter: int, tol: float, chord: bool, give_up_diverging: bool
+    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, lam: np.ndarray, n_free: int,
+                         n_rows: int, target_rows: np.ndarray, addresses: tuple[int, int, int], max_iter: int,
+                         tol: float, chord: bool, give_up_diverging: bool
                          ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
-        """The loop of :meth:`_newton_steps` (after its first evaluation) in compiled code: the
-        same operations in the same order (``newton_steps.c``); ``x`` and ``lam`` updated in place."""
-        function, (buffer, kkt, pivots, rhs, step, iw, w, getrf, getrs) = steps
-        p = np.ascontiguousarray(p, dtype=float)
-        iterations, residual = ctypes.c_longlong(0), ctypes.c_double(0.0)
-        status = function(p.ctypes.data, x.ctypes.data, lam.ctypes.data, free_idx.ctypes.data, free_idx.size,
-                          rows.ctypes.data, rows.size, target_rows.ctypes.data, index.ctypes.data, buffer,
+        """The loop of :meth:`_newton_steps` (after its first evaluation, whose inputs are still in
+        the input buffers) in compiled code: the same operations in the same order
+        (``newton_steps.c``), on the input buffers; ``x`` and ``lam`` updated from them."""
+        function, (x_in, p_in, lam_in, buffer, kkt, pivots, rhs, step, iw, w, target, counted, residual,
+                   getrf, getrs) = steps
+        index, free_idx, rows = addresses
+        self._in[2][:] = lam  # the empty rows' multipliers zeroed since the evaluation
+        self._work[6][:n_rows] = target_rows
+        status = function(p_in, x_in, lam_in, free_idx, n_free, rows, n_rows, target, index, buffer,
                           self._grad_at, max_iter, tol, int(chord), int(give_up_diverging), CONTRACTION,
-                          DIVERGENCE, REGULARISATION, kkt, pivots, rhs, step, iw, w, getrf, getrs,
-                          ctypes.byref(iterations), ctypes.byref(residual))
+                          DIVERGENCE, REGULARISATION, kkt, pivots, rhs, step, iw, w, getrf, getrs, counted, residual)
+        x[:], lam[:] = self._in[0], self._in[2]
+        iterations, last_residual = int(self._work[7][0]), float(self._work[8][0])
         last = (self._g, self._grad_l)
         if status == 0:
-            return True, lam, iterations.value, "converged", last
+            return True, lam, iterations, "converged", last
         if status == 2:
-            return False, lam, iterations.value, f"diverged (KKT residual {residual.value:.0e})", last
+            return False, lam, iterations, f"diverged (KKT residual {last_residual:.0e})", last
         if status == 4:
             return False, lam, max_iter, "no convergence", last
-        return False, lam, iterations.value, _STATUS[status], last
+        return False, lam, iterations, _STATUS[status], last

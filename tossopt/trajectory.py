@@ -84,6 +84,11 @@ class _Segment:
         :meth:`sample` does)."""
         return np.concatenate([self._t, self._j[:7], self._a[:7], self._v[:7], self._p[:7]])
 
+    @functools.cached_property
+    def phase_address(self) -> int:
+        """Where :attr:`phase_table` is in memory, for compiled code (it lives as long as the segment)."""
+        return int(self.phase_table.ctypes.data)
+
     def end_state(self) -> tuple[float, float]:
         """(s, ṡ) at the end: the last jerk phase's polynomials at ``duration`` (as :meth:`sample`)."""
         h = self.duration - float(self._t[6])
@@ -153,6 +158,18 @@ class ThrowTrajectory:
         ramp, stop = self.segments
         return (np.concatenate([ramp._t[:-1], self.release_time + stop._t]),
                 *(np.concatenate([getattr(ramp, k)[:7], getattr(stop, k)[:7]]) for k in ("_j", "_a", "_v", "_p")))
+
+    @functools.cached_property
+    def phase_table(self) -> np.ndarray:
+        """(70,) :attr:`_phases` in one array for compiled code: the 14 phases' start times, then
+        their jerk, acceleration, velocity and position at the start."""
+        starts, jerk, acc, vel, pos = self._phases
+        return np.concatenate([starts[:jerk.size], jerk, acc, vel, pos])
+
+    @functools.cached_property
+    def phase_address(self) -> int:
+        """Where :attr:`phase_table` is in memory (it lives as long as the trajectory)."""
+        return int(self.phase_table.ctypes.data)
 
     def sample_path(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
         """(s, ṡ, s̈, s⃛) at ``times`` [s] (any shape; clipped to the trajectory)."""
