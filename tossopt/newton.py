@@ -57,7 +57,7 @@ def _lapack() -> tuple[int, int]:
 
 
 _ARGTYPES: list[Any] = ([ctypes.c_void_p] * 4 + [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_longlong]
-             + [ctypes.c_void_p] * 3 + [ctypes.c_longlong] * 2
+                       + [ctypes.c_void_p] * 3 + [ctypes.c_longlong] * 2 + [ctypes.c_void_p] + [ctypes.c_longlong] * 2
              + [ctypes.c_double, ctypes.c_int, ctypes.c_int] + [ctypes.c_double] * 3 + [ctypes.c_void_p] * 10)
 
 
@@ -119,8 +119,7 @@ class KKTNewton:
         self._hess_at = np.full((self.n_x, self.n_x), zero, dtype=np.intp)
         rows, cols = upper.sparsity().get_triplet()
         self._hess_at[rows, cols] = self._hess_at[cols, rows] = cuts[3] + np.arange(upper.nnz())
-        # Recent KKT gathers (see _kkt_gather), with the arrays their addresses point at.
-        self._indices: dict[tuple[bytes, bytes], tuple[np.ndarray, tuple[int, int, int], np.ndarray, np.ndarray]] = {}
+        self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._library.wait(timeout)
@@ -137,12 +136,16 @@ class KKTNewton:
             n = self.n_x + self.n_g
             iw = max(size[2] for size in self._sizes)
             w = max(size[3] for size in self._sizes)
-            # Work arrays, the active rows' targets, and the iterations and last residual it returns.
+            # Work arrays, the active rows' targets, the iterations and last residual it returns, and
+            # the free variables followed by the active rows.
             self._work = (np.zeros(n * n), np.zeros(n, dtype=np.intc), np.zeros(n), np.zeros(n),
                           np.zeros(max(iw, 1), dtype=np.int64), np.zeros(max(w, 1)), np.zeros(self.n_g),
-                          np.zeros(1, dtype=np.int64), np.zeros(1))
+                          np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(n, dtype=np.int64))
+            self._tables = (np.ascontiguousarray(self._hess_at, dtype=np.int64),
+                            np.ascontiguousarray(self._jac_at, dtype=np.int64))
             self._steps = (function, (*(a.ctypes.data for a in self._in), self._buffer.ctypes.data,
-                                      *(a.ctypes.data for a in self._work), *_lapack()))
+                                      *(a.ctypes.data for a in self._work), *_lapack(),
+                                      *(a.ctypes.data for a in self._tables)))
         return self._steps
 
     def _evaluate(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, *, hessian: bool = True
@@ -224,25 +227,19 @@ class KKTNewton:
     def _kkt_index(self, free: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the
         active constraint rows ``rows`` (structural zeros point at the zero after the output)."""
-        return self._kkt_gather(free, rows)[0]
-
-    def _kkt_gather(self, free: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, tuple[int, int, int]]:
-        """:meth:`_kkt_index`, and where it, ``free`` and ``rows`` are in memory (for the compiled
-        loop: the cache holds its own copies of them)."""
         key = (free.tobytes(), rows.tobytes())
         if key in self._indices:  # neighbouring requests mostly share their active set
-            return self._indices[key][:2]
+            return self._indices[key]
         n_f, n = free.size, free.size + rows.size
         index = np.full((n, n), self._buffer.size - 1, dtype=np.intp)
         index[:n_f, :n_f] = self._hess_at[np.ix_(free, free)]
         index[n_f:, :n_f] = self._jac_at[np.ix_(rows, free)]  # J_a
         index[:n_f, n_f:] = index[n_f:, :n_f].T  # J_aᵀ
         index.setflags(write=False)
-        free, rows = np.array(free, dtype=np.intp), np.array(rows, dtype=np.intp)
         if len(self._indices) >= 16:
             self._indices.pop(next(iter(self._indices)))  # the oldest
-        self._indices[key] = (index, (index.ctypes.data, free.ctypes.data, rows.ctypes.data), free, rows)
-        return self._indices[key][:2]
+        self._indices[key] = index
+        return index
 
     def _newton(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray, act_g: np.ndarray, target_g: np.ndarray,
                 fixed: np.ndarray, max_iter: int, tol: float, *, chord: bool = True, give_up_diverging: bool = False
@@ -260,7 +257,6 @@ class KKTNewton:
         it stays), updated in place."""
         free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
-        index, addresses = self._kkt_gather(free_idx, rows)
         buffer = self._buffer
         last = self._evaluate(x, p, lam)
         g = last[0]
@@ -268,18 +264,18 @@ class KKTNewton:
         # stroke: its lifted release and checkpoint rows) has an empty row in the KKT matrix; it
         # holds or not whatever the step, and would make the matrix singular. Leave it out (its
         # multiplier adds nothing to ∇L on the free variables).
-        empty = ~np.any(buffer[index[n_f:, :n_f]] != 0.0, axis=1)
+        empty = ~np.any(buffer[self._jac_at[np.ix_(rows, free_idx)]] != 0.0, axis=1)
         if np.any(empty):
             if np.max(np.abs((target_g - g)[rows[empty]])) > tol:
                 return False, lam, 1, "an active constraint on fixed variables is violated", last
             lam[rows[empty]] = 0.0
             rows = rows[~empty]
-            index, addresses = self._kkt_gather(free_idx, rows)
         target_rows = target_g[rows]
         steps = self._compiled_steps()
         if steps is not None:
-            return self._compiled_newton(steps, x, lam, free_idx.size, rows.size, target_rows, addresses, max_iter,
-                                         tol, chord, give_up_diverging)
+            return self._compiled_newton(steps, x, lam, free_idx, rows, target_rows, max_iter, tol, chord,
+                                         give_up_diverging)
+        index = self._kkt_index(free_idx, rows)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
         rhs = np.empty(n_f + rows.size)
@@ -330,21 +326,23 @@ class KKTNewton:
             lam[rows] += step[n_f:]
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
 
-    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, lam: np.ndarray, n_free: int,
-                         n_rows: int, target_rows: np.ndarray, addresses: tuple[int, int, int], max_iter: int,
+    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, lam: np.ndarray,
+                         free_idx: np.ndarray, rows: np.ndarray, target_rows: np.ndarray, max_iter: int,
                          tol: float, chord: bool, give_up_diverging: bool
                          ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
         """The loop of :meth:`_newton_steps` (after its first evaluation, whose inputs are still in
         the input buffers) in compiled code: the same operations in the same order
         (``newton_steps.c``), on the input buffers; ``x`` and ``lam`` updated from them."""
-        function, (x_in, p_in, lam_in, buffer, kkt, pivots, rhs, step, iw, w, target, counted, residual,
-                   getrf, getrs) = steps
-        index, free_idx, rows = addresses
+        function, (x_in, p_in, lam_in, buffer, kkt, pivots, rhs, step, iw, w, target, counted, residual, indices,
+                   getrf, getrs, hess_at, jac_at) = steps
+        n_free, n_rows = free_idx.size, rows.size
+        self._work[9][:n_free], self._work[9][n_free:n_free + n_rows] = free_idx, rows
         self._in[2][:] = lam  # the empty rows' multipliers zeroed since the evaluation
         self._work[6][:n_rows] = target_rows
-        status = function(p_in, x_in, lam_in, free_idx, n_free, rows, n_rows, target, index, buffer,
-                          self._grad_at, max_iter, tol, int(chord), int(give_up_diverging), CONTRACTION,
-                          DIVERGENCE, REGULARISATION, kkt, pivots, rhs, step, iw, w, getrf, getrs, counted, residual)
+        status = function(p_in, x_in, lam_in, indices, n_free, indices + 8 * n_free, n_rows, target,
+                          hess_at, jac_at, self.n_x, self._buffer.size - 1, buffer, self._grad_at, max_iter, tol,
+                          int(chord), int(give_up_diverging), CONTRACTION, DIVERGENCE, REGULARISATION, kkt, pivots,
+                          rhs, step, iw, w, getrf, getrs, counted, residual)
         x[:], lam[:] = self._in[0], self._in[2]
         iterations, last_residual = int(self._work[7][0]), float(self._work[8][0])
         last = (self._g, self._grad_l)

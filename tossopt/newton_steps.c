@@ -29,7 +29,8 @@ static int tossopt_evaluate(int full, const double *x, const double *p, const do
  * iterations and the last residual. At return the buffer holds the last evaluation. */
 int tossopt_newton_steps(const double *p, double *x, double *lam, const long long *free_idx, long long n_free,
                          const long long *rows, long long n_rows, const double *target_rows,
-                         const long long *index, double *buffer, long long grad_at, long long max_iter,
+                         const long long *hess_at, const long long *jac_at, long long n_x, long long zero,
+                         double *buffer, long long grad_at, long long max_iter,
                          double tol, int chord, int give_up_diverging, double contraction, double divergence,
                          double regularisation, double *kkt, int *pivots, double *rhs, double *step,
                          casadi_int *iw, double *w, void *getrf, void *getrs, long long *iterations,
@@ -64,9 +65,20 @@ int tossopt_newton_steps(const double *p, double *x, double *lam, const long lon
     }
     previous = residual;
     if (!factorised) {
-      /* The symmetric KKT matrix gathered in the Python loop's (row-major) layout, which is also
-       * LAPACK's (column-major) for a symmetric matrix. */
-      for (long long k = 0; k < (long long)n * n; ++k) kkt[k] = buffer[index[k]];
+      /* The symmetric KKT matrix [[H, J_a^T], [J_a, 0]] gathered from the output by the positions
+       * of the Hessian's and the Jacobian's entries in it (those of structural zeros point at a
+       * zero), in the Python loop's (row-major) layout, which is also LAPACK's (column-major)
+       * for a symmetric matrix. */
+      for (long long i = 0; i < n_free; ++i) {
+        const long long *h = hess_at + free_idx[i] * n_x;
+        for (long long k = 0; k < n_free; ++k) kkt[i * n + k] = buffer[h[free_idx[k]]];
+        for (long long r = 0; r < n_rows; ++r) kkt[i * n + n_free + r] = buffer[jac_at[rows[r] * n_x + free_idx[i]]];
+      }
+      for (long long r = 0; r < n_rows; ++r) {
+        const long long *jr = jac_at + rows[r] * n_x;
+        for (long long k = 0; k < n_free; ++k) kkt[(n_free + r) * n + k] = buffer[jr[free_idx[k]]];
+        for (long long c = 0; c < n_rows; ++c) kkt[(n_free + r) * n + n_free + c] = buffer[zero];
+      }
       for (long long i = 0; i < n_free; ++i) kkt[i * (n + 1)] += regularisation;
       ((tossopt_getrf)getrf)(&n, &n, kkt, &n, pivots, &info);
       if (info != 0) return TOSSOPT_SINGULAR;

@@ -71,11 +71,14 @@ class _Segment:
         if profile.brake.duration > 0:
             raise PlanCheckFailed("Ruckig needed a braking pre-profile: the segment starts beyond its limits")
         self.duration = float(self.trajectory.duration)
-        self._t = np.concatenate([[0.0], np.cumsum(profile.t)])
-        self._j = np.array(profile.j, dtype=float)
-        self._a = np.array(profile.a, dtype=float)
-        self._v = np.array(profile.v, dtype=float)
-        self._p = np.array(profile.p, dtype=float)
+        # The phases' start times and their jerk, acceleration, velocity and position at each start
+        # (one conversion: the last three have an entry for the end too).
+        times = [0.0]
+        for t in profile.t:
+            times.append(times[-1] + t)
+        table = np.array([times, [*profile.j, 0.0], profile.a, profile.v, profile.p], dtype=float)
+        self._t, self._j, self._a, self._v, self._p = table
+        self._j = self._j[:7]
 
     @functools.cached_property
     def phase_table(self) -> np.ndarray:

@@ -181,16 +181,18 @@ def _pinocchio_torque_ratio(robot: Robot, trajectory: ThrowTrajectory, samples: 
     a disagreement beyond rounding fails the check rather than being trusted.
     """
     effort, peaks = robot.limits.effort, samples.peaks
+    ratio, sample = peaks[:, 0].tolist(), peaks[:, 1].tolist()
     # Each joint's worst sample, for the joints that come within 10 % of their limit (and the
     # worst sample overall, the first where it is): a joint further off would need the compiled
     # torques 10 % wrong, which the worst sample's own re-evaluation would show.
-    worst = peaks[:, 0] == np.max(peaks[:, 0])
-    overall = int(np.flatnonzero(worst)[np.argmin(peaks[worst, 1])])
-    picks = sorted({*np.flatnonzero(peaks[:, 0] > 0.9).tolist(), overall})
-    chosen = peaks[picks]
-    _, first = np.unique(chosen[:, 1], return_index=True)  # one row per sample
-    chosen = chosen[first]
-    q, dq, ddq, _ = trajectory.joint_state(tuple(chosen[:, 2 + c] for c in range(4)))
+    top = max(ratio)
+    overall = min((sample[j], j) for j in range(len(ratio)) if ratio[j] == top)[1]
+    at: dict[float, int] = {}  # one joint's row per sample, in the samples' order
+    for j in sorted({j for j in range(len(ratio)) if ratio[j] > 0.9} | {overall}, key=lambda j: (sample[j], j)):
+        at.setdefault(sample[j], j)
+    chosen = peaks[list(at.values())]
+    u = trajectory.stroke
+    q, dq, ddq = trajectory.q_pre + chosen[:, 2:3] * u, chosen[:, 3:4] * u, chosen[:, 4:5] * u
     tau = robot.torques(q, dq, ddq)  # pinocchio.rnea at each
     if np.any(np.max(np.abs(tau - chosen[:, 6:]), axis=1) > 1e-6 * (1.0 + np.max(np.abs(tau), axis=1))):
         raise PlanCheckFailed("the compiled inverse dynamics disagree with pinocchio.rnea")
