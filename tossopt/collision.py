@@ -514,8 +514,12 @@ class SafetyChecker:
         return float(group.data.distanceResults[k].min_distance), self._pair_name(k)[0]
 
     def _pair_name(self, k: int) -> tuple[str, str]:
-        pair = self.geometry.collisionPairs[k]
-        return self.names[pair.first], self.names[pair.second]
+        return self._pair_names[k]
+
+    @functools.cached_property
+    def _pair_names(self) -> list[tuple[str, str]]:
+        """The two geometries' names of each collision pair."""
+        return [(self.names[pair.first], self.names[pair.second]) for pair in self.geometry.collisionPairs]
 
     def check(self, trajectory: ThrowTrajectory, release_position: np.ndarray,
               release_velocity: np.ndarray) -> SafetyReport:
@@ -536,8 +540,9 @@ class SafetyChecker:
         problems = []
         worst_self = (math.inf, ("", ""), 0.0)
         self_bounds = self._self_bounds
+        abs_u = np.abs(u)
         for n, group in enumerate(self.self_groups):
-            rate = float(np.abs(u[group.joints]) @ self.reach[group.joints])
+            rate = float(abs_u[group.joints] @ self.reach[group.joints])
             # The capsules' lower bounds first; where two links come close, coal's distances.
             d, k, s, ok = self._along_stroke(None if self_bounds is None else self_bounds[n], group, q_pre, u,
                                              s_lo, s_hi, rate, SELF_MARGIN)
@@ -557,7 +562,7 @@ class SafetyChecker:
                 problems.append(f"{' and '.join(worst_self[1])} come within {SELF_MARGIN * 1e3:.0f} mm "
                                 f"(about {d * 1e3:.1f} mm) with A{table.joint} between {math.degrees(ends[0]):.0f}° "
                                 f"and {math.degrees(ends[1]):.0f}°")
-        rate = float(np.abs(u[1:]) @ self.reach[1:])
+        rate = float(abs_u[1:] @ self.reach[1:])
         floor, k, s_floor, ok = self._along_stroke(self._floor_heights, self.floor_group, q_pre, u, s_lo, s_hi,
                                                    rate, FLOOR_MARGIN)
         floor_link = self._pair_name(k)[0]

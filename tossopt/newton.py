@@ -58,7 +58,8 @@ def _lapack() -> tuple[int, int]:
 
 _ARGTYPES: list[Any] = ([ctypes.c_void_p] * 4 + [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_longlong]
                        + [ctypes.c_void_p] * 3 + [ctypes.c_longlong] * 2 + [ctypes.c_void_p] + [ctypes.c_longlong] * 2
-             + [ctypes.c_double, ctypes.c_int, ctypes.c_int] + [ctypes.c_double] * 3 + [ctypes.c_void_p] * 10)
+                       + [ctypes.c_double, ctypes.c_int, ctypes.c_int] + [ctypes.c_double] * 3 + [ctypes.c_int]
+                       + [ctypes.c_void_p] * 10)
 
 
 @dataclass(frozen=True)
@@ -257,6 +258,12 @@ class KKTNewton:
         it stays), updated in place."""
         free_idx, rows = np.flatnonzero(~fixed), np.flatnonzero(act_g)
         n_f = free_idx.size
+        steps = self._compiled_steps()
+        if steps is not None:
+            compiled = self._compiled_newton(steps, x, p, lam, free_idx, rows, target_g[rows], max_iter, tol, chord,
+                                             give_up_diverging, evaluated=False)
+            if compiled is not None:
+                return compiled
         buffer = self._buffer
         last = self._evaluate(x, p, lam)
         g = last[0]
@@ -271,10 +278,11 @@ class KKTNewton:
             lam[rows[empty]] = 0.0
             rows = rows[~empty]
         target_rows = target_g[rows]
-        steps = self._compiled_steps()
         if steps is not None:
-            return self._compiled_newton(steps, x, lam, free_idx, rows, target_rows, max_iter, tol, chord,
-                                         give_up_diverging)
+            compiled = self._compiled_newton(steps, x, p, lam, free_idx, rows, target_rows, max_iter, tol, chord,
+                                             give_up_diverging, evaluated=True)
+            assert compiled is not None  # the rows without entries are out
+            return compiled
         index = self._kkt_index(free_idx, rows)
         give_up, previous = math.inf, math.inf
         factors: tuple[np.ndarray, np.ndarray] | None = None  # LU of the KKT matrix, and its pivots
@@ -326,23 +334,29 @@ class KKTNewton:
             lam[rows] += step[n_f:]
         return False, lam, max_iter, "no convergence", self._evaluate(x, p, lam)
 
-    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, lam: np.ndarray,
+    def _compiled_newton(self, steps: tuple[Any, tuple[int, ...]], x: np.ndarray, p: np.ndarray, lam: np.ndarray,
                          free_idx: np.ndarray, rows: np.ndarray, target_rows: np.ndarray, max_iter: int,
-                         tol: float, chord: bool, give_up_diverging: bool
-                         ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]]:
-        """The loop of :meth:`_newton_steps` (after its first evaluation, whose inputs are still in
-        the input buffers) in compiled code: the same operations in the same order
-        (``newton_steps.c``), on the input buffers; ``x`` and ``lam`` updated from them."""
+                         tol: float, chord: bool, give_up_diverging: bool, *, evaluated: bool
+                         ) -> tuple[bool, np.ndarray, int, str, tuple[np.ndarray, np.ndarray]] | None:
+        """The loop of :meth:`_newton_steps` in compiled code: the same operations in the same
+        order (``newton_steps.c``), on the input buffers; ``x`` and ``lam`` updated from them.
+        ``evaluated``: the first evaluation was made (its inputs are still in the input buffers)
+        and its rows checked; otherwise the loop makes it, and returns ``None`` if an active row
+        is empty on the free variables (for :meth:`_newton_steps` to leave it out)."""
         function, (x_in, p_in, lam_in, buffer, kkt, pivots, rhs, step, iw, w, target, counted, residual, indices,
                    getrf, getrs, hess_at, jac_at) = steps
         n_free, n_rows = free_idx.size, rows.size
         self._work[9][:n_free], self._work[9][n_free:n_free + n_rows] = free_idx, rows
-        self._in[2][:] = lam  # the empty rows' multipliers zeroed since the evaluation
+        if not evaluated:
+            self._in[0][:], self._in[1][:] = x, p
+        self._in[2][:] = lam  # (after an evaluation: the empty rows' multipliers zeroed since)
         self._work[6][:n_rows] = target_rows
         status = function(p_in, x_in, lam_in, indices, n_free, indices + 8 * n_free, n_rows, target,
                           hess_at, jac_at, self.n_x, self._buffer.size - 1, buffer, self._grad_at, max_iter, tol,
-                          int(chord), int(give_up_diverging), CONTRACTION, DIVERGENCE, REGULARISATION, kkt, pivots,
-                          rhs, step, iw, w, getrf, getrs, counted, residual)
+                          int(chord), int(give_up_diverging), CONTRACTION, DIVERGENCE, REGULARISATION,
+                          int(evaluated), kkt, pivots, rhs, step, iw, w, getrf, getrs, counted, residual)
+        if status == 6:
+            return None
         x[:], lam[:] = self._in[0], self._in[2]
         iterations, last_residual = int(self._work[7][0]), float(self._work[8][0])
         last = (self._g, self._grad_l)

@@ -14,7 +14,7 @@ typedef void (*tossopt_getrf)(int *, int *, double *, int *, int *, int *);
 typedef void (*tossopt_getrs)(char *, int *, int *, double *, int *, int *, double *, int *, int *);
 
 enum { TOSSOPT_CONVERGED = 0, TOSSOPT_NOT_FINITE = 1, TOSSOPT_GAVE_UP = 2, TOSSOPT_SINGULAR = 3,
-       TOSSOPT_NO_CONVERGENCE = 4, TOSSOPT_EVALUATION_FAILED = 5 };
+       TOSSOPT_NO_CONVERGENCE = 4, TOSSOPT_EVALUATION_FAILED = 5, TOSSOPT_EMPTY_ROWS = 6 };
 
 /* One evaluation at (x, p, lam) into out: the full KKT output, or its first-order prefix. */
 static int tossopt_evaluate(int full, const double *x, const double *p, const double *lam, double *out,
@@ -24,15 +24,17 @@ static int tossopt_evaluate(int full, const double *x, const double *p, const do
   return full ? TOSSOPT_KKT(arg, res, iw, w, 0) : TOSSOPT_FIRST_ORDER(arg, res, iw, w, 0);
 }
 
-/* The buffer holds the full evaluation at (x, p, lam) on entry (the caller has checked the
- * active rows against it). Updates x and lam in place; returns one of the codes above, with the
- * iterations and the last residual. At return the buffer holds the last evaluation. */
+/* With `evaluated`, the buffer holds the full evaluation at (x, p, lam) on entry and the caller
+ * has checked the active rows against it; otherwise the loop evaluates first and returns
+ * TOSSOPT_EMPTY_ROWS, changing nothing else, if an active row has no entry on the free variables
+ * (the caller leaves such rows out). Updates x and lam in place; returns one of the codes above,
+ * with the iterations and the last residual. At return the buffer holds the last evaluation. */
 int tossopt_newton_steps(const double *p, double *x, double *lam, const long long *free_idx, long long n_free,
                          const long long *rows, long long n_rows, const double *target_rows,
                          const long long *hess_at, const long long *jac_at, long long n_x, long long zero,
                          double *buffer, long long grad_at, long long max_iter,
                          double tol, int chord, int give_up_diverging, double contraction, double divergence,
-                         double regularisation, double *kkt, int *pivots, double *rhs, double *step,
+                         double regularisation, int evaluated, double *kkt, int *pivots, double *rhs, double *step,
                          casadi_int *iw, double *w, void *getrf, void *getrs, long long *iterations,
                          double *residual_out) {
   int n = (int)(n_free + n_rows), one = 1, info = 0, factorised = 0;
@@ -41,7 +43,16 @@ int tossopt_newton_steps(const double *p, double *x, double *lam, const long lon
   for (long long it = 1; it <= max_iter; ++it) {
     *iterations = it;
     /* The Hessian only when the KKT matrix is to be factorised afresh. */
-    if (it > 1 && tossopt_evaluate(!factorised, x, p, lam, buffer, iw, w)) return TOSSOPT_EVALUATION_FAILED;
+    if ((it > 1 || !evaluated) && tossopt_evaluate(!factorised, x, p, lam, buffer, iw, w))
+      return TOSSOPT_EVALUATION_FAILED;
+    if (it == 1 && !evaluated) {
+      for (long long r = 0; r < n_rows; ++r) {
+        const long long *jr = jac_at + rows[r] * n_x;
+        int nonzero = 0;
+        for (long long k = 0; k < n_free && !nonzero; ++k) nonzero = buffer[jr[free_idx[k]]] != 0.0;
+        if (!nonzero) return TOSSOPT_EMPTY_ROWS;
+      }
+    }
     residual = 0.0;
     int finite = 1;
     for (long long i = 0; i < n_free; ++i) rhs[i] = -buffer[grad_at + free_idx[i]];

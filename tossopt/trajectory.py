@@ -143,9 +143,12 @@ class ThrowTrajectory:
         stop = _Segment((lam, speed), (1.0, 0.0), path, speed)
         return cls(q_pre, q_post, lam, float(throw_time), path, (ramp, stop))
 
-    @property
+    @functools.cached_property
     def stroke(self) -> np.ndarray:
-        return self.q_post - self.q_pre
+        """(7,) ``q_post − q_pre`` [rad] (read-only)."""
+        u = self.q_post - self.q_pre
+        u.setflags(write=False)
+        return u
 
     @property
     def release_time(self) -> float:
