@@ -121,6 +121,7 @@ class KKTNewton:
         rows, cols = upper.sparsity().get_triplet()
         self._hess_at[rows, cols] = self._hess_at[cols, rows] = cuts[3] + np.arange(upper.nnz())
         self._indices: dict[tuple[bytes, bytes], np.ndarray] = {}  # recent KKT gathers (see _kkt_index)
+        self._masks: dict[tuple[int, ...], tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]] = {}
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         return self._library.wait(timeout)
@@ -176,15 +177,15 @@ class KKTNewton:
         while it contracts (:data:`CONTRACTION`); ``give_up_diverging``: stop once the residual
         grows :data:`DIVERGENCE`-fold (a quick try; otherwise ``max_iter`` steps are taken).
         """
+        equal_x, eq_g, ubx_over, lbx_under, ubg_over, lbg_under = self._bound_masks(lbx, ubx, lbg, ubg)
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         # The active set: constraints and bounds the warm start sits on (an interior-point
         # solution's multipliers do not vanish exactly on inactive ones, so go by the slack).
         x_upper, x_lower = np.abs(x - ubx) < SLACK, np.abs(x - lbx) < SLACK
-        fixed = (lbx == ubx) | x_upper | x_lower
+        fixed = equal_x | x_upper | x_lower
         upper_x = x_upper & ~x_lower
-        x[fixed] = np.where(lbx == ubx, lbx, np.where(upper_x, ubx, lbx))[fixed]
+        x[fixed] = np.where(equal_x, lbx, np.where(upper_x, ubx, lbx))[fixed]
         g0 = self._evaluate(x, p, np.asarray(lam_g0, float), hessian=False)[0].copy()
-        eq_g = lbg == ubg
         at_upper, at_lower = np.abs(g0 - ubg) < SLACK, np.abs(g0 - lbg) < SLACK
         act_g = eq_g | at_upper | at_lower
         upper_g = at_upper & ~at_lower | (at_upper & at_lower & (lam_g0 > 0))
@@ -192,7 +193,7 @@ class KKTNewton:
         total = 0
         for _ in range(max_changes + 1):
             target_g = np.where(eq_g, lbg, np.where(upper_g, ubg, lbg))
-            bound_x = np.where(lbx == ubx, lbx, np.where(upper_x, ubx, lbx))
+            bound_x = np.where(equal_x, lbx, np.where(upper_x, ubx, lbx))
             if np.any(~np.isfinite(target_g[act_g])) or np.any(~np.isfinite(bound_x[fixed])):
                 return NewtonResult(x, lam, lam_x0, False, total, "active set at an infinite bound")
             x[fixed] = bound_x[fixed]
@@ -205,12 +206,12 @@ class KKTNewton:
             lam_x = np.zeros(self.n_x)
             lam_x[fixed] = -grad_l[fixed]
             # Constraints and bounds that the point violates join the active set ...
-            over, under = g > ubg + 1e-9, g < lbg - 1e-9
-            x_over, x_under = x > ubx + 1e-12, x < lbx - 1e-12
+            over, under = g > ubg_over, g < lbg_under
+            x_over, x_under = x > ubx_over, x < lbx_under
             # ... active inequalities whose multiplier has the wrong sign leave it.
             ineq = act_g & ~eq_g
             wrong_g = ineq & np.where(upper_g, lam < -ACTIVE, lam > ACTIVE)
-            bounds_ineq = fixed & (lbx != ubx)
+            bounds_ineq = fixed & ~equal_x
             wrong_x = bounds_ineq & np.where(upper_x, lam_x < -ACTIVE, lam_x > ACTIVE)
             if not (over.any() or under.any() or x_over.any() or x_under.any() or wrong_g.any() or wrong_x.any()):
                 stationarity = np.max(np.abs(grad_l[~fixed]), initial=0.0)
@@ -224,6 +225,19 @@ class KKTNewton:
             upper_x = np.where(x_over, True, np.where(x_under, False, upper_x))
             x = np.clip(x, lbx, ubx)
         return NewtonResult(x, lam, lam_x0, False, total, "the active set kept changing")
+
+    def _bound_masks(self, lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray
+                     ) -> tuple[np.ndarray, ...]:
+        """Which bounds are equalities (variables, constraints), and the bounds a solution may
+        not pass (by 1e-12 for variables, 1e-9 for constraints): made once per set of bounds."""
+        key = (id(lbx), id(ubx), id(lbg), id(ubg))
+        entry = self._masks.get(key)
+        if entry is None or any(a is not b for a, b in zip(entry[0], (lbx, ubx, lbg, ubg))):
+            masks = (lbx == ubx, lbg == ubg, ubx + 1e-12, lbx - 1e-12, ubg + 1e-9, lbg - 1e-9)
+            if len(self._masks) >= 8:
+                self._masks.pop(next(iter(self._masks)))  # the oldest
+            entry = self._masks[key] = ((lbx, ubx, lbg, ubg), masks)  # the bounds kept: their ids stay theirs
+        return entry[1]
 
     def _kkt_index(self, free: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Indices into the output buffer of the KKT matrix over the free variables ``free`` and the

@@ -320,8 +320,7 @@ class Planner:
         heading = math.atan2(target_arr[1], target_arr[0])
         distance = math.hypot(target_arr[0], target_arr[1])
 
-        @functools.cache
-        def covered() -> bool:  # asked only once a given start has failed
+        def covered() -> bool:  # asked (once) only when no given start planned the throw
             return self.library is None or self.library.covers(distance, float(target_arr[2]), request.typical)
 
         def given_starts() -> Iterator[Start]:

@@ -214,6 +214,7 @@ class ThrowProblem:
             ubg.append(np.broadcast_to(np.asarray(hi, float), (n,)))
             start += n
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self._bounds_of: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
         self.lbx, self.ubx = self._variable_bounds()
         base: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
                 "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10,
@@ -321,9 +322,9 @@ class ThrowProblem:
         fails with status ``"Newton_Failed: <why>"``; ``("continuation", "ipopt")``: the rest,
         after such a try from the same start).
         """
-        unknown = set(stages) - set(SOLVE_STAGES)
-        if unknown:
-            raise ValueError(f"unknown solve stages {sorted(unknown)}; choose from {SOLVE_STAGES}")
+        if stages != SOLVE_STAGES and set(stages) - set(SOLVE_STAGES):
+            raise ValueError(f"unknown solve stages {sorted(set(stages) - set(SOLVE_STAGES))}; "
+                             f"choose from {SOLVE_STAGES}")
         lbg, ubg = self._bounds(exact_angle)
         if self._bind(BUDGET_CAPS[0]) < BUDGET_CAPS[0]:
             return self._not_solved(x0)
@@ -393,12 +394,17 @@ class ThrowProblem:
         return self._short_solvers[key]
 
     def _bounds(self, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
-        lbg, ubg = self.lbg.copy(), self.ubg.copy()
-        if exact_angle:
-            groups = dict(self.constraint_groups)
-            lbg[groups["approach_low"]], ubg[groups["approach_low"]] = 0.0, 0.0
-            lbg[groups["approach_high"]], ubg[groups["approach_high"]] = -np.inf, np.inf
-        return lbg, ubg
+        """The constraint bounds of a solve (read-only; made once per kind)."""
+        if exact_angle not in self._bounds_of:
+            lbg, ubg = self.lbg.copy(), self.ubg.copy()
+            if exact_angle:
+                groups = dict(self.constraint_groups)
+                lbg[groups["approach_low"]], ubg[groups["approach_low"]] = 0.0, 0.0
+                lbg[groups["approach_high"]], ubg[groups["approach_high"]] = -np.inf, np.inf
+            for bounds in (lbg, ubg):
+                bounds.setflags(write=False)
+            self._bounds_of[exact_angle] = (lbg, ubg)
+        return self._bounds_of[exact_angle]
 
     def constraint_values(self, x: np.ndarray, params: np.ndarray) -> np.ndarray:
         return np.array(self._constraints(x, params)).ravel()
