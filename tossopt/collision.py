@@ -28,7 +28,8 @@ link b moves relative to link a by at most ``Σ |u_i| ρ_i`` per unit of ``s`` (
 rate, so an interval between samples with distances ``d_a, d_b`` is safe when
 ``(d_a − m) + (d_b − m) >= rate·Δs``; samples are placed by that rule (long steps where the robot is far
 from itself) and an interval is split until it is certified or shorter than ``2·RESOLUTION/rate``.
-The ball's rate is its speed plus the robot's fastest point, in time.
+The ball's rate is its speed plus the robot's fastest point, in time. Where a C compiler is, the
+certificate over the closed-form bounds runs compiled (``certify.c``), sample for sample the same.
 """
 
 from __future__ import annotations

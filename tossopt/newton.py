@@ -5,6 +5,10 @@ equalities, the optimum is a root of the KKT conditions, which Newton's method r
 or three steps. The result is accepted only if it is a true KKT point of the full problem:
 every inactive constraint and bound holds, and every active inequality's multiplier has the
 right sign. Otherwise the caller falls back to IPOPT.
+
+Where a C compiler is, the Newton loop of one active set runs compiled (``newton_steps.c``, in
+one library with the KKT functions it evaluates), step for step the Python loop's; the active-set
+changes around it stay in Python.
 """
 
 from __future__ import annotations

@@ -4,10 +4,11 @@ The optimiser's own model (CasADi kinematics, the ramp-distance bound) is not tr
 the release state is re-read from the Ruckig trajectory, the ball state from Pinocchio, the
 landing from the closed-form descending crossing, and limits from 1 ms samples. Torques and
 the ball's height at every sample come from the Pinocchio model's recursive Newton–Euler
-algorithm evaluated in compiled blocks (:mod:`tossopt.dynamics`, held equal to
-``pinocchio.rnea`` by the tests); each joint's worst sample is re-evaluated with
-``pinocchio.rnea`` itself, which decides. Last, the motion's safety: no self-collision, no
-ball strike on the robot after release, nothing below the base plane (:mod:`tossopt.collision`).
+algorithm, compiled (:mod:`tossopt.dynamics`, held equal to ``pinocchio.rnea`` by the tests;
+where a C compiler is, one compiled pass makes the samples and evaluates them); each joint's
+worst sample is re-evaluated with ``pinocchio.rnea`` itself, which decides. Last, the motion's
+safety: no self-collision, no ball strike on the robot after release, nothing below the base
+plane (:mod:`tossopt.collision`).
 """
 
 from __future__ import annotations
