@@ -106,16 +106,22 @@ def check(req: dict) -> dict:
 
 def warm_up() -> None:
     """Each worker builds its planners (and their solvers) before it is timed: the one-off cost
-    of construction is reported by ``planner_speed.py``, not counted as a call here."""
+    of construction is reported by ``planner_speed.py``, not counted as a call here. On a
+    machine's first run the compiled code is built in the background meanwhile: it waits for
+    it, as ``planner_speed.py`` does, so that the calls are timed as every later process runs
+    them (from the cache)."""
     import contextlib
 
     import tossopt
+    from tossopt.planner import get_planner
 
     for robot in ("iiwa7", "iiwa14"):
         for limits in ("datasheet", "seed"):
             for target, angle in (((1.5, 0.3, 0.0), -0.7), ((6.0, 0.0, 0.0), -0.7), ((1.0, 0.0, 2.5), -1.2)):
                 with contextlib.suppress(tossopt.TossoptError):
                     tossopt.plan(target, angle, robot=robot, limits=limits)
+            if not get_planner(robot, limits).wait_compiled(900):
+                print(f"warning: {robot}, {limits} runs without compiled code (no C compiler?)", flush=True)
 
 
 def unbounded(req: dict) -> dict:
