@@ -5,7 +5,10 @@ machine evaluates them about four times slower than gcc-compiled code. The first
 in a background thread (about a minute) while the virtual machine serves; later processes load
 the cached shared library at once. The cache lives in ``$TOSSOPT_CACHE`` or
 ``~/.cache/tossopt``, keyed by a hash of the generated C code, so a changed problem never loads
-a stale library. Without a C compiler everything keeps running on the virtual machine.
+a stale library. A library may also hold C code of this package's own that calls the functions
+(:class:`CompiledLibrary`: the Newton loop, the pass over a throw's samples, the collision
+certificate), reached with ``ctypes``. Without a C compiler everything keeps running on the
+virtual machine, and those loops in Python.
 """
 
 from __future__ import annotations
