@@ -601,26 +601,23 @@ class SafetyChecker:
             if native is not None:
                 d, k, t, ok, last, samples = native
                 self.samples += samples
-                if d < best[0] or not ok:
-                    best = (d, k, t, ok)
-                if not ok or last < end:
-                    break
-                continue
-            placement = group.data.oMg[self.ball]
+            else:
+                placement = group.data.oMg[self.ball]
 
-            def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement) -> tuple[float, int, float]:
-                s, ds, _ = path.at_time(t)
-                self.samples += 1
-                rate = ball_speed + abs(ds[0]) * robot_speed
-                if bounds is not None:  # the arm's links come first in the bounds' columns
-                    return (*bounds((s[0], t), group.size), rate)
-                pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s[0] * u)
-                self._placements(self.model, self.data, self.geometry, group.data)
-                placement.translation = p0 + t * (v0 + (0.5 * t) * gravity)
-                k = pin.computeDistances(self.geometry, group.data)
-                return group.results[k].min_distance, k, rate
+                def evaluate(t: float, group: _Group = group, placement: pin.SE3 = placement
+                             ) -> tuple[float, int, float]:
+                    s, ds, _ = path.at_time(t)
+                    self.samples += 1
+                    rate = ball_speed + abs(ds[0]) * robot_speed
+                    if bounds is not None:  # the arm's links come first in the bounds' columns
+                        return (*bounds((s[0], t), group.size), rate)
+                    pin.forwardKinematics(self.model, self.data, trajectory.q_pre + s[0] * u)
+                    self._placements(self.model, self.data, self.geometry, group.data)
+                    placement.translation = p0 + t * (v0 + (0.5 * t) * gravity)
+                    k = pin.computeDistances(self.geometry, group.data)
+                    return group.results[k].min_distance, k, rate
 
-            d, k, t, ok, last = _certify(evaluate, start, end, BALL_MARGIN, stop_at=BALL_FAR)
+                d, k, t, ok, last = _certify(evaluate, start, end, BALL_MARGIN, stop_at=BALL_FAR)
             if d < best[0] or not ok:
                 best = (d, k, t, ok)
             if not ok or last < end:  # unsafe, or the ball is far from every link
