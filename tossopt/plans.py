@@ -29,7 +29,7 @@ class Release:
     """The state at the release instant.
 
     Attributes:
-        q: (7,) joint positions [rad]. dq: (7,) joint velocities [rad/s].
+        q: (n,) joint positions [rad]. dq: (n,) joint velocities [rad/s].
         position: (3,) ball centre in the world frame [m]. velocity: (3,) [m/s].
         time: [s] from the start of the trajectory.
         fraction: λ, the release point's share of the stroke.
@@ -45,7 +45,8 @@ class Release:
     throw_time: float
 
     def __post_init__(self) -> None:
-        for key, n in (("q", 7), ("dq", 7), ("position", 3), ("velocity", 3)):
+        joints = np.asarray(self.q).size
+        for key, n in (("q", joints), ("dq", joints), ("position", 3), ("velocity", 3)):
             value = _readonly(getattr(self, key))
             if value.shape != (n,):
                 raise ValueError(f"Release.{key} must have shape ({n},), got {value.shape}")

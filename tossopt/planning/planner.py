@@ -1,0 +1,238 @@
+"""plan(): a checked throw to a target at an approach angle, within the robot's limits.
+
+The one-call tier is :func:`plan`. The lower tier is :class:`Planner`, which owns the problem
+(:class:`.problem.ThrowProblem`) and the release table (:class:`.table.ReleaseTable`) of one
+robot, limits profile and stroke, and also answers how far the robot can throw
+(:meth:`Planner.max_reach`) and which approach angles work at a target
+(:meth:`Planner.approach_range`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..arrays import readonly
+from ..collision import safety_checker
+from ..errors import InfeasibleThrow, InvalidRequest
+from ..kinematics import frame_kinematics
+from ..plans import Plan, Release, SolverReport
+from ..robot import Limits, Robot, load_robot
+from ..trajectory import ThrowTrajectory
+from ..validation import AngleRequest, check_budget, check_stroke, check_target, parse_approach_angle
+from ..verify import verify_plan
+from . import diagnosis, search
+from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
+from .table import ReleaseTable
+
+SEARCH_BUDGET = 2000
+"""IPOPT iterations one :meth:`Planner.plan` call may spend on its starts (each polish takes
+10–60; the budget bounds work, not time, so a request always gets the same answer)."""
+
+
+def _collision_free_limits(robot: Robot) -> Limits:
+    """The robot's limits with each joint range narrowed to where the links that joint alone
+    moves stay clear of each other, so that the collision check after a solve seldom refuses."""
+    lower, upper = robot.limits.position_lower.copy(), robot.limits.position_upper.copy()
+    for joint, (low, high) in safety_checker(robot).joint_ranges().items():
+        lower[joint], upper[joint] = max(lower[joint], low), min(upper[joint], high)
+    return replace(robot.limits, position_lower=lower, position_upper=upper)
+
+
+def _base_turns_throws(robot: Robot) -> bool:
+    """Whether the first joint turns the whole arm about the vertical axis through the origin."""
+    model = robot.model
+    if model.njoints < 2 or model.joints[1].nq != 1:
+        return False
+    placement = model.jointPlacements[1]
+    name = model.joints[1].shortname()
+    axis = {"JointModelRZ": np.array([0.0, 0.0, 1.0])}.get(name)
+    if axis is None and name == "JointModelRevoluteUnaligned":
+        axis = np.asarray(model.joints[1].extract().axis, float)
+    if axis is None:
+        return False
+    world_axis = placement.rotation @ axis
+    return bool(abs(abs(world_axis[2]) - 1.0) < 1e-9 and np.allclose(placement.translation[:2], 0.0, atol=1e-9))
+
+
+def seed_stroke_line(robot: Robot) -> Stroke:
+    """The seed's A4/A6 stroke (between its pre- and post-throw poses, the base joint for heading)."""
+    from ..baselines.seed import SEED_POST, SEED_PRE
+
+    if robot.nq != len(SEED_PRE):
+        raise InvalidRequest(f"the seed stroke is the iiwa's 7-joint stroke; {robot.name} has {robot.nq} joints: "
+                             "use stroke='free'")
+    return Stroke("seed", np.array(SEED_PRE, float), np.array(SEED_POST, float))
+
+
+class Planner:
+    """Plans throws for one robot, limits profile and stroke.
+
+    Args:
+        robot: a :class:`Robot` (see :func:`tossopt.load_robot`).
+        stroke: ``"free"`` (every joint moves; default) or ``"seed"`` (the seed's A4/A6 stroke).
+        settings: the problem's margins.
+        table_size: configurations in the release table (default :data:`.table.TABLE_SIZE`).
+
+    Safe to call from many threads at once: the problem and the table are read-only once
+    built (the table is built on first use, once, under a lock), Pinocchio's workspaces are
+    per thread, and IPOPT's solves take turns (see :data:`.problem.IPOPT_LOCK`).
+    """
+
+    def __init__(self, robot: Robot, *, stroke: str = "free", settings: ProblemSettings | None = None,
+                 table_size: int | None = None) -> None:
+        check_stroke(stroke)
+        if not _base_turns_throws(robot):
+            raise InvalidRequest(f"{robot.name}: the planner needs a first joint that turns the arm about the "
+                                 "vertical axis through the base origin")
+        self.robot, self.stroke = robot, stroke
+        self.kinematics = frame_kinematics(robot.model, robot.object_frame)
+        line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
+        self.problem = ThrowProblem(self.kinematics, _collision_free_limits(robot), line,
+                                    settings or ProblemSettings())
+        self._table_size = table_size
+        self._table: ReleaseTable | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def table(self) -> ReleaseTable:
+        """The release table, built on first use (about 0.1–1 s)."""
+        if self._table is None:
+            with self._lock:
+                if self._table is None:
+                    self._table = ReleaseTable(self.kinematics, self.problem.limits, self.problem.settings,
+                                               self.problem.stroke, size=self._table_size)
+        return self._table
+
+    # -- planning -------------------------------------------------------------------------------
+    def plan(self, target: Any, approach_angle: float | tuple[float, float] | None = None, *,
+             warm_start: Plan | None = None, diagnose: bool = True, budget: int | None = SEARCH_BUDGET) -> Plan:
+        """Plan a throw; see :func:`tossopt.plan`. ``diagnose=False``: a refusal says only what
+        the search tried (no reach or angle-range solves)."""
+        t0 = time.perf_counter()
+        target_arr = check_target(target)
+        request = parse_approach_angle(approach_angle)
+        record = search.Record(request, target_arr, budget=check_budget(budget))
+        record.solve_time = t0
+        if warm_start is not None and not isinstance(warm_start, Plan):
+            raise InvalidRequest(f"warm_start must be a Plan, got {type(warm_start).__name__}")
+        result = search.run(self, record, self._starts(record, warm_start))
+        if result is not None:
+            return result
+        if not diagnose:
+            raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}", reason="no start converged",
+                                  budget_spent=record.budget_spent)
+        raise diagnosis.diagnose(self, record, search_evidence(self, record))
+
+    def _starts(self, record: search.Record, warm_start: Plan | None) -> Any:
+        target, heading = record.target, math.atan2(record.target[1], record.target[0])
+        if warm_start is not None:
+            if warm_start.robot is not self.robot and (warm_start.robot.name, warm_start.robot.nq) != (
+                    self.robot.name, self.robot.nq) or warm_start.solution.size != self.problem.size:
+                raise InvalidRequest("warm_start is a plan of another robot or problem; plan without it")
+            x = search.turned(self, warm_start.solution, warm_start.heading, heading)
+            x[self.problem.layout["reach"]] = 0.0
+            yield search.Start(x, "warm start", dict(warm_start.multipliers))
+        yield from search.table_starts(self, target, record.request)
+
+    def finish(self, record: search.Record, solution: Solution, start: search.Start) -> Plan:
+        """The checked :class:`Plan` of a solution (raises :class:`PlanCheckFailed`)."""
+        target, request = record.target, record.request
+        q_pre, q_post, lam, tau = self.problem.stroke_of(solution.x)
+        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits)
+        checks = verify_plan(self.robot, trajectory, target, request, self.problem.settings)
+        q_rel, dq_rel = q_pre + lam * (q_post - q_pre), (q_post - q_pre) / tau
+        release = Release(q=q_rel, dq=dq_rel, position=checks.release_position, velocity=checks.release_velocity,
+                          time=trajectory.release_time, fraction=lam, throw_time=tau)
+        now = time.perf_counter()
+        report = SolverReport(solution.status, solution.iterations, record.starts, start.source == "warm start",
+                              0.0, now - record.solve_time, start.source, tuple(record.failures))
+        return Plan(target=readonly(target), release=release, flight_time=float(self.problem.part(solution.x, "flight")),
+                    approach_angle=checks.approach_angle, requested_angle=request, landing=readonly(checks.landing),
+                    trajectory=trajectory, robot=self.robot, stroke=self.stroke, checks=checks, solver=report,
+                    solution=readonly(solution.x), multipliers={k: v.copy() for k, v in solution.multipliers.items()},
+                    release_tightening=start.tightening)
+
+    # -- what the robot can do ------------------------------------------------------------------
+    def max_reach(self, heading: float, height: float,
+                  approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> float:
+        """The farthest horizontal distance [m] from the base axis the robot throws to at
+        ``heading`` [rad] and ``height`` [m] (0.0 if none is found): the reach problem solved from
+        the release table's farthest throws, so a local (lower) bound of the true reach."""
+        from ..validation import finite_number
+
+        heading = finite_number(heading, "heading", expected="a number in radians")
+        height = finite_number(height, "height", expected="a number in metres")
+        return search.reach(self, heading, height, parse_approach_angle(approach_angle)).distance
+
+    def approach_range(self, target: Any) -> tuple[float, float] | None:
+        """The range ``(steepest, shallowest)`` of approach angles [rad] found to reach ``target``."""
+        record = search.Record(parse_approach_angle(None), check_target(target), budget=SEARCH_BUDGET)
+        return diagnosis.angle_range(self, record)
+
+
+def search_evidence(planner: Planner, record: search.Record) -> diagnosis.Evidence:
+    """What a refusal reports, from throws solved for it (see :mod:`.diagnosis`)."""
+    return diagnosis.gather(planner, record)
+
+
+def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free") -> Planner:
+    """The shared :class:`Planner` for a robot, limits profile and stroke (built once)."""
+    check_stroke(stroke)
+    for value, what in ((robot, "robot"), (limits, "limits")):
+        if not isinstance(value, str):
+            raise InvalidRequest(f"{what} must be a name (a string), got {value!r}")
+    return _shared_planner(robot, limits, stroke)
+
+
+_PLANNERS_LOCK = threading.Lock()
+
+
+@functools.lru_cache(maxsize=16)
+def _build_planner(robot: str, limits: str, stroke: str) -> Planner:
+    return Planner(load_robot(robot, limits), stroke=stroke)
+
+
+def _shared_planner(robot: str, limits: str, stroke: str) -> Planner:
+    with _PLANNERS_LOCK:  # one planner per key, also when many threads ask at once
+        return _build_planner(robot, limits, stroke)
+
+
+def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str = "iiwa7",
+         limits: str = "datasheet", stroke: str = "free", warm_start: Plan | None = None,
+         budget: int | None = SEARCH_BUDGET) -> Plan:
+    """Plan a throw of the grasped ball to ``target``.
+
+    Args:
+        target: (3,) target point in the robot's base frame [m], z up.
+        approach_angle: angle of the ball's velocity at the target [rad], negative when descending:
+            a float (exact), a ``(low, high)`` pair (a bound, like the seed's "at most −45°":
+            ``(-1.5, -0.785)``), or ``None`` (any descending angle; the planner chooses).
+        robot: ``"iiwa7"`` (default, the seed's arm) or ``"iiwa14"``.
+        limits: ``"datasheet"`` (the real limits) or ``"seed"`` (relaxed, NOT physical: for
+            comparison with the seed's published table).
+        stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
+        warm_start: a previous plan of the same robot, typically for a neighbouring target.
+        budget: IPOPT iterations the search may spend (default :data:`SEARCH_BUDGET`); ``None``
+            for no bound.
+
+    Returns:
+        A :class:`Plan` that passed every check: landing within 1 mm, approach angle within 0.1°
+        of an exact request, all joint limits along the 1 ms-sampled trajectory, torques within
+        the effort limits, no collision.
+
+    Raises:
+        InvalidRequest: malformed input (NaN, wrong shape, |angle| >= 90°, unknown names).
+        InfeasibleThrow: no throw was found; it reports the farthest throw found at this heading
+            and height and the approach angles found to work at this target.
+
+    Thread safety: the planners are shared per (robot, limits, stroke) and safe to call from
+    many threads at once (see :class:`Planner`).
+    """
+    return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start, budget=budget)

@@ -1,0 +1,313 @@
+"""The throw as one nonlinear program over the release state, solved by IPOPT through CasADi.
+
+A throw is a straight joint-space stroke through the release state ``(q, dq)``: the arm rests
+at ``q_pre = q − wind·dq``, accelerates along the line to ``dq`` at ``q`` (the release), and
+brakes to rest at ``q_post = q + follow·dq``. ``wind`` and ``follow`` are the stroke's lengths
+before and after the release, in seconds at the release speed, so the path parameter
+``r`` (``q = q_rel + r·dq``, ``ṙ = 1`` at release) runs from ``−wind`` to ``follow``.
+
+Named variables (:data:`ThrowProblem.layout` gives their slices in ``x``)::
+
+    q (n), dq (n)   release configuration [rad] and joint velocity [rad/s]
+    wind, follow    stroke lengths before and after release [s at release speed]
+    flight          flight time from release to target [s]
+    acc, jerk       path acceleration and jerk the ramps may use [1/s, 1/s²] (``r̈``, ``r⃛``)
+    peak            largest (joint speed / limit)², minimised for the gentlest throw
+    reach           the target's distance along a heading [m] (free only in the reach problem)
+
+Constraints, by name (:attr:`ThrowProblem.groups`): the ballistic path from the release state
+passes through the target; the approach angle lies in ``[low, high]`` (or equals it); the
+path acceleration and jerk keep every joint within its limits; the ramp from rest and the
+stop fit in ``wind`` and ``follow``; both stroke ends lie inside the joint ranges (so the whole
+line does); the ball leaves through the open side of the grasp and does not drift into a
+finger; the ball stays above the base plane at five points of the stroke. The joint speeds are
+bounds on ``dq``.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..ballistics import GRAVITY
+from ..kinematics import FrameKinematics
+from ..robot import Limits
+
+IPOPT_OPTIONS: dict[str, Any] = {
+    "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
+    "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_iter": 0,
+}
+"""IPOPT's settings for every solve (tight tolerances: the checks ask for a 1 mm landing)."""
+WARM_OPTIONS: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-6,
+}
+"""Added for a solve that starts from a solution's multipliers (a warm start)."""
+OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
+              "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
+"""Weights of (gentleness, reach, approach slope) for each objective of :func:`parameters`."""
+N_PARAMETERS = 11
+IPOPT_LOCK = threading.Lock()
+"""IPOPT solves take turns, process-wide: MUMPS, its linear solver, is not thread-safe."""
+
+
+@dataclass(frozen=True)
+class ProblemSettings:
+    """Margins of the throw problem.
+
+    Attributes:
+        position_margin: kept from each end of every joint range [rad].
+        clean_release_angle: the ball's motion relative to the gripper at release must stay within
+            this angle [rad] of the plane between the finger pads (at 30° the simulated ball
+            rode a finger pad after release).
+        palm_angle: ... and must not point into the palm by more than this angle [rad].
+        max_finger_drift: largest sideways (finger-normal) relative acceleration of the ball at
+            release [m/s²], below the fingers' own acceleration, so the opening finger moves away
+            faster than the ball drifts towards it.
+        min_height: lowest allowed ball-centre height above the base plane [m] at five points
+            of the stroke (the checks sample it all).
+        min_flight_time: [s]. stroke_margin: spare share of the stroke in each ramp.
+        max_stroke_time: longest ``wind`` or ``follow`` [s].
+    """
+
+    position_margin: float = 0.02
+    clean_release_angle: float = math.radians(5.0)
+    palm_angle: float = math.radians(30.0)
+    max_finger_drift: float = 2.5
+    min_height: float = 0.15
+    min_flight_time: float = 0.05
+    stroke_margin: float = 0.005
+    max_stroke_time: float = 10.0
+
+
+def _layout(n: int) -> dict[str, slice]:
+    sizes = {"q": n, "dq": n, "wind": 1, "follow": 1, "flight": 1, "acc": 1, "jerk": 1, "peak": 1, "reach": 1}
+    out, start = {}, 0
+    for name, size in sizes.items():
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """Which strokes the problem allows: ``"free"`` (every joint) or a fixed line whose ends are
+    ``pre`` and ``post`` in every joint but the first (the base joint turns it to any heading)."""
+
+    kind: str = "free"
+    pre: np.ndarray | None = None
+    post: np.ndarray | None = None
+
+
+@dataclass
+class ThrowProblem:
+    """The IPOPT problem for one robot's kinematics, limits and stroke, built once and solved
+    for any target (the target, angle bounds and objective are parameters).
+
+    Safe to share between threads: the expressions and bounds are read-only, and IPOPT's
+    solves take turns (its linear solver, MUMPS, keeps global state), one at a time per process.
+    """
+
+    kinematics: FrameKinematics
+    limits: Limits
+    stroke: Stroke = field(default_factory=Stroke)
+    settings: ProblemSettings = field(default_factory=ProblemSettings)
+
+    def __post_init__(self) -> None:
+        self.n = int(self.kinematics.nq)
+        self.layout = _layout(self.n)
+        self.size = self.layout["reach"].stop
+        self._solvers: dict[tuple[bool, int], ca.Function] = {}
+        self._build()
+
+    # -- construction ---------------------------------------------------------------------------
+    def _build(self) -> None:
+        kin, lim, st, n = self.kinematics, self.limits, self.settings, self.n
+        x = ca.SX.sym("x", self.size)
+        p = ca.SX.sym("p", N_PARAMETERS)
+        v = {name: x[idx] for name, idx in self.layout.items()}
+        q, dq, wind, follow = v["q"], v["dq"], v["wind"], v["follow"]
+        flight, acc, jerk, peak, reach = v["flight"], v["acc"], v["jerk"], v["peak"], v["reach"]
+        target = p[0:3] + ca.vertcat(reach * ca.cos(p[3]), reach * ca.sin(p[3]), 0.0)
+        gravity = ca.DM([0.0, 0.0, -GRAVITY])
+
+        rotation = kin.rotation(q)
+        position = kin.position(q)
+        local_velocity = kin.local_velocity(q, dq)
+        local_acceleration = rotation.T @ gravity - kin.local_centripetal(q, dq)
+        velocity = rotation @ local_velocity
+        groups: list[tuple[str, ca.SX, Any, Any]] = []
+
+        def add(name: str, expr: ca.SX, low: Any, high: Any) -> None:
+            groups.append((name, expr, low, high))
+
+        add("landing", position + velocity * flight + 0.5 * gravity * flight**2 - target, 0.0, 0.0)
+        horizontal = ca.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + 1e-12)
+        vz_land = velocity[2] - GRAVITY * flight
+        add("approach_low", vz_land - p[4] * horizontal, 0.0, ca.inf)
+        add("approach_high", vz_land - p[5] * horizontal, -ca.inf, 0.0)
+        ratios = (dq / lim.velocity) ** 2
+        add("peak", ratios - peak, -ca.inf, 0.0)
+        add("acceleration", ca.vertcat(acc * dq, -acc * dq) - np.tile(lim.acceleration, 2), -ca.inf, 0.0)
+        add("jerk", ca.vertcat(jerk * dq, -jerk * dq) - np.tile(lim.jerk, 2), -ca.inf, 0.0)
+        ramp = 1 / (2 * acc) + acc / (2 * jerk)  # from rest to ṙ = 1 (trajectory.ramp_distance)
+        spare = st.stroke_margin * (wind + follow)
+        add("ramp", ramp - wind + spare, -ca.inf, 0.0)
+        add("stop", ramp - follow + spare, -ca.inf, 0.0)
+        low = lim.position_lower + st.position_margin
+        high = lim.position_upper - st.position_margin
+        q_pre, q_post = q - wind * dq, q + follow * dq
+        add("stroke_start", q_pre, low, high)
+        add("stroke_end", q_post, low, high)
+        # Clean release: the ball's motion relative to the gripper, in the gripper's axes.
+        sin_cone = p[10]
+        sin_palm = math.sin(st.palm_angle)
+        for name, local in (("velocity", local_velocity), ("acceleration", local_acceleration)):
+            norm = ca.sqrt(ca.sumsqr(local) + 1e-9)
+            add(f"release_{name}_fingers", local[0] ** 2 - (sin_cone * norm) ** 2, -ca.inf, 0.0)
+            add(f"release_{name}_palm", local[1] + sin_palm * norm, 0.0, ca.inf)
+        add("release_finger_drift", local_acceleration[0] ** 2 - p[9] ** 2, -ca.inf, 0.0)
+        points = (q_pre, q - 0.5 * wind * dq, q, q + 0.5 * follow * dq, q_post)
+        add("height", ca.vertcat(*[kin.position(point)[2] for point in points]), st.min_height, ca.inf)
+        if self.stroke.kind != "free":
+            assert self.stroke.pre is not None and self.stroke.post is not None
+            add("stroke_line", ca.vertcat(q_pre[1:] - self.stroke.pre[1:], q_post[1:] - self.stroke.post[1:]),
+                0.0, 0.0)
+
+        gentle = peak + 0.1 * ca.sum1(ratios) / n + 1e-3 * ca.sumsqr((wind + follow) * dq)
+        slope = vz_land / horizontal
+        objective = p[6] * gentle - p[7] * reach + p[8] * slope + 1e-4 * peak
+        g = ca.vertcat(*[expr for _, expr, _, _ in groups])
+        self.nlp = {"x": x, "p": p, "f": objective, "g": g}
+        self.groups: dict[str, slice] = {}
+        lbg, ubg, start = [], [], 0
+        for name, expr, lo, hi in groups:
+            size = expr.numel()
+            self.groups[name] = slice(start, start + size)
+            lbg.append(np.broadcast_to(np.asarray(lo, float), (size,)))
+            ubg.append(np.broadcast_to(np.asarray(hi, float), (size,)))
+            start += size
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.lbx, self.ubx = self._variable_bounds()
+        self.constraints = ca.Function("constraints", [x, p], [g, objective])
+        self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lim, st, L = self.limits, self.settings, self.layout
+        lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
+        lbx[L["q"]] = lim.position_lower + st.position_margin
+        ubx[L["q"]] = lim.position_upper - st.position_margin
+        lbx[L["dq"]], ubx[L["dq"]] = -lim.velocity, lim.velocity
+        for name, (lo, hi) in {"wind": (1e-3, st.max_stroke_time), "follow": (1e-3, st.max_stroke_time),
+                               "flight": (st.min_flight_time, 10.0), "acc": (1e-3, 1e6), "jerk": (1e-2, 1e8),
+                               "peak": (0.0, 1.0), "reach": (0.0, 0.0)}.items():
+            lbx[L[name]], ubx[L[name]] = lo, hi
+        if self.stroke.kind != "free":  # the base joint only turns a fixed line: it does not move
+            lbx[L["dq"].start], ubx[L["dq"].start] = 0.0, 0.0
+        for bounds in (lbx, ubx):
+            bounds.setflags(write=False)
+        return lbx, ubx
+
+    # -- solving --------------------------------------------------------------------------------
+    def bounds(self, *, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The constraint bounds ``(lbg, ubg)``; an exact angle makes ``approach_low`` an equality."""
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if exact_angle:
+            lbg[self.groups["approach_low"]] = ubg[self.groups["approach_low"]] = 0.0
+            lbg[self.groups["approach_high"]], ubg[self.groups["approach_high"]] = -np.inf, np.inf
+        return lbg, ubg
+
+    def _solver(self, warm: bool, max_iter: int) -> ca.Function:
+        key = (warm, max_iter)
+        if key not in self._solvers:  # (called with the lock held)
+            options = dict(IPOPT_OPTIONS, **(WARM_OPTIONS if warm else {}), **{"ipopt.max_iter": max_iter})
+            self._solvers[key] = ca.nlpsol(f"throw_{'warm_' if warm else ''}{max_iter}", "ipopt", self.nlp, options)
+        return self._solvers[key]
+
+    def solve(self, x0: np.ndarray, params: np.ndarray, *, exact_angle: bool, max_iter: int = 200,
+              multipliers: dict[str, np.ndarray] | None = None, free_reach: bool = False) -> Solution:
+        """One IPOPT solve from ``x0`` (warm-started when ``multipliers`` are given)."""
+        lbx, ubx = self.lbx, self.ubx
+        if free_reach:
+            lbx, ubx = lbx.copy(), ubx.copy()
+            lbx[self.layout["reach"]], ubx[self.layout["reach"]] = 0.0, 50.0
+        lbg, ubg = self.bounds(exact_angle=exact_angle)
+        args: dict[str, Any] = {"x0": np.clip(x0, lbx, ubx), "p": params, "lbx": lbx, "ubx": ubx,
+                                "lbg": lbg, "ubg": ubg}
+        if multipliers is not None:
+            args["lam_x0"], args["lam_g0"] = multipliers["lam_x"], multipliers["lam_g"]
+        with IPOPT_LOCK:
+            solver = self._solver(multipliers is not None, int(max_iter))
+            out = solver(**args)
+            stats = solver.stats()
+        x = np.array(out["x"]).ravel()
+        violation = self.violation(x, params, exact_angle=exact_angle, free_reach=free_reach)
+        return Solution(x=x, lam_x=np.array(out["lam_x"]).ravel(), lam_g=np.array(out["lam_g"]).ravel(),
+                        success=bool(stats["success"]), status=str(stats["return_status"]),
+                        iterations=int(stats.get("iter_count", 0)), violation=violation)
+
+    def violation(self, x: np.ndarray, params: np.ndarray, *, exact_angle: bool, free_reach: bool = False) -> float:
+        """Largest violation of any constraint or bound at ``x`` (0 when feasible)."""
+        g = np.array(self.constraints(x, params)[0]).ravel()
+        lbg, ubg = self.bounds(exact_angle=exact_angle)
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        if free_reach:
+            lbx[self.layout["reach"]], ubx[self.layout["reach"]] = 0.0, 50.0
+        return float(max(np.max(lbg - g), np.max(g - ubg), np.max(lbx - x), np.max(x - ubx), 0.0))
+
+    # -- reading a solution ---------------------------------------------------------------------
+    def part(self, x: np.ndarray, name: str) -> np.ndarray | float:
+        """The named variable of ``x``: an array for ``q``/``dq``, a float otherwise."""
+        value = x[self.layout[name]]
+        return value if value.size > 1 or name in ("q", "dq") else float(value[0])
+
+    def stroke_of(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """``(q_pre, q_post, release_fraction, throw_time)`` of a solution, as the trajectory takes them."""
+        q, dq = x[self.layout["q"]], x[self.layout["dq"]]
+        wind, follow = float(x[self.layout["wind"]][0]), float(x[self.layout["follow"]][0])
+        return q - wind * dq, q + follow * dq, wind / (wind + follow), wind + follow
+
+
+@dataclass(frozen=True)
+class Solution:
+    """What one IPOPT solve returned (``violation``: the largest constraint violation at ``x``)."""
+
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    violation: float
+
+    @property
+    def multipliers(self) -> dict[str, np.ndarray]:
+        return {"lam_x": self.lam_x, "lam_g": self.lam_g}
+
+
+def parameters(target: np.ndarray, tan_low: float, tan_high: float, *, heading: float = 0.0,
+               objective: str = "gentle", settings: ProblemSettings | None = None,
+               tightening: float = 1.0) -> np.ndarray:
+    """The parameter vector of a solve.
+
+    Args:
+        target: (3,) the target [m]; for the reach problem, the point the reach is measured from
+            along ``heading`` [rad] (the base axis at the target height).
+        tan_low, tan_high: tangents of the approach-angle bounds.
+        objective: one of :data:`OBJECTIVES`: ``"gentle"`` (lowest joint speeds relative to
+            limits), ``"reach"`` (farthest target), ``"steepest"``/``"shallowest"`` (angle range).
+        settings: the margins (the finger cone and drift bound come from them).
+        tightening: share of the finger cone and drift bound to allow (1: the settings').
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {sorted(OBJECTIVES)}, got {objective!r}")
+    st = settings or ProblemSettings()
+    x, y, z = (float(c) for c in np.asarray(target, float).reshape(3))
+    return np.array([x, y, z, heading, tan_low, tan_high, *OBJECTIVES[objective],
+                     tightening * st.max_finger_drift, math.sin(tightening * st.clean_release_angle)])
