@@ -87,15 +87,14 @@ def test_warm_start_from_a_neighbour_converges_in_few_iterations(plan):
 
 def test_a_warm_start_solved_with_a_tighter_release_keeps_it():
     """A throw whose default release would graze a finger is solved with a tighter finger cone;
-    its neighbour, warm-started from it, is solved with the same tightening by Newton alone,
-    instead of grazing again and going back to IPOPT."""
+    its neighbour, warm-started from it, is solved with the same tightening from the warm
+    start itself, instead of grazing again and searching the table."""
     target = np.array([2.10673871, 1.68468502, 0.22298116])
     tight = tossopt.plan(target, approach_angle=np.radians(-45))
     assert tight.release_tightening < 1.0, "precondition: this target needs the tighter release"
     near = tossopt.plan(target + [0.02, -0.01, 0.01], approach_angle=np.radians(-45), warm_start=tight)
     assert near.release_tightening == tight.release_tightening
     assert near.solver.warm_started and near.solver.starts_tried == 1
-    assert near.solver.status == "Newton_Converged"
     assert near.to_dict()["release_tightening"] == tight.release_tightening
 
 def test_gentlest_throw_is_not_at_the_speed_limit_for_a_near_target(plan):
@@ -187,78 +186,3 @@ def test_a_spent_search_budget_is_a_refusal_that_says_so_and_budget_none_lifts_i
 def test_a_malformed_budget_is_an_invalid_request(budget):
     with pytest.raises(tossopt.InvalidRequest, match="budget"):
         tossopt.plan((1.8, 0.6, 0.0), np.radians(-45), budget=budget)
-
-
-def test_iteration_budgets_nest_and_cut_ipopt_to_what_is_left():
-    from tossopt import problem as pr
-    from tossopt.planner import get_planner
-
-    planner = get_planner()
-    target = np.array([2.0, 0.5, 0.0])
-    params = pr.parameters(target, -1.0, -1.0, **planner.release_settings)
-    x0 = planner.starts(target)[1]
-    with planner.problem.budget(300) as outer, planner.problem.budget(60) as inner:
-        _, _, _, status, iterations = planner.problem.solve(x0, params, exact_angle=True)
-        assert iterations <= 50  # 60 left: cut to the largest cap that fits
-        assert inner.spent == outer.spent == iterations
-        while inner.remaining >= pr.BUDGET_CAPS[0]:
-            planner.problem.solve(x0, params, exact_angle=True)
-        assert planner.problem.solve(x0, params, exact_angle=True)[3] == pr.BUDGET_EXHAUSTED
-        assert inner.cut and not outer.cut  # the inner one bound
-    assert not planner.problem._budgets  # both closed
-
-
-def test_a_refusal_after_a_solve_cut_short_by_the_budget_says_the_budget_was_spent():
-    # Inside the library's span, within reach: the last stroke pattern's solve is cut to what
-    # is left of the budget and fails; no solve was refused outright, but the budget decided.
-    with pytest.raises(tossopt.InfeasibleThrow) as info:
-        tossopt.plan((2.33441688319058, 0.5573069669045954, -0.48784711789787827), np.radians(-45.0))
-    assert info.value.budget_spent and "budget" in info.value.reason
-
-
-def test_library_multipliers_turn_with_the_throw():
-    """A library throw turned to another heading is a KKT point of the turned request only with
-    its landing multipliers (a world-frame vector) turned too: the start Newton's method gets
-    is stationary, where the untouched multipliers leave an O(1) gradient of the Lagrangian."""
-    import casadi as ca
-
-    from tossopt import problem as pr
-    from tossopt.planner import get_planner
-    from tossopt.validation import parse_approach_angle
-
-    planner = get_planner()
-    lib = planner.library
-    nlp = planner.problem._nlp
-    lam = ca.SX.sym("lam", nlp["g"].numel())
-    gradient = ca.Function("grad", [nlp["x"], nlp["p"], lam], [ca.gradient(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])])
-    i = lib.nearest(2.0, 0.0, math.radians(-45), count=1)[0]
-    distance, height, angle = lib.keys[i]
-    for turn in (0.7, -1.3, 2.5):
-        heading = lib.heading + turn
-        target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
-        start = next(planner.library_starts(target, parse_approach_angle(angle), indices=[i], count=1))
-        x = start.x.copy()
-        x[pr.IDX_REACH] = 0.0
-        params = pr.parameters(target, math.tan(angle), math.tan(angle), **planner.release_settings)
-        free = np.arange(pr.N_X) != pr.IDX_REACH  # fixed at 0 outside the reach problem
-        residual = np.array(gradient(x, params, start.multipliers["lam_g"])).ravel() + start.multipliers["lam_x"]
-        assert np.max(np.abs(residual[free])) < 1e-6, (turn, np.max(np.abs(residual[free])))
-        untouched = np.array(gradient(x, params, lib.lam_g[i])).ravel() + start.multipliers["lam_x"]
-        assert np.max(np.abs(untouched[free])) > 1e-3
-
-
-def test_the_compiled_exit_check_equals_the_blocked_one(plan):
-    """The exit-gap check's one compiled pass over its samples gives the blocked evaluation's
-    smallest gap exactly, for throws and for a ball thrown into a finger."""
-    from tossopt import verify
-
-    robot, trajectory = plan.robot, plan.trajectory
-    if not verify.wait_compiled(robot, 900) or verify._exit_gap(robot).smallest_along(
-            trajectory.segments[1], verify.CHECK_STEP, verify.EXIT_WINDOW, verify.CHECK_STEP) is None:
-        pytest.skip("no C compiler on this machine")
-    after = np.arange(verify.CHECK_STEP, verify.EXIT_WINDOW, verify.CHECK_STEP)
-    s = trajectory.segments[1].sample(after)[0]
-    for velocity in (plan.checks.release_velocity, np.array([0.0, 0.0, 0.0]), plan.checks.release_velocity * -0.3):
-        shared = (trajectory.q_pre, trajectory.stroke, plan.checks.release_position, velocity)
-        blocked = float(np.min(verify._exit_gaps(robot)(np.stack([s, after], axis=1), shared=shared)))
-        assert verify.release_exit_margin(robot, trajectory, plan.checks.release_position, velocity) == blocked

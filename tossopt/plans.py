@@ -158,7 +158,7 @@ class Plan:
     @staticmethod
     def load(path: str | Path) -> Plan:
         """Replay a saved plan: solve the same request again, warm-started from its solution."""
-        from .planner import get_planner  # the planner imports this module
+        from .planning.planner import get_planner  # the planner imports this module
 
         data = json.loads(Path(path).read_text())
         planner = get_planner(data["robot"], data["limits"], data["stroke"])

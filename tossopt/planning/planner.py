@@ -13,6 +13,7 @@ import functools
 import math
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
@@ -25,7 +26,7 @@ from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
 from ..robot import Limits, Robot, load_robot
 from ..trajectory import ThrowTrajectory
-from ..validation import AngleRequest, check_budget, check_stroke, check_target, parse_approach_angle
+from ..validation import check_budget, check_stroke, check_target, finite_number, parse_approach_angle
 from ..verify import verify_plan
 from . import diagnosis, search
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
@@ -112,9 +113,14 @@ class Planner:
 
     # -- planning -------------------------------------------------------------------------------
     def plan(self, target: Any, approach_angle: float | tuple[float, float] | None = None, *,
-             warm_start: Plan | None = None, diagnose: bool = True, budget: int | None = SEARCH_BUDGET) -> Plan:
-        """Plan a throw; see :func:`tossopt.plan`. ``diagnose=False``: a refusal says only what
-        the search tried (no reach or angle-range solves)."""
+             warm_start: Plan | None = None, diagnose: bool = True, budget: int | None = SEARCH_BUDGET,
+             initial_guess: np.ndarray | None = None, initial_multipliers: dict[str, np.ndarray] | None = None
+             ) -> Plan:
+        """Plan a throw; see :func:`tossopt.plan`.
+
+        ``diagnose=False``: a refusal says only what the search tried (no reach or angle-range
+        solves). ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
+        planner's problem to try first (a saved plan's, to replay it)."""
         t0 = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
@@ -122,7 +128,13 @@ class Planner:
         record.solve_time = t0
         if warm_start is not None and not isinstance(warm_start, Plan):
             raise InvalidRequest(f"warm_start must be a Plan, got {type(warm_start).__name__}")
-        result = search.run(self, record, self._starts(record, warm_start))
+        if initial_guess is not None:
+            guess = np.asarray(initial_guess, float)
+            if guess.shape != (self.problem.size,):
+                raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
+        else:
+            guess = None
+        result = search.run(self, record, self._starts(record, warm_start, guess, initial_multipliers))
         if result is not None:
             return result
         if not diagnose:
@@ -130,14 +142,19 @@ class Planner:
                                   budget_spent=record.budget_spent)
         raise diagnosis.diagnose(self, record, search_evidence(self, record))
 
-    def _starts(self, record: search.Record, warm_start: Plan | None) -> Any:
+    def _starts(self, record: search.Record, warm_start: Plan | None, guess: np.ndarray | None,
+                multipliers: dict[str, np.ndarray] | None) -> Iterator[search.Start]:
         target, heading = record.target, math.atan2(record.target[1], record.target[0])
+        if guess is not None:
+            yield search.Start(guess, "initial guess", multipliers)
         if warm_start is not None:
             if warm_start.robot is not self.robot and (warm_start.robot.name, warm_start.robot.nq) != (
                     self.robot.name, self.robot.nq) or warm_start.solution.size != self.problem.size:
                 raise InvalidRequest("warm_start is a plan of another robot or problem; plan without it")
             x = search.turned(self, warm_start.solution, warm_start.heading, heading)
             x[self.problem.layout["reach"]] = 0.0
+            if warm_start.release_tightening < 1.0:  # its neighbours usually need the same
+                yield search.Start(x, "warm start", dict(warm_start.multipliers), warm_start.release_tightening)
             yield search.Start(x, "warm start", dict(warm_start.multipliers))
         yield from search.table_starts(self, target, record.request)
 
@@ -161,15 +178,19 @@ class Planner:
 
     # -- what the robot can do ------------------------------------------------------------------
     def max_reach(self, heading: float, height: float,
-                  approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> float:
+                  approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
         """The farthest horizontal distance [m] from the base axis the robot throws to at
-        ``heading`` [rad] and ``height`` [m] (0.0 if none is found): the reach problem solved from
-        the release table's farthest throws, so a local (lower) bound of the true reach."""
-        from ..validation import finite_number
+        ``heading`` [rad] and ``height`` [m]: the reach problem solved from the release table's
+        farthest throws, so a local (lower) bound of the true reach.
 
+        Returns:
+            ``(distance, x)``: the distance (0.0 if nothing was found) and the reach problem's
+            solution vector (zeros if none).
+        """
         heading = finite_number(heading, "heading", expected="a number in radians")
         height = finite_number(height, "height", expected="a number in metres")
-        return search.reach(self, heading, height, parse_approach_angle(approach_angle)).distance
+        found = search.reach(self, heading, height, parse_approach_angle(approach_angle))
+        return found.distance, (found.solution if found.solution is not None else np.zeros(self.problem.size))
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
         """The range ``(steepest, shallowest)`` of approach angles [rad] found to reach ``target``."""

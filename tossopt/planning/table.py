@@ -41,6 +41,9 @@ TABLE_SIZE = 2**13
 the coverage benchmark measures what a larger one would add)."""
 LINE_SIZE = 512
 """Release points along a fixed stroke line."""
+MIN_THROW = 0.1
+"""Shortest horizontal throw [m] from the release point the closed form is used for (nearer, the
+launch heading is ill-defined)."""
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -141,7 +144,7 @@ class ReleaseTable:
         p_xy2 = p[:, 0] ** 2 + p[:, 1] ** 2
         d = np.full(rows.size, max(distance, 0.1))
         ok = np.ones(rows.size, bool)
-        for _ in range(4):  # the launch elevation depends on d, and d on the launch heading
+        for _ in range(6):  # the launch elevation depends on d, and d on the launch heading
             tan_g = tan_a - 2 * drop / np.maximum(d, 1e-3)
             c = -tan_g * normal[:, 2] / rho
             ok = np.abs(c) <= 1.0
@@ -152,9 +155,10 @@ class ReleaseTable:
             ok &= disc >= 0
             d = np.maximum(-pe + np.sqrt(np.maximum(disc, 0.0)), 1e-3)
         rise = d * tan_a - drop
-        ok &= rise > 1e-6
+        ok &= (rise > 1e-6) & (d >= MIN_THROW)
         v_h = np.sqrt(GRAVITY * d**2 / (2 * np.maximum(rise, 1e-6)))
         tan_g = tan_a - 2 * drop / d
+        ok &= d / v_h >= self.settings.min_flight_time
         velocity = np.stack([v_h * ex, v_h * ey, v_h * tan_g], axis=1)
         speed = np.linalg.norm(velocity, axis=1)
         palm = np.einsum("ij,ij->i", self.palm_axis[rows], velocity) / np.maximum(speed, 1e-9)
@@ -186,8 +190,9 @@ class ReleaseTable:
         d = np.maximum(-pe + np.sqrt(np.maximum(disc, 0.0)), 1e-3)
         drop = p[:, 2] - height
         rise = d * tan_g + drop
-        ok &= rise > 1e-6
+        ok &= (rise > 1e-6) & (d >= MIN_THROW)
         v_h = np.sqrt(GRAVITY * d**2 / (2 * np.maximum(rise, 1e-6)))
+        ok &= d / v_h >= self.settings.min_flight_time
         tan_land = -tan_g - 2 * drop / d  # the approach angle this throw arrives at
         scale = v_h / horizontal  # joint speed = scale · direction
         ratios = scale[:, None] * (self.direction / self.limits.velocity)[None, :]
