@@ -33,7 +33,7 @@ def test_a_table_throw_lands_on_its_target_at_its_angle_by_pinocchio():
             assert abs(crossing.approach_angle - angle) < 1e-6
             assert abs(float(scored.flight[k]) - crossing.time) < 1e-6
             finger_normal = robot.object_placement(scored.q[k]).rotation[:, 0]
-            assert abs(finger_normal @ v) < math.sin(math.radians(1.0)) * np.linalg.norm(v)  # between the pads
+            assert abs(finger_normal @ v) <= math.sin(planner.problem.settings.clean_release_angle) * np.linalg.norm(v)
             assert np.all(np.abs(scored.dq[k]) <= robot.limits.velocity * (1 + 1e-9))
             checked += 1
     assert checked >= 10

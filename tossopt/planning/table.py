@@ -163,6 +163,10 @@ class ReleaseTable:
         speed = np.linalg.norm(velocity, axis=1)
         palm = np.einsum("ij,ij->i", self.palm_axis[rows], velocity) / np.maximum(speed, 1e-9)
         violation = np.maximum(-math.sin(self.settings.palm_angle) - palm, 0.0)
+        # The fixed point above converges to the plane between the pads; where it has not yet,
+        # the launch must at least lie inside the clean-release cone about it.
+        off_plane = np.abs(np.einsum("ij,ij->i", normal, velocity)) / np.maximum(speed, 1e-9)
+        violation = violation + np.maximum(off_plane - math.sin(self.settings.clean_release_angle), 0.0)
         ratios = np.einsum("ijk,ik->ij", self.pinv[rows], velocity)
         # Where the closed form has no throw (no launch heading in the finger plane, or none
         # that rises enough), the row is kept as a rough start, ranked after all others.
