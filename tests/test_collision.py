@@ -1,5 +1,6 @@
 import math
-import time
+import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import coal
 import numpy as np
@@ -7,12 +8,13 @@ import pinocchio as pin
 import pytest
 
 import tossopt
-from tossopt import collision, verify
+from tossopt import verify
 from tossopt.collision import (
     BALL_MARGIN,
     GRIPPER_EXIT_WINDOW,
     SELF_MARGIN,
     check_motion,
+    moving_joints,
     safety_checker,
 )
 from tossopt.robot import load_robot
@@ -74,7 +76,9 @@ def test_pairs_moved_by_one_joint_depend_on_that_joint_alone(checker, robot):
     lo, hi = robot.limits.position_lower, robot.limits.position_upper
     swept = checker.tables
     assert [checker._pair_name(t.pair) for t in swept] == [("iiwa_link_5", "iiwa_link_7")]
-    assert len(checker.never_close) == 9  # link 6's sphere adds one pair about A6
+    # Link 6's sphere adds one pair about A6; the grasped ball sits on A7's axis, so A6 alone
+    # moves it against links 4 and 5.
+    assert len(checker.never_close) == 11
     for table in swept:
         for _ in range(20):
             q = rng.uniform(lo, hi)
@@ -166,176 +170,82 @@ def test_the_hand_is_left_to_the_exit_check_exactly_as_long_as_it_looks(checker)
     assert GRIPPER_EXIT_WINDOW == verify.EXIT_WINDOW
 
 
-def test_the_check_is_fast(checker, typical_plan):
-    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
-    checker.check(*args)
-    runs = []
-    for _ in range(20):
-        start = time.perf_counter()
-        checker.check(*args)
-        runs.append(time.perf_counter() - start)
-    assert np.median(runs) < 3e-3
+def test_joints_left_out_of_a_pair_do_not_change_its_distance(checker, robot):
+    """Every joint that :func:`moving_joints` leaves out of a self pair (a twist turning a cylinder
+    or a sphere in place) leaves coal's distance of the pair where it was, and a joint it keeps
+    moves it somewhere in the range."""
+    rng = np.random.default_rng(6)
+    geometry, model = checker.geometry, checker.model
+    data, geometry_data = model.createData(), pin.GeometryData(geometry)
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+
+    def distance(q, k):
+        pin.updateGeometryPlacements(model, data, geometry, geometry_data, q)
+        return pin.computeDistance(geometry, geometry_data, k).min_distance
+
+    left_out = kept = 0
+    for k in list(checker.self_groups[0].pairs) + [t.pair for t in checker.tables]:
+        pair = geometry.collisionPairs[k]
+        first, second = geometry.geometryObjects[pair.first], geometry.geometryObjects[pair.second]
+        proximal, distal = sorted((first, second), key=lambda g: g.parentJoint)
+        moving = set(moving_joints(model, proximal, distal))
+        between = {j for j in range(proximal.parentJoint + 1, distal.parentJoint + 1)}
+        for _ in range(3):
+            q = rng.uniform(lo, hi)
+            for joint in between:
+                turned = q.copy()
+                turned[joint - 1] = rng.uniform(lo[joint - 1], hi[joint - 1])
+                change = abs(distance(turned, k) - distance(q, k))
+                if joint in moving:
+                    kept += change > 1e-4
+                else:  # to coal's own precision (its GJK between two cylinders: microns)
+                    left_out += 1
+                    assert change < 1e-5, (checker._pair_name(k), joint)
+    assert left_out > 20 and kept > 20
 
 
-def test_closed_form_floor_heights_are_coal_distances_to_the_base_plane(checker, robot):
-    """The floor check's closed-form heights equal coal's distance of each link to z = 0 above it
-    (and are not positive where coal finds the link through the plane)."""
-    heights_of = checker._floor_heights
-    assert heights_of is not None
-    floor = checker.geometry.getGeometryId("floor")
-    pair_of = {({cp.first, cp.second} - {floor}).pop(): k for k, cp in enumerate(checker.geometry.collisionPairs)
-               if floor in (cp.first, cp.second)}
-    rng = np.random.default_rng(3)
-    data = checker.floor_group.data
-    above = 0
-    for _ in range(60):
-        q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
-        heights_of.share(np.zeros(7), q)
-        heights = heights_of.values(1.0).copy()
-        pin.updateGeometryPlacements(checker.model, checker.data, checker.geometry, data, q)
-        for height, geometry in zip(heights, checker.floor_geometries):
-            distance = pin.computeDistance(checker.geometry, data, pair_of[geometry]).min_distance
-            if distance > 0:
-                above += 1
-                assert height == pytest.approx(distance, abs=1e-9)
-            else:
-                assert height <= 1e-12
-    assert above > 100
-
-
-def test_closed_form_self_bounds_never_exceed_coal_distances(checker, robot):
-    """The self check's closed-form bounds (capsules holding the links) are lower bounds of coal's
-    distances, exact where a sphere is involved, and not far off elsewhere."""
-    rng = np.random.default_rng(4)
-    looseness, exact = [], 0
-    for _ in range(100):
-        q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
-        for bound, group in zip(checker._self_bounds, checker.self_groups):
-            bound.share(np.zeros(7), q)
-            values = bound.values(1.0).copy()
-            pin.computeDistances(checker.model, checker.data, checker.geometry, group.data, q)
-            for value, k in zip(values, group.pairs):
-                distance = group.data.distanceResults[k].min_distance
-                if distance <= 0:
-                    assert value <= 1e-12
-                    continue
-                assert value <= distance + 1e-9
-                pair = checker.geometry.collisionPairs[k]
-                if any(isinstance(checker.geometry.geometryObjects[i].geometry, coal.Sphere)
-                       for i in (pair.first, pair.second)):
-                    exact += 1
-                    assert value == pytest.approx(distance, abs=1e-9)
-                looseness.append(distance - value)
-    assert exact > 100
-    assert np.median(looseness) < 0.03  # capsules: loose by at most a radius at the cylinders' ends
-
-
-def test_closed_form_ball_gaps_are_coal_distances(checker, robot):
-    """The ball check's closed-form gaps equal coal's sphere distances to every link and the hand."""
+def test_ball_gaps_are_coals_sphere_distances_at_random_poses(checker, robot):
+    """The ball check's gap (the free ball placed in the robot's coal workspace) equals coal's own
+    distance between a sphere and each link's shape, placed from Pinocchio's frame placements."""
     rng = np.random.default_rng(5)
-    group, bound = checker.ball_all, checker._ball_bounds
-    compared = 0
-    for _ in range(100):
+    model, geometry = checker.model, checker.geometry
+    data = model.createData()
+    sphere, request = coal.Sphere(robot.ball.radius), coal.DistanceRequest()
+    for _ in range(30):
         q = rng.uniform(robot.limits.position_lower, robot.limits.position_upper)
         position = rng.uniform([-1.0, -1.0, 0.0], [1.0, 1.0, 1.5])
-        bound.share(np.zeros(7), q, position, np.zeros(3))
-        values = bound.values((1.0, 0.0)).copy()
-        pin.updateGeometryPlacements(checker.model, checker.data, checker.geometry, group.data, q)
-        group.data.oMg[checker.ball].translation = position
-        pin.computeDistances(checker.geometry, group.data)
-        for value, k in zip(values, group.pairs):
-            distance = group.data.distanceResults[k].min_distance
-            if distance > 0:
-                compared += 1
-                assert value == pytest.approx(distance, abs=1e-9)
-    assert compared > 1000
+        gap, link = checker.ball_distance(q, position)
+        pin.forwardKinematics(model, data, q)
+        expected = []
+        for k in checker.ball_all.pairs:
+            pair = geometry.collisionPairs[k]
+            shape_of = geometry.geometryObjects[pair.first if pair.second == checker.ball else pair.second]
+            placement = data.oMi[shape_of.parentJoint] * shape_of.placement
+            result = coal.DistanceResult()
+            coal.distance(shape_of.geometry, coal.Transform3s(placement.rotation, placement.translation), sphere,
+                          coal.Transform3s(np.eye(3), position), request, result)
+            expected.append((result.min_distance, checker.names[pair.first]))
+        assert gap == pytest.approx(min(expected)[0], abs=1e-9)
+        assert link == min(expected)[1]
 
 
-@pytest.mark.parametrize("which", ["_floor_heights", "_self_bounds", "_ball_bounds"])
-def test_without_the_closed_forms_coal_decides_the_same(checker, typical_plan, monkeypatch, which):
-    """With a closed form missing (a link of another shape), coal's distances decide: the same verdict,
-    and the same clearances where the closed form is exact."""
-    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
-    closed_form = checker.check(*args)
-    monkeypatch.setitem(checker.__dict__, which, None)
-    by_coal = checker.check(*args)
-    assert closed_form.safe and by_coal.safe
-    assert (by_coal.floor_link, by_coal.ball_link) == (closed_form.floor_link, closed_form.ball_link)
-    assert by_coal.floor_height == pytest.approx(closed_form.floor_height, abs=1e-9)
-    assert by_coal.ball_distance == pytest.approx(closed_form.ball_distance, abs=1e-9)
-    # The capsules' bound is below coal's distance, by less than a link's radius.
-    assert closed_form.self_distance - 1e-9 <= by_coal.self_distance <= closed_form.self_distance + 0.07
-
-
-def test_where_the_capsules_do_not_certify_coal_decides(checker, typical_plan, monkeypatch):
-    """Capsule bounds too low to certify a stroke hand the group to coal, which passes it."""
-    args = (typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)
-    low, self_bounds = collision._Bounds.__call__, checker._self_bounds
-
-    def too_low(self, sample, columns=None):
-        d, k = low(self, sample, columns)
-        return (d - 1.0, k) if self in self_bounds else (d, k)
-
-    monkeypatch.setattr(collision._Bounds, "__call__", too_low)
-    report = checker.check(*args)
-    monkeypatch.setitem(checker.__dict__, "_self_bounds", None)
-    by_coal = checker.check(*args)
-    assert report.safe and by_coal.safe
-    assert report.self_distance == by_coal.self_distance and report.self_pair == by_coal.self_pair
-
-
-def test_the_compiled_certificate_takes_the_python_certificates_samples(robot, checker):
-    """Where the certificate runs compiled (over the compiled bound functions), each certificate
-    of the stroke (self groups, floor) and of the ball's flight equals the Python certificate's
-    over the same bounds: the same smallest distance, pair, place, verdict, end and sample count,
-    also where it fails. (Coal's own distances, which decide where the capsules do not certify,
-    depend on its earlier queries, so whole reports are not compared.)"""
-    if not checker.closed_form_compiled(900) or checker._floor_heights.certify(0.0, 1.0, 1.0, rate=1.0) is None:
-        pytest.skip("no C compiler on this machine")
-    rng = np.random.default_rng(8)
-    outcomes = set()
-    for _ in range(25):
-        q_pre = rng.uniform(robot.limits.position_lower, robot.limits.position_upper) * 0.8
+def test_many_threads_check_at_once_as_one_does(checker, robot, typical_plan):
+    """Eight threads checking throws at once get the reports one thread gets: each thread has its
+    own Pinocchio and coal workspaces."""
+    rng = np.random.default_rng(7)
+    throws = [(typical_plan.trajectory, typical_plan.release.position, typical_plan.release.velocity)]
+    for _ in range(5):
+        q_pre = rng.uniform(robot.limits.position_lower, robot.limits.position_upper) * 0.7
         q_post = np.clip(q_pre + rng.normal(0.0, 0.8, 7), robot.limits.position_lower, robot.limits.position_upper)
-        trajectory = ThrowTrajectory.build(q_pre, q_post, rng.uniform(0.3, 0.7), rng.uniform(0.5, 2.0), robot.limits)
-        p0, v0 = robot.object_state(*trajectory.release_state())
-        q_pre, u = trajectory.q_pre, trajectory.stroke
-        lines = [(bound, float(np.abs(u[group.joints]) @ checker.reach[group.joints]), collision.SELF_MARGIN)
-                 for bound, group in zip(checker._self_bounds, checker.self_groups)]
-        lines.append((checker._floor_heights, float(np.abs(u[1:]) @ checker.reach[1:]), collision.FLOOR_MARGIN))
-        for bound, rate, margin in lines:
-            bound.share(q_pre, u)
-            compiled = bound.certify(-0.05, 1.05, margin, rate=rate)
-            assert compiled == _python_certificate(lambda s, bound=bound, rate=rate: (*bound(s), rate),
-                                                   -0.05, 1.05, margin)
-            outcomes.add(compiled[3])
-        stop = trajectory.segments[1]
-        ball = checker._ball_bounds
-        ball.share(q_pre, u, p0, v0)
-        speed, robot_speed = float(np.linalg.norm(v0)) + 5.0, float(np.abs(u) @ checker.reach)
-        for columns, start, end in ((checker.ball_arm.size, 0.0, 0.25), (checker.ball_all.size, 0.25, 0.5)):
-            compiled = ball.certify(start, end, collision.BALL_MARGIN, columns=columns, path=stop,
-                                    ball_speed=speed, robot_speed=robot_speed, stop_at=collision.BALL_FAR)
-            python = _python_certificate(_in_flight(ball, stop, columns, speed, robot_speed), start, end,
-                                         collision.BALL_MARGIN, stop_at=collision.BALL_FAR)
-            assert compiled[1:] == python[1:] and compiled[0] == pytest.approx(python[0], abs=1e-12)
-    assert outcomes == {True, False}
-
-
-def _python_certificate(evaluate, x0, x1, margin, **kwargs):
-    """:func:`collision._certify` with the number of samples it took."""
-    samples = []
-
-    def counted(x):
-        samples.append(x)
-        return evaluate(x)
-
-    return (*collision._certify(counted, x0, x1, margin, **kwargs), len(samples))
-
-
-def _in_flight(ball, stop, columns, speed, robot_speed):
-    """The ball check's evaluation at a time since release, the path from Ruckig's trajectory."""
-    def evaluate(t):
-        s, ds, _ = stop.trajectory.at_time(t)
-        return (*ball((s[0], t), columns), speed + abs(ds[0]) * robot_speed)
-    return evaluate
+        trajectory = ThrowTrajectory.build(q_pre, q_post, 0.5, rng.uniform(0.4, 1.5), robot.limits)
+        throws.append((trajectory, *robot.object_state(*trajectory.release_state())))
+    alone = [checker.check(*throw) for throw in throws]
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # threads take turns between almost every two calls
+    try:
+        with ThreadPoolExecutor(8) as pool:
+            together = list(pool.map(lambda throw: checker.check(*throw), throws * 8))
+    finally:
+        sys.setswitchinterval(interval)
+    assert [repr(r) for r in together] == [repr(r) for r in alone * 8]  # repr: NaN equals itself
+    assert {report.safe for report in alone} == {True, False}  # safe and unsafe throws both

@@ -4,7 +4,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import tossopt
 from tossopt.dynamics import BLOCK, LineSamples, SampledDynamics, sampled_dynamics
 from tossopt.robot import load_robot
 from tossopt.trajectory import ThrowTrajectory
@@ -48,25 +47,58 @@ def test_the_shared_instance_is_built_once_per_model():
     assert sampled_dynamics(robot.model, robot.object_frame) is sampled_dynamics(robot.model, robot.object_frame)
 
 
-def test_the_compiled_pass_over_a_trajectory_equals_the_sampled_checks():
-    """The one compiled pass over a throw's 1 ms samples (times, path, torques, heights, and what
-    the checks keep of them) gives the numbers NumPy sampling and the blocked line dynamics give,
-    bit for bit, on strokes of every kind (a release on a sample, an uneven end)."""
+def test_a_six_joint_arm_gets_pinocchios_torques_and_placements():
+    """Nothing assumes seven joints: Pinocchio's sample manipulator (six) against Pinocchio."""
+    model = pin.buildSampleModelManipulator()
+    dynamics = SampledDynamics(model, "effector_body")
+    rng = np.random.default_rng(6)
+    q, dq, ddq = (rng.uniform(-2.0, 2.0, (40, model.nq)) for _ in range(3))
+    torques, positions, rotations = dynamics.evaluate(q, dq, ddq)
+    data, frame = model.createData(), model.getFrameId("effector_body")
+    for k in range(q.shape[0]):
+        assert np.allclose(torques[k], pin.rnea(model, data, q[k], dq[k], ddq[k]), rtol=0, atol=1e-10)
+        pin.framesForwardKinematics(model, data, q[k])
+        assert np.allclose(positions[k], data.oMf[frame].translation, atol=1e-12)
+        assert np.allclose(rotations[k], data.oMf[frame].rotation, atol=1e-12)
+    q_pre, u = rng.uniform(-1.0, 1.0, model.nq), rng.uniform(-1.0, 1.0, model.nq)
+    s, ds, dds = rng.uniform(0.0, 1.0, 50), rng.uniform(-2.0, 2.0, 50), rng.uniform(-9.0, 9.0, 50)
+    line_torques, heights = dynamics.along_line(q_pre, u, s, ds, dds)
+    for k in range(s.size):
+        q_k = q_pre + s[k] * u
+        assert np.allclose(line_torques[k], pin.rnea(model, data, q_k, ds[k] * u, dds[k] * u), rtol=0, atol=1e-10)
+        pin.framesForwardKinematics(model, data, q_k)
+        assert heights[k] == pytest.approx(data.oMf[frame].translation[2], abs=1e-12)
+
+
+def test_the_line_dynamics_along_random_strokes_equal_pinocchio():
+    """The checks' own evaluation: from the trajectory's path samples straight to torques and ball
+    heights on the stroke's line, against ``pinocchio.rnea`` and Pinocchio's frame placement."""
     robot = load_robot("iiwa7")
     dynamics = sampled_dynamics(robot.model, robot.object_frame)
-    if not dynamics.wait_compiled(900) or dynamics.along_trajectory(
-            tossopt.plan((1.8, 0.6, 0.0), -0.785).trajectory, robot.limits.effort, 1e-3) is None:
-        pytest.skip("no C compiler on this machine")
     rng = np.random.default_rng(9)
-    for k in range(30):
+    for _ in range(6):
         q_pre = rng.uniform(robot.limits.position_lower, robot.limits.position_upper) * 0.8
-        q_post = np.clip(q_pre + rng.normal(0.0, 0.8, 7), robot.limits.position_lower, robot.limits.position_upper)
+        q_post = np.clip(q_pre + rng.normal(0.0, 0.8, robot.nq), robot.limits.position_lower,
+                         robot.limits.position_upper)
         trajectory = ThrowTrajectory.build(q_pre, q_post, rng.uniform(0.1, 0.9), rng.uniform(0.3, 3.0), robot.limits)
-        dt = 1e-3 if k % 3 else trajectory.release_time / 317  # the release on a sample
-        compiled = dynamics.along_trajectory(trajectory, robot.limits.effort, dt)
-        path = trajectory.sample_path(trajectory.times(dt))
+        times = trajectory.times(7e-3)
+        path = trajectory.sample_path(times)
         torques, heights = dynamics.along_line(trajectory.q_pre, trajectory.stroke, *path[:3])
-        sampled = LineSamples.from_samples(path, torques, heights, robot.limits.effort)
-        assert compiled.count == sampled.count == trajectory.times(dt).size
-        for field in ("path_range", "path_peaks", "lowest", "peaks"):
-            assert np.array_equal(getattr(compiled, field), getattr(sampled, field)), field
+        q, dq, ddq, _ = trajectory.sample(times)
+        assert np.allclose(torques, robot.torques(q, dq, ddq), rtol=0, atol=1e-9)
+        assert np.allclose(heights, [robot.object_placement(qk).translation[2] for qk in q], rtol=0, atol=1e-12)
+
+
+def test_line_samples_keep_each_joints_worst_sample_and_the_paths_extremes():
+    rng = np.random.default_rng(2)
+    path = tuple(rng.normal(size=40) for _ in range(4))
+    torques, heights, effort = rng.normal(size=(40, 3)), rng.uniform(0.1, 1.0, 40), np.array([1.0, 2.0, 0.5])
+    kept = LineSamples.from_samples(path, torques, heights, effort)
+    assert kept.count == 40 and kept.lowest == heights.min()
+    assert list(kept.path_range) == [path[0].min(), path[0].max()]
+    assert list(kept.path_peaks) == [np.abs(x).max() for x in path[1:]]
+    for joint in range(3):
+        worst = int(np.argmax(np.abs(torques[:, joint]) / effort[joint]))
+        assert kept.peaks[joint, 0] == abs(torques[worst, joint]) / effort[joint] and kept.peaks[joint, 1] == worst
+        assert list(kept.peaks[joint, 2:6]) == [x[worst] for x in path]
+        assert list(kept.peaks[joint, 6:]) == list(torques[worst])

@@ -115,3 +115,38 @@ def test_an_installed_package_finds_its_robot_files(tmp_path):
     assert out.returncode == 0, out.stderr
     assert str(target) in out.stdout
     shutil.rmtree(target)
+
+
+def test_many_threads_get_the_same_kinematics_and_torques_as_one():
+    """Each thread fills a Pinocchio workspace of its own: eight threads at once agree with one."""
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    robot = load_robot("iiwa7")
+    rng = np.random.default_rng(11)
+    states = [tuple(rng.uniform(-1.0, 1.0, (3, 7))) for _ in range(64)]
+
+    def evaluate(state):
+        q, dq, ddq = state
+        position, velocity = robot.object_state(q, dq)
+        return np.concatenate([position, velocity, robot.torques(q, dq, ddq)[0], robot.object_placement(q).translation])
+
+    alone = [evaluate(state) for state in states]
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # threads take turns between almost every two calls
+    try:
+        with ThreadPoolExecutor(8) as pool:
+            together = list(pool.map(evaluate, states * 20))
+    finally:
+        sys.setswitchinterval(interval)
+    assert all(np.array_equal(a, b) for a, b in zip(together, alone * 20))
+
+
+def test_a_pickled_robot_gets_a_workspace_of_its_own():
+    import pickle
+
+    robot = load_robot("iiwa7")
+    again = pickle.loads(pickle.dumps(robot))
+    q = np.array([0.3, 0.8, -0.2, -1.2, 0.4, 0.9, 0.1])
+    assert np.array_equal(again.object_state(q, q)[1], robot.object_state(q, q)[1])
+    assert again._data is not robot._data

@@ -1,8 +1,10 @@
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from tossopt.robot import load_robot
-from tossopt.trajectory import PathLimits, ThrowTrajectory, limit_violations, ramp_distance
+from tossopt.trajectory import PathLimits, ThrowTrajectory, limit_ratios, limit_violations, ramp_distance
 
 Q_PRE = np.array([-2.95, -1.81, -1.33, 1.71, -0.17, -0.3, 0.93])
 Q_POST = np.array([-2.51, -1.38, -1.78, 1.14, 0.43, 0.5, 0.93])
@@ -41,6 +43,7 @@ def test_vectorised_samples_equal_ruckig_at_time(traj):
 
 def test_samples_stay_within_every_joint_limit(traj):
     assert limit_violations(traj, load_robot().limits, traj.times(1e-3)) == []
+    assert limit_violations(traj, load_robot().limits) == []  # and the whole motion
 
 
 def test_velocity_is_the_finite_difference_of_position(traj):
@@ -67,8 +70,109 @@ def test_a_limit_violation_is_reported_by_joint():
         velocity=limits.velocity * 0.1, acceleration=limits.acceleration, jerk=limits.jerk,
         effort=limits.effort)
     assert any(p.startswith("velocity of A") for p in limit_violations(traj, slow, traj.times()))
+    assert any(p.startswith("velocity of A") for p in limit_violations(traj, slow))
 
 
 def test_at_refuses_times_outside_the_trajectory(traj):
     with pytest.raises(ValueError):
         traj.at(traj.duration + 1.0)
+
+
+def _random_strokes(count, seed):
+    """Random strokes of the iiwa within its range: short and long, early and late releases."""
+    limits = load_robot().limits
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        q_pre = rng.uniform(limits.position_lower, limits.position_upper) * 0.8
+        q_post = np.clip(q_pre + rng.normal(0.0, 0.8, 7), limits.position_lower, limits.position_upper)
+        yield ThrowTrajectory.build(q_pre, q_post, rng.uniform(0.05, 0.95), rng.uniform(0.2, 3.0), limits)
+
+
+def _at_time(trajectory, t):
+    """(s, ṡ, s̈) from Ruckig's own at_time on the segment holding ``t``."""
+    ramp, stop = trajectory.segments
+    segment, t0 = (ramp, 0.0) if t < trajectory.release_time else (stop, trajectory.release_time)
+    return tuple(x[0] for x in segment.trajectory.at_time(t - t0))
+
+
+def test_the_vectorised_path_is_ruckigs_at_time_on_random_strokes():
+    """The one evaluation of the jerk phases against Ruckig: on a grid, at every phase's start
+    and end, at the release and past both ends (held at rest)."""
+    for trajectory in _random_strokes(40, 1):
+        ramp, stop = trajectory.segments
+        edges = np.concatenate([ramp.phase_starts, trajectory.release_time + stop.phase_starts])
+        times = np.concatenate([np.linspace(0.0, trajectory.duration, 301), edges, edges + 1e-9])
+        times = np.clip(times, 0.0, trajectory.duration)
+        s, ds, dds, _ = trajectory.sample_path(times)
+        expected = np.array([_at_time(trajectory, t) for t in times])
+        scale = np.array([1.0, 1.0 / trajectory.throw_time, trajectory.path_limits.acceleration])
+        assert np.allclose(np.stack([s, ds, dds], axis=1) / scale, expected / scale, rtol=0, atol=1e-12)
+        beyond = trajectory.sample_path(np.array([-1.0, trajectory.duration + 1.0]))
+        assert np.allclose(np.stack(beyond[:3], axis=1), [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], atol=1e-12)
+
+
+def test_the_sampled_jerk_is_the_derivative_of_ruckigs_acceleration():
+    h = 1e-7
+    for trajectory in _random_strokes(10, 2):
+        times = np.linspace(h, trajectory.duration - h, 200)
+        jerk = trajectory.sample_path(times)[3]
+        difference = np.array([(_at_time(trajectory, t + h)[2] - _at_time(trajectory, t - h)[2]) / (2 * h)
+                               for t in times])
+        # Away from a phase change the central difference is exact up to rounding.
+        smooth = np.abs(difference - jerk) < 1e-3 * trajectory.path_limits.jerk
+        assert smooth.mean() > 0.95
+        assert np.all(np.abs(jerk) <= trajectory.path_limits.jerk * (1 + 1e-12))
+
+
+def test_the_release_state_is_read_off_ruckigs_ramp():
+    for trajectory in _random_strokes(10, 3):
+        q, dq = trajectory.release_state()
+        assert np.allclose(q, trajectory.q_pre + trajectory.release_fraction * trajectory.stroke, atol=1e-12)
+        assert np.allclose(dq, trajectory.stroke / trajectory.throw_time, atol=1e-9)
+
+
+def test_path_extrema_bound_a_dense_sampling_and_are_reached_by_it():
+    """Ruckig's extrema of the whole motion hold every sample of a 20 µs grid (from at_time) and
+    that grid comes within its resolution of them."""
+    for trajectory in _random_strokes(12, 4):
+        (s_lo, s_hi), (speed, acceleration, jerk) = trajectory.path_extrema
+        times = np.arange(0.0, trajectory.duration, 2e-5)
+        dense = np.array([_at_time(trajectory, t) for t in times])
+        assert s_lo <= dense[:, 0].min() + 1e-12 and dense[:, 0].max() <= s_hi + 1e-12
+        assert np.abs(dense[:, 1]).max() <= speed * (1 + 1e-12)
+        assert np.abs(dense[:, 2]).max() <= acceleration * (1 + 1e-12)
+        assert np.abs(dense[:, 1]).max() == pytest.approx(speed, rel=1e-6)
+        assert np.abs(dense[:, 2]).max() == pytest.approx(acceleration, rel=1e-3)
+        assert jerk == pytest.approx(np.abs(trajectory.sample_path(times)[3]).max(), rel=1e-12)
+
+
+def test_the_limit_ratios_of_the_whole_motion_hold_every_samples_ratios():
+    limits = load_robot().limits
+    for trajectory in _random_strokes(12, 5):
+        whole = limit_ratios(trajectory, limits)
+        sampled = limit_ratios(trajectory, limits, trajectory.times(1e-3))
+        for field in ("position", "velocity", "acceleration", "jerk"):
+            assert np.all(getattr(whole, field) >= getattr(sampled, field) - 1e-12), field
+        assert np.allclose(whole.velocity, sampled.velocity, rtol=1e-3)  # the 1 ms grid comes close
+
+
+def test_a_six_joint_stroke_is_sampled_on_its_line():
+    """Nothing assumes seven joints: a stroke of six with six joints' limits."""
+    six = SimpleNamespace(velocity=np.full(6, 2.0), acceleration=np.full(6, 10.0), jerk=np.full(6, 100.0))
+    q_pre, q_post = np.linspace(-0.5, 0.5, 6), np.linspace(0.3, -0.2, 6)
+    trajectory = ThrowTrajectory.build(q_pre, q_post, 0.5, 0.6, six)
+    q, dq, ddq, dddq = trajectory.sample(trajectory.times())
+    assert q.shape == (trajectory.times().size, 6)
+    assert np.allclose(q[0], q_pre) and np.allclose(q[-1], q_post, atol=1e-9)
+    assert np.allclose(trajectory.release_state()[1], (q_post - q_pre) / 0.6, atol=1e-9)
+
+
+def test_a_turning_point_ruckigs_position_extrema_skip_still_counts():
+    """Ruckig's ``position_extrema`` misses where the speed crosses zero in a phase of constant
+    deceleration (the stop overshooting s = 1 and coming back); the trajectory's extrema do not."""
+    trajectory = next(iter(_random_strokes(1, 4)))
+    stop = trajectory.segments[1]
+    times = np.arange(0.0, stop.duration, 1e-5)
+    dense = max(stop.trajectory.at_time(t)[0][0] for t in times)
+    assert stop.trajectory.position_extrema[0].max < dense - 1e-3  # Ruckig's own figure is short
+    assert trajectory.path_extrema[0][1] == pytest.approx(dense, abs=1e-9)

@@ -5,38 +5,29 @@ of a throw (a few hundred samples). Calling ``pinocchio.rnea`` from Python costs
 microseconds of call overhead per sample, several times the work itself; here the same
 recursive Newton–Euler algorithm, with Pinocchio's conventions (spatial quantities in each
 joint's local frame, gravity as a base acceleration), is written once as a CasADi expression
-of the model's own joint placements and inertias, compiled with :mod:`tossopt.codegen`, and
-evaluated over blocks of samples in one call. Tests hold it equal to ``pinocchio.rnea`` and to
-Pinocchio's frame placements to 1e-10; :func:`tossopt.verify.verify_plan` also re-evaluates
-the samples that bind with ``pinocchio.rnea`` itself.
+of the model's own joint placements and inertias, compiled with CasADi's code generation
+(:mod:`tossopt.codegen`), and evaluated over blocks of samples in one call. Tests hold it equal
+to ``pinocchio.rnea`` and to Pinocchio's frame placements to 1e-10;
+:func:`tossopt.verify.verify_plan` also re-evaluates the samples that bind with
+``pinocchio.rnea`` itself. Every object here may be used from many threads at once.
 """
 
 from __future__ import annotations
 
-import ctypes
-import functools
+import threading
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .codegen import CompiledFunction, CompiledLibrary
+from .codegen import CompiledFunction
 from .kinematics import _axis_and_kind, _rotation, frame_placement
-
-if TYPE_CHECKING:
-    from .trajectory import ThrowTrajectory
 
 BLOCK = 256
 """Samples evaluated per call of the compiled function."""
 TAIL = 32
 """Samples per call for what is left of a batch after its full blocks."""
-_SAMPLES_SOURCE = Path(__file__).with_name("line_samples.c")
-"""The C pass over a trajectory's samples (:meth:`SampledDynamics.along_trajectory`)."""
-_SAMPLES_ARGTYPES: list[Any] = ([ctypes.c_void_p, ctypes.c_longlong] + [ctypes.c_double] * 3 + [ctypes.c_void_p] * 3
-                                + [ctypes.c_longlong] + [ctypes.c_void_p] * 5)
 
 
 @dataclass(frozen=True)
@@ -134,33 +125,46 @@ class Blocked:
     samples, for the rest of a batch), compiled, evaluated over any number of samples.
 
     The first inputs vary per sample (a row of ``numel`` values each), the last ``shared`` inputs
-    are the same for every sample (vectors, passed once per call).
+    are the same for every sample (vectors, passed once per call). Each thread fills buffers
+    of its own.
     """
 
     def __init__(self, per_sample: ca.Function, name: str, *, shared: int = 0) -> None:
         n_in = per_sample.n_in()
         n_rows = n_in - shared
         self.widths = [int(per_sample.numel_in(i)) for i in range(n_rows)]
+        self._shared_sizes = [int(per_sample.numel_in(n_rows + i)) for i in range(shared)]
         self.rows = int(per_sample.numel_out(0))
-        self._maps = []
+        self._maps: list[tuple[int, CompiledFunction]] = []
         for size, suffix in ((BLOCK, ""), (TAIL, "_tail")):
             flat = [ca.MX.sym(f"x{i}", w * size) for i, w in enumerate(self.widths)]
-            common = [ca.MX.sym(f"p{i}", per_sample.numel_in(n_rows + i)) for i in range(shared)]
+            common = [ca.MX.sym(f"p{i}", n) for i, n in enumerate(self._shared_sizes)]
             mapped = per_sample.map("mapped", "serial", size, list(range(n_rows, n_in)), [])
             blocked = mapped(*(ca.reshape(x, w, size) for x, w in zip(flat, self.widths)), *common)
             compiled = CompiledFunction(ca.Function(name + suffix, flat + common, [ca.vec(blocked)]), name + suffix,
                                         optimisation="-O3")
-            buffers = [np.zeros(w * size) for w in self.widths] + [np.zeros(int(p.numel())) for p in common]
-            self._maps.append((size, compiled, buffers, np.zeros(self.rows * size)))
+            self._maps.append((size, compiled))
+        self._local = threading.local()
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until both compiled versions are in use; True if they are."""
-        return all([compiled.wait(timeout) for _, compiled, _, _ in self._maps])
+        return all([compiled.wait(timeout) for _, compiled in self._maps])
+
+    def _buffers(self) -> list[tuple[int, CompiledFunction, list[np.ndarray], np.ndarray]]:
+        """This thread's input and output buffers of each block size."""
+        buffers = getattr(self._local, "buffers", None)
+        if buffers is None:
+            buffers = [(size, compiled, [np.zeros(w * size) for w in self.widths]
+                        + [np.zeros(n) for n in self._shared_sizes], np.zeros(self.rows * size))
+                       for size, compiled in self._maps]
+            self._local.buffers = buffers
+        return buffers
 
     def __call__(self, *samples: np.ndarray, shared: tuple[np.ndarray, ...] = ()) -> np.ndarray:
         """Rows (N, rows) of outputs at N samples, each per-sample input (N, width) (or (N,) for
         width 1), then the shared inputs."""
-        for _, _, buffers, _ in self._maps:
+        maps = self._buffers()
+        for _, _, buffers, _ in maps:
             for buffer, value in zip(buffers[len(self.widths):], shared):
                 buffer[:] = np.ravel(value)
         n = samples[0].shape[0]
@@ -168,7 +172,7 @@ class Blocked:
         start = 0
         while start < n:
             # Full blocks while they are filled at least half; the rest in tail blocks.
-            size, compiled, buffers, result = self._maps[0 if n - start > BLOCK // 2 else 1]
+            size, compiled, buffers, result = maps[0 if n - start > BLOCK // 2 else 1]
             count = min(size, n - start)
             for buffer, values, width in zip(buffers, samples, self.widths):
                 block = buffer.reshape(size, width)  # column-major (width, size) = row-major (size, width)
@@ -205,54 +209,25 @@ class SampledDynamics:
         height = ca.substitute(position[2], q, q_s)
         line = ca.Function("line_dynamics", [path, q_pre, u], [ca.vertcat(tau_s, height)])
         self._line = Blocked(line, f"line_dynamics_{self._stem}", shared=2)
-        # The same per-sample function, called sample by sample from the C pass over a trajectory.
-        self._samples = CompiledLibrary([line], f"line_samples_{self._stem}", optimisation="-O3",
-                                        extra_source=f"\n#define TOSSOPT_LINE {line.name()}\n"
-                                        + _SAMPLES_SOURCE.read_text())
-        self._samples_work: tuple[Any, tuple[np.ndarray, ...], tuple[int, ...]] | None = None
-        self._line_sizes = (line.sz_arg(), line.sz_res(), line.sz_iw(), line.sz_w())
+        self._lock = threading.Lock()
+        self._dynamics: Blocked | None = None
 
-    @functools.cached_property
-    def _dynamics(self) -> Blocked:
-        """Torques and the frame's placement at any joint samples (built on first use: the plan
-        checks use :meth:`along_line`)."""
-        q, dq, ddq = (ca.SX.sym(name, self.nq) for name in ("q", "dq", "ddq"))
-        rotation, position = frame_placement(self._model, self._frame, q)
-        rows = ca.vertcat(rnea_expression(self._model, q, dq, ddq), position, ca.vec(rotation))
-        return Blocked(ca.Function("sample_dynamics", [q, dq, ddq], [rows]), f"sampled_dynamics_{self._stem}")
+    def _sample_dynamics(self) -> Blocked:
+        """Torques and the frame's placement at any joint samples (built on first use, once
+        however many threads ask: the plan checks use :meth:`along_line`)."""
+        with self._lock:
+            if self._dynamics is None:
+                q, dq, ddq = (ca.SX.sym(name, self.nq) for name in ("q", "dq", "ddq"))
+                rotation, position = frame_placement(self._model, self._frame, q)
+                rows = ca.vertcat(rnea_expression(self._model, q, dq, ddq), position, ca.vec(rotation))
+                self._dynamics = Blocked(ca.Function("sample_dynamics", [q, dq, ddq], [rows]),
+                                         f"sampled_dynamics_{self._stem}")
+            return self._dynamics
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the functions built so far are compiled; True if they are."""
-        built: list[Blocked | CompiledLibrary] = [self._line, self._samples]
-        if "_dynamics" in self.__dict__:
-            built.append(self.__dict__["_dynamics"])
+        built = [self._line] if self._dynamics is None else [self._line, self._dynamics]
         return all([f.wait(timeout) for f in built])
-
-    def along_trajectory(self, trajectory: ThrowTrajectory, effort: np.ndarray, dt: float) -> LineSamples | None:
-        """:class:`LineSamples` of a throw's samples every ``dt`` [s] in one compiled pass (the
-        path from the trajectory's jerk phases, each sample's torques and ball height from the
-        line dynamics): the numbers :meth:`LineSamples.from_samples` gives from
-        :meth:`along_line`. ``None`` where the pass is not compiled."""
-        cdll = self._samples.cdll
-        if cdll is None or max(self._line_sizes[:2]) > 16:
-            return None
-        if self._samples_work is None:
-            function = cdll.tossopt_line_samples
-            function.argtypes, function.restype = _SAMPLES_ARGTYPES, ctypes.c_int
-            # q_pre, u and the effort limits, the work arrays, one sample's outputs, and the results.
-            work: tuple[np.ndarray, ...] = (np.zeros(self.nq), np.zeros(self.nq), np.zeros(self.nq),
-                                            np.zeros(max(self._line_sizes[2], 1), dtype=np.int64),
-                                            np.zeros(max(self._line_sizes[3], 1)), np.zeros(self.nq + 1),
-                                            np.zeros(7), np.zeros((self.nq, 6 + self.nq)))
-            self._samples_work = (function, work, tuple(a.ctypes.data for a in work))
-        function, work, addresses = self._samples_work
-        work[0][:], work[1][:], work[2][:] = trajectory.q_pre, trajectory.stroke, effort
-        q_pre, u, limits, *rest = addresses
-        if function(trajectory.phase_address, trajectory.phase_table.size // 5, trajectory.duration,
-                    trajectory.release_time, dt, q_pre, u, limits, self.nq, *rest):
-            return None
-        summary, peaks = work[6], work[7]
-        return LineSamples(int(summary[0]), summary[1:3].copy(), summary[3:6].copy(), float(summary[6]), peaks.copy())
 
     def along_line(self, q_pre: np.ndarray, u: np.ndarray, s: np.ndarray, ds: np.ndarray, dds: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
@@ -264,17 +239,20 @@ class SampledDynamics:
     def evaluate(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Torques (N, nq) [N·m], frame positions (N, 3) [m] and rotations (N, 3, 3) at N samples."""
-        out = self._dynamics(q, dq, ddq)
+        out = self._sample_dynamics()(q, dq, ddq)
         rotations = out[:, self.nq + 3:].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major R
         return out[:, :self.nq], out[:, self.nq:self.nq + 3], rotations
 
 
 _SHARED: dict[tuple[int, str], tuple[pin.Model, SampledDynamics]] = {}
+_SHARED_LOCK = threading.Lock()
 
 
 def sampled_dynamics(model: pin.Model, frame: str) -> SampledDynamics:
-    """The (shared) :class:`SampledDynamics` of a model and frame, built on first use."""
+    """The (shared) :class:`SampledDynamics` of a model and frame, built on first use (once, if
+    many threads ask at once)."""
     key = (id(model), frame)
-    if key not in _SHARED:  # the model is kept with it, so its id cannot be reused
-        _SHARED[key] = (model, SampledDynamics(model, frame))
-    return _SHARED[key][1]
+    with _SHARED_LOCK:
+        if key not in _SHARED:  # the model is kept with it, so its id cannot be reused
+            _SHARED[key] = (model, SampledDynamics(model, frame))
+        return _SHARED[key][1]

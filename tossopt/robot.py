@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -126,16 +127,28 @@ class Robot:
     def nq(self) -> int:
         return int(self.model.nq)
 
-    @functools.cached_property
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_workspaces", threading.local())
+
+    @property
     def _data(self) -> pin.Data:
-        """Pinocchio's workspace for :attr:`model`, made once (making one costs more than a
-        forward-kinematics pass); the methods below fill it and copy out what they return."""
-        return self.model.createData()
+        """This thread's Pinocchio workspace for :attr:`model`, made once per thread (making one
+        costs more than a forward-kinematics pass); the methods below fill it and copy out what
+        they return, so many threads may call them at once."""
+        workspaces = self.__dict__["_workspaces"]
+        data = getattr(workspaces, "data", None)
+        if data is None:
+            data = workspaces.data = self.model.createData()
+        return data
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
-        state.pop("_data", None)
+        state.pop("_workspaces", None)
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.__post_init__()
 
     def object_placement(self, q: np.ndarray) -> pin.SE3:
         """World placement of the object frame at configuration ``q`` (7,) [rad]."""

@@ -3,10 +3,15 @@
 A throw is the line ``q(s) = q_pre + s (q_post − q_pre)`` for ``0 <= s <= 1``. The path
 parameter ``s`` is moved by two Ruckig state-to-state segments: from rest at ``s = 0`` to the
 release state ``(λ, 1/τ)`` with zero acceleration, then on to rest at ``s = 1``. Moving ``s``
-(one degree of freedom) rather than the seven joints keeps the motion exactly on the line,
+(one degree of freedom) rather than every joint keeps the motion exactly on the line,
 so the joint ranges hold along the whole motion whenever both ends are inside them (Ruckig's
 community edition ignores position limits; the line makes it not matter). The path limits are
 the tightest joint limits divided by each joint's share of the stroke.
+
+Ruckig's own numbers are the truth here: the release state is read with its ``at_time`` and the
+limit checks use its extrema (``position_extrema``, the profile's phase ends); many samples at
+once come from one vectorised evaluation of its jerk phases (:meth:`ThrowTrajectory.sample_path`),
+which the tests hold to ``at_time``.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ def ramp_distance(speed: float, acceleration: float, jerk: float) -> float:
 
 
 class _Segment:
-    """One 1-DOF Ruckig trajectory with vectorised sampling of its seven jerk phases."""
+    """One 1-DOF Ruckig trajectory of the path parameter, and its extrema from Ruckig's profile."""
 
     def __init__(self, start: tuple[float, float], end: tuple[float, float], limits: PathLimits,
                  cruise_speed: float) -> None:
@@ -67,49 +72,34 @@ class _Segment:
             raise PlanCheckFailed(f"Ruckig rejected the segment {start} -> {end}: {exc}") from exc
         if result != ruckig.Result.Working:
             raise PlanCheckFailed(f"Ruckig failed on the segment {start} -> {end}: {result}")
-        profile = self.trajectory.profiles[0][0]
-        if profile.brake.duration > 0:
+        self.profile = self.trajectory.profiles[0][0]
+        if self.profile.brake.duration > 0:
             raise PlanCheckFailed("Ruckig needed a braking pre-profile: the segment starts beyond its limits")
         self.duration = float(self.trajectory.duration)
-        # The phases' start times and their jerk, acceleration, velocity and position at each start
-        # (one conversion: the last three have an entry for the end too).
-        times = [0.0]
-        for t in profile.t:
-            times.append(times[-1] + t)
-        table = np.array([times, [*profile.j, 0.0], profile.a, profile.v, profile.p], dtype=float)
-        self._t, self._j, self._a, self._v, self._p = table
-        self._j = self._j[:7]
+        self.phase_starts = np.concatenate([[0.0], np.cumsum(self.profile.t)])
+        """(8,) the start of each of Ruckig's seven jerk phases, and the end [s]."""
 
-    @functools.cached_property
-    def phase_table(self) -> np.ndarray:
-        """(36,) the 8 phase start times, then the jerk, acceleration, velocity and position at
-        the start of each of the 7 phases: what compiled code evaluates the segment from (as
-        :meth:`sample` does)."""
-        return np.concatenate([self._t, self._j[:7], self._a[:7], self._v[:7], self._p[:7]])
-
-    @functools.cached_property
-    def phase_address(self) -> int:
-        """Where :attr:`phase_table` is in memory, for compiled code (it lives as long as the segment)."""
-        return int(self.phase_table.ctypes.data)
-
-    def end_state(self) -> tuple[float, float]:
-        """(s, ṡ) at the end: the last jerk phase's polynomials at ``duration`` (as :meth:`sample`)."""
-        h = self.duration - float(self._t[6])
-        j, a, v, p = (float(x[6]) for x in (self._j, self._a, self._v, self._p))
-        return p + h * (v + h * (a / 2 + h * j / 6)), v + h * (a + h * j / 2)
-
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(s, ṡ, s̈, s⃛) at times ``t`` in [0, duration]."""
-        t = np.clip(t, 0.0, self.duration)
-        k = np.clip(np.searchsorted(self._t, t, side="right") - 1, 0, 6)
-        h = t - self._t[k]
-        j, a, v, p = self._j[k], self._a[k], self._v[k], self._p[k]
-        return (
-            p + h * (v + h * (a / 2 + h * j / 6)),
-            v + h * (a + h * j / 2),
-            a + h * j,
-            j,
-        )
+    def extrema(self) -> tuple[float, float, float, float, float]:
+        """The smallest and largest ``s`` and the largest ``|ṡ|``, ``|s̈|``, ``|s⃛|`` over the whole
+        segment, from Ruckig's profile: the jerk is constant in each phase and the acceleration
+        linear, so both peak at a phase's ends (``profile.a``); the speed peaks at a phase's ends
+        (``profile.v``) or where the acceleration crosses zero inside one, and ``s`` at
+        Ruckig's ``position_extrema`` or where the speed crosses zero inside a phase of constant
+        acceleration, which ``position_extrema`` (Ruckig 0.19) skips; both crossings are
+        evaluated with ``at_time``."""
+        profile, starts, at_time = self.profile, self.phase_starts, self.trajectory.at_time
+        position = self.trajectory.position_extrema[0]
+        positions, speeds = [position.min, position.max], [abs(v) for v in profile.v]
+        for k, (a0, a1, v0, v1, jerk) in enumerate(zip(profile.a[:-1], profile.a[1:], profile.v[:-1],
+                                                      profile.v[1:], profile.j)):
+            if profile.t[k] <= 0:
+                continue
+            if a0 * a1 < 0:
+                speeds.append(abs(at_time(float(starts[k]) - a0 / jerk)[1][0]))
+            if jerk == 0 and v0 * v1 < 0:
+                positions.append(at_time(float(starts[k]) - v0 / a0)[0][0])
+        return (float(min(positions)), float(max(positions)), max(speeds), max(abs(a) for a in profile.a),
+                max((abs(j) for j, t in zip(profile.j, profile.t) if t > 0), default=0.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +107,7 @@ class ThrowTrajectory:
     """Joint motion of a throw: rest at ``q_pre``, release at ``release_time``, rest at ``q_post``.
 
     Attributes:
-        q_pre, q_post: (7,) ends of the stroke [rad].
+        q_pre, q_post: (nq,) ends of the stroke [rad].
         release_fraction: λ, the release point's share of the stroke.
         throw_time: τ [s]: the release joint velocity is ``(q_post − q_pre)/τ``.
         release_time: [s] from the start. duration: [s].
@@ -145,7 +135,7 @@ class ThrowTrajectory:
 
     @functools.cached_property
     def stroke(self) -> np.ndarray:
-        """(7,) ``q_post − q_pre`` [rad] (read-only)."""
+        """(nq,) ``q_post − q_pre`` [rad] (read-only)."""
         u = self.q_post - self.q_pre
         u.setflags(write=False)
         return u
@@ -160,25 +150,22 @@ class ThrowTrajectory:
 
     @functools.cached_property
     def _phases(self) -> tuple[np.ndarray, ...]:
-        """Both segments' jerk phases on one clock: start times (15,) and (j, a, v, p) at each start."""
+        """Both segments' 14 jerk phases on one clock, from Ruckig's profiles: their start times
+        and the jerk, acceleration, velocity and position at each start (read-only)."""
         ramp, stop = self.segments
-        return (np.concatenate([ramp._t[:-1], self.release_time + stop._t]),
-                *(np.concatenate([getattr(ramp, k)[:7], getattr(stop, k)[:7]]) for k in ("_j", "_a", "_v", "_p")))
-
-    @functools.cached_property
-    def phase_table(self) -> np.ndarray:
-        """(70,) :attr:`_phases` in one array for compiled code: the 14 phases' start times, then
-        their jerk, acceleration, velocity and position at the start."""
-        starts, jerk, acc, vel, pos = self._phases
-        return np.concatenate([starts[:jerk.size], jerk, acc, vel, pos])
-
-    @functools.cached_property
-    def phase_address(self) -> int:
-        """Where :attr:`phase_table` is in memory (it lives as long as the trajectory)."""
-        return int(self.phase_table.ctypes.data)
+        phases = (np.concatenate([ramp.phase_starts[:7], self.release_time + stop.phase_starts[:7]]),
+                  *(np.concatenate([getattr(ramp.profile, k)[:7], getattr(stop.profile, k)[:7]])
+                    for k in ("j", "a", "v", "p")))
+        for array in phases:
+            array.setflags(write=False)
+        return phases
 
     def sample_path(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
-        """(s, ṡ, s̈, s⃛) at ``times`` [s] (any shape; clipped to the trajectory)."""
+        """(s, ṡ, s̈, s⃛) at ``times`` [s] (any shape; clipped to the trajectory).
+
+        The one evaluation of the jerk phases' polynomials, for many samples at once (Ruckig's
+        ``at_time`` takes a sample per call, several times longer for the checks' 1 ms samples);
+        the tests hold it to ``at_time``."""
         starts, jerk, acc, vel, pos = self._phases
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, jerk.size - 1)
@@ -187,7 +174,7 @@ class ThrowTrajectory:
         return (p + h * (v + h * (a / 2 + h * j / 6)), v + h * (a + h * j / 2), a + h * j, j)
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Joint (q, dq, ddq, dddq) at ``times`` [s]: arrays of shape ``times.shape + (7,)``."""
+        """Joint (q, dq, ddq, dddq) at ``times`` [s]: arrays of shape ``times.shape + (nq,)``."""
         return self.joint_state(self.sample_path(times))
 
     def joint_state(self, path: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -204,9 +191,18 @@ class ThrowTrajectory:
         return q[0], dq[0], ddq[0]
 
     def release_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint position [rad] and velocity [rad/s] where the ramp ends (the release), read off Ruckig's ramp."""
-        s, ds = self.segments[0].end_state()
-        return self.q_pre + s * self.stroke, ds * self.stroke
+        """Joint position [rad] and velocity [rad/s] where the ramp ends (the release), read off
+        Ruckig's ramp with its own ``at_time``."""
+        s, ds, _ = self.segments[0].trajectory.at_time(self.release_time)
+        return self.q_pre + s[0] * self.stroke, ds[0] * self.stroke
+
+    @functools.cached_property
+    def path_extrema(self) -> tuple[tuple[float, float], tuple[float, float, float]]:
+        """The smallest and largest ``s``, and the largest ``|ṡ|``, ``|s̈|``, ``|s⃛|`` over the whole
+        motion, from Ruckig's extrema (:meth:`_Segment.extrema`), not from samples."""
+        ramp, stop = (segment.extrema() for segment in self.segments)
+        return ((min(ramp[0], stop[0]), max(ramp[1], stop[1])),
+                (max(ramp[2], stop[2]), max(ramp[3], stop[3]), max(ramp[4], stop[4])))
 
     def times(self, dt: float = 1e-3) -> np.ndarray:
         """Sample times every ``dt`` [s], with the release instant and the end included."""
@@ -232,17 +228,17 @@ class LimitRatios:
 
 def limit_ratios(trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray | None = None, *,
                  path: tuple[np.ndarray, ...] | None = None) -> LimitRatios:
-    """The limit ratios of every joint over the samples at ``times`` (or the path samples ``path``
-    of :meth:`ThrowTrajectory.sample_path`, if already taken).
+    """The limit ratios of every joint over the whole motion (from Ruckig's extrema,
+    :attr:`ThrowTrajectory.path_extrema`), or over the samples at ``times`` (or the path samples
+    ``path`` of :meth:`ThrowTrajectory.sample_path`, if already taken).
 
     On the straight line every joint's velocity, acceleration and jerk are the path's own times
-    the joint's share of the stroke, so the maxima over the samples are the path's maxima times
-    each share: the same numbers as sampling the seven joints, for a fraction of the work.
+    the joint's share of the stroke, so their peaks are the path's peaks times each share.
     """
+    if path is None and times is None:
+        return limit_ratios_of(trajectory, limits, *trajectory.path_extrema)
     if path is None:
-        if times is None:
-            raise ValueError("limit_ratios needs times or path samples")
-        path = trajectory.sample_path(times)
+        path = trajectory.sample_path(np.asarray(times))
     s, ds, dds, ddds = path
     return limit_ratios_of(trajectory, limits, (float(np.min(s)), float(np.max(s))),
                            tuple(float(np.max(np.abs(x))) for x in (ds, dds, ddds)))
@@ -250,8 +246,8 @@ def limit_ratios(trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray 
 
 def limit_ratios_of(trajectory: ThrowTrajectory, limits: Limits, path_range: tuple[float, float] | np.ndarray,
                     path_peaks: tuple[float, ...] | np.ndarray) -> LimitRatios:
-    """:func:`limit_ratios` from the samples' smallest and largest ``s`` and largest ``|ṡ|``,
-    ``|s̈|``, ``|s⃛|`` (what a pass over the samples keeps: :class:`tossopt.dynamics.LineSamples`)."""
+    """:func:`limit_ratios` from the smallest and largest ``s`` and the largest ``|ṡ|``, ``|s̈|``,
+    ``|s⃛|`` (of the whole motion, or of some samples)."""
     u = np.abs(trajectory.stroke)
     middle = 0.5 * (limits.position_upper + limits.position_lower)
     half = 0.5 * (limits.position_upper - limits.position_lower)
@@ -266,11 +262,11 @@ def limit_ratios_of(trajectory: ThrowTrajectory, limits: Limits, path_range: tup
 
 
 def limit_violations(
-    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray | None, tolerance: float = 1e-6,
+    trajectory: ThrowTrajectory, limits: Limits, times: np.ndarray | None = None, tolerance: float = 1e-6,
     ratios: LimitRatios | None = None,
 ) -> list[str]:
-    """Names of the joint limits exceeded at any of ``times`` (or as ``ratios`` already found);
-    empty when all hold.
+    """Names of the joint limits exceeded anywhere on the motion (or at any of ``times``, or as
+    ``ratios`` already found); empty when all hold.
 
     ``tolerance`` is absolute for positions [rad] and relative for the rest."""
     r = ratios or limit_ratios(trajectory, limits, times)

@@ -1,20 +1,22 @@
 """Independent checks of a solved throw, with numeric Pinocchio and closed-form ballistics.
 
 The optimiser's own model (CasADi kinematics, the ramp-distance bound) is not trusted here:
-the release state is re-read from the Ruckig trajectory, the ball state from Pinocchio, the
-landing from the closed-form descending crossing, and limits from 1 ms samples. Torques and
-the ball's height at every sample come from the Pinocchio model's recursive Newton–Euler
-algorithm, compiled (:mod:`tossopt.dynamics`, held equal to ``pinocchio.rnea`` by the tests;
-where a C compiler is, one compiled pass makes the samples and evaluates them); each joint's
-worst sample is re-evaluated with ``pinocchio.rnea`` itself, which decides. Last, the motion's
+the release state is re-read from the Ruckig trajectory (its ``at_time``), the ball state from
+Pinocchio, the landing from the closed-form descending crossing, and the joint limits from
+Ruckig's extrema of the whole motion. Torques and the ball's height at every 1 ms sample come
+from the Pinocchio model's recursive Newton–Euler algorithm as a compiled CasADi function
+(:mod:`tossopt.dynamics`, held equal to ``pinocchio.rnea`` by the tests); each joint's worst
+sample is re-evaluated with ``pinocchio.rnea`` itself, which decides. Last, the motion's
 safety: no self-collision, no ball strike on the robot after release, nothing below the base
-plane (:mod:`tossopt.collision`).
+plane (:mod:`tossopt.collision`, coal's distances).
+
+:func:`verify_plan` may be called from many threads at once.
 """
 
 from __future__ import annotations
 
-import functools
 import math
+import threading
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
@@ -22,14 +24,14 @@ import casadi as ca
 import numpy as np
 
 from .ballistics import GRAVITY, descending_crossing
-from .collision import _Bounds, box_distance, check_motion, safety_checker
+from .collision import check_motion
 from .dynamics import Blocked, LineSamples, sampled_dynamics
 from .errors import PlanCheckFailed
 from .kinematics import frame_placement
-from .trajectory import ThrowTrajectory, limit_ratios_of, limit_violations
+from .trajectory import ThrowTrajectory, limit_ratios, limit_violations
 
 if TYPE_CHECKING:
-    from .problem import ProblemSettings
+    from .planning.problem import ProblemSettings
     from .robot import Robot
     from .validation import AngleRequest
 
@@ -53,7 +55,8 @@ class PlanChecks:
         landing_error: |predicted landing − target| [m].
         angle_error: distance of the achieved approach angle from the request [rad] (0 inside a range).
         release_state_error: max |trajectory state at release − planned release state|.
-        max_speed_ratio, max_acceleration_ratio, max_torque_ratio: largest |value|/limit over samples.
+        max_speed_ratio, max_acceleration_ratio: largest |value|/limit over the whole motion (Ruckig's
+            extrema). max_torque_ratio: largest |torque|/limit over the 1 ms samples.
         min_ball_height: lowest ball-centre height over the stroke [m].
         release_exit_margin: smallest room [m] the ball keeps from the opening fingers and the palm
             on its way out of the grasp, beyond what is required (see :func:`release_exit_margin`).
@@ -114,11 +117,11 @@ def verify_plan(
     if angle_error > ANGLE_TOLERANCE:
         raise PlanCheckFailed(f"approach angle {math.degrees(angle):.3f}° is off the request {request.describe()}")
 
-    samples = _line_samples(robot, trajectory)
-    ratios = limit_ratios_of(trajectory, lim, samples.path_range, samples.path_peaks)
-    problems = limit_violations(trajectory, lim, None, ratios=ratios)
+    ratios = limit_ratios(trajectory, lim)
+    problems = limit_violations(trajectory, lim, ratios=ratios)
     if problems:
         raise PlanCheckFailed("limits exceeded along the trajectory: " + ", ".join(problems))
+    samples = _line_samples(robot, trajectory)
     torque_ratio = _pinocchio_torque_ratio(robot, trajectory, samples)
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(samples.peaks[:, 0]))
@@ -158,18 +161,13 @@ def wait_compiled(robot: Robot, timeout: float | None = None) -> bool:
     machine compiles them in the background; later processes load them from the cache). True if
     they are."""
     dynamics = sampled_dynamics(robot.model, robot.object_frame).wait_compiled(timeout)
-    closed_form = safety_checker(robot).closed_form_compiled(timeout)
-    return _exit_gap(robot).wait(timeout) and dynamics and closed_form
+    return _exit_gaps(robot).wait(timeout) and dynamics
 
 
 def _line_samples(robot: Robot, trajectory: ThrowTrajectory) -> LineSamples:
-    """The trajectory's :data:`CHECK_STEP` samples, their torques and ball heights: one compiled
-    pass where there is one, otherwise sampled with NumPy and evaluated in compiled blocks."""
-    dynamics = sampled_dynamics(robot.model, robot.object_frame)
-    samples = dynamics.along_trajectory(trajectory, robot.limits.effort, CHECK_STEP)
-    if samples is not None:
-        return samples
+    """The trajectory's :data:`CHECK_STEP` samples, their torques and ball heights."""
     path = trajectory.sample_path(trajectory.times(CHECK_STEP))
+    dynamics = sampled_dynamics(robot.model, robot.object_frame)
     torques, heights = dynamics.along_line(trajectory.q_pre, trajectory.stroke, *path[:3])
     return LineSamples.from_samples(path, torques, heights, robot.limits.effort)
 
@@ -215,28 +213,27 @@ def release_exit_margin(robot: Robot, trajectory: ThrowTrajectory, position: np.
         The smallest gap less the gap required at that instant (a fifth of the fingers' retreat, at most
         :data:`EXIT_CLEARANCE`) [m]: negative when the ball would come too close.
     """
-    shared = (trajectory.q_pre, trajectory.stroke, position, velocity)
-    one_pass = _exit_gap(robot)
-    one_pass.share(*shared)
-    smallest = one_pass.smallest_along(trajectory.segments[1], CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
-    if smallest is not None:
-        return smallest
     after = np.arange(CHECK_STEP, EXIT_WINDOW, CHECK_STEP)
-    s = trajectory.segments[1].sample(after)[0]
-    gaps = _exit_gaps(robot)(np.stack([s, after], axis=1), shared=shared)
+    s = trajectory.sample_path(trajectory.release_time + after)[0]
+    gaps = _exit_gaps(robot)(np.stack([s, after], axis=1),
+                             shared=(trajectory.q_pre, trajectory.stroke, position, velocity))
     return float(np.min(gaps))
 
 
-@functools.lru_cache(maxsize=8)
+_EXIT_GAPS: dict[int, tuple[Robot, Blocked]] = {}
+_EXIT_GAPS_LOCK = threading.Lock()
+
+
 def _exit_gaps(robot: Robot) -> Blocked:
-    """:func:`_exit_gap_function` over blocks of samples, compiled."""
-    return Blocked(_exit_gap_function(robot), f"exit_gaps_{robot.name}_{robot.limits.name}", shared=4)
-
-
-@functools.lru_cache(maxsize=8)
-def _exit_gap(robot: Robot) -> _Bounds:
-    """:func:`_exit_gap_function` compiled on its own: a pass over the samples calls it one by one."""
-    return _Bounds(_exit_gap_function(robot), f"exit_gap_{robot.name}_{robot.limits.name}", [0])
+    """:func:`_exit_gap_function` over blocks of samples, compiled (built once per robot, however
+    many threads ask at once)."""
+    with _EXIT_GAPS_LOCK:
+        if id(robot) not in _EXIT_GAPS:  # the robot is kept with it, so its id cannot be reused
+            if len(_EXIT_GAPS) >= 8:
+                _EXIT_GAPS.pop(next(iter(_EXIT_GAPS)))
+            blocked = Blocked(_exit_gap_function(robot), f"exit_gaps_{robot.name}_{robot.limits.name}", shared=4)
+            _EXIT_GAPS[id(robot)] = (robot, blocked)
+        return _EXIT_GAPS[id(robot)][1]
 
 
 def _exit_gap_function(robot: Robot) -> ca.Function:
@@ -244,7 +241,7 @@ def _exit_gap_function(robot: Robot) -> ca.Function:
     the release state ``p0, v0`` shared: the ball's gap to the palm and the fingers less the gap
     required (see :func:`release_exit_margin`)."""
     grip, radius = robot.gripper, robot.ball.radius
-    sample, q_pre, u = ca.SX.sym("sample", 2), ca.SX.sym("q_pre", 7), ca.SX.sym("u", 7)
+    sample, q_pre, u = ca.SX.sym("sample", 2), ca.SX.sym("q_pre", robot.nq), ca.SX.sym("u", robot.nq)
     p0, v0 = ca.SX.sym("p0", 3), ca.SX.sym("v0", 3)
     t = sample[1]
     rotation, origin = frame_placement(robot.model, robot.object_frame, q_pre + sample[0] * u)
@@ -263,3 +260,9 @@ def _exit_gap_function(robot: Robot) -> ca.Function:
     # own retreat, to EXIT_CLEARANCE.
     margin = ca.mmin(ca.vertcat(*gaps)) - radius - ca.fmin(EXIT_CLEARANCE, 0.2 * opened)
     return ca.Function("exit_gaps", [sample, q_pre, u, p0, v0], [margin])
+
+
+def box_distance(point: ca.SX, centre: ca.SX | ca.DM | float, half: ca.SX | ca.DM) -> ca.SX:
+    """Distance from a point (3,) to an axis-aligned box (0 inside), in closed form."""
+    excess = ca.fmax(ca.fabs(point - centre) - half, 0.0)
+    return ca.norm_2(excess)
