@@ -164,7 +164,7 @@ def test_eval_command_rejects_an_unknown_method_with_a_typed_error():
 
 @pytest.mark.parametrize(("method", "perturb", "closed_loop", "match"), [
     ("tossopt", None, True, "give --perturb too"),
-    ("tossopt", "gravity x2", False, "scenario must be one of"),
+    ("tossopt", "gravity x2", False, "--perturb must be one of .* or .all."),
     ("seed", "random", False, "runs tossopt's plans"),
 ])
 def test_eval_command_rejects_bad_perturbation_options_with_a_typed_error(method, perturb, closed_loop, match):

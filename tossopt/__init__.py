@@ -6,12 +6,24 @@ limits; ``tossopt.simulate(plan)`` replays it in MuJoCo; ``tossopt.viz`` plays i
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-from .errors import InfeasibleThrow, InvalidRequest, PlanCheckFailed, TossoptError, UnknownRobot
+from .errors import (
+    InfeasibleThrow,
+    InvalidRequest,
+    PlanCheckFailed,
+    SimulationFailed,
+    TossoptError,
+    UnknownRobot,
+)
 from .robot import Limits, Robot, load_robot
 
 __version__ = "0.1.0"
+
+# The planner builds CasADi functions and MuJoCo is heavy: these load on first use.
+_LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "Plan": "plans", "Release": "plans",
+         "simulate": "sim"}
 
 __all__ = [
     "InfeasibleThrow",
@@ -22,6 +34,7 @@ __all__ = [
     "Planner",
     "Release",
     "Robot",
+    "SimulationFailed",
     "TossoptError",
     "UnknownRobot",
     "__version__",
@@ -32,13 +45,11 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    # The planner builds CasADi functions and MuJoCo is heavy: import them on first use.
-    if name in ("plan", "Plan", "Planner", "Release"):
-        from . import planner
-
-        return getattr(planner, name)
-    if name == "simulate":
-        from .sim import simulate
-
-        return simulate
+    if name in _LAZY:
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'tossopt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    # The public names (the lazy ones included), not this module's imports and helpers.
+    return sorted({*__all__, "__doc__", "__file__", "__name__", "__path__"})

@@ -46,3 +46,15 @@ class InfeasibleThrow(TossoptError):
 
 class PlanCheckFailed(TossoptError):
     """A solved plan failed an independent check; it is never returned to the caller."""
+
+
+class SimulationFailed(TossoptError, RuntimeError):
+    """A simulation did not do what it measures: in a release rig, the ball never left the fingers."""
+
+
+class UnknownScenario(InvalidRequest, KeyError):
+    """No scenario of that name (a ``KeyError`` too, as a lookup by name)."""
+
+    def __str__(self) -> str:
+        # KeyError would quote the message; this is a sentence.
+        return str(self.args[0]) if self.args else ""

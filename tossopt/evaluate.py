@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidRequest, TossoptError
+from .errors import InvalidRequest, TossoptError, UnknownRobot
 
 GRIDS = ("seed", "reach")
 METHODS = ("tossopt", "seed", "both")
@@ -88,6 +88,48 @@ def grid_targets(grid: str, small: bool = False) -> tuple[np.ndarray, float | tu
     raise InvalidRequest(f"grid must be one of {GRIDS}, got {grid!r}")
 
 
+def check_targets(targets: Any) -> np.ndarray:
+    """``targets`` as a read-only (N, 3) float array [m], N >= 1, or :class:`InvalidRequest`."""
+    try:
+        array = np.array(targets, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"targets must be an (N, 3) array of points [m], got {targets!r}") from exc
+    if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
+        raise InvalidRequest(f"targets must be an (N, 3) array of points [m] with N >= 1, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InvalidRequest("targets must be finite")
+    array.setflags(write=False)
+    return array
+
+
+def check_workers(workers: Any) -> int:
+    """``workers`` as an int >= 1, or :class:`InvalidRequest`."""
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InvalidRequest(f"workers must be a whole number of processes >= 1, got {workers!r}")
+    return int(workers)
+
+
+def check_setup(robot: Any, limits: Any, approach: Any) -> None:
+    """Names and approach request of a grid run, checked before any worker starts.
+
+    Raises:
+        UnknownRobot: an unknown robot or limits profile.
+        InvalidRequest: a malformed approach request.
+    """
+    from .robot import LIMIT_PROFILES, ROBOT_NAMES
+    from .validation import parse_approach_angle
+
+    for value, names, what in ((robot, ROBOT_NAMES, "robot"), (limits, LIMIT_PROFILES, "limits profile")):
+        if not isinstance(value, str) or value not in names:
+            raise UnknownRobot(f"unknown {what} {value!r}: choose one of {', '.join(repr(n) for n in names)}")
+    parse_approach_angle(approach)
+
+
+def _check_method(method: Any, allowed: tuple[str, ...]) -> None:
+    if not isinstance(method, str) or method not in allowed:
+        raise InvalidRequest(f"method must be one of {', '.join(repr(m) for m in allowed)}, got {method!r}")
+
+
 # --- one target ---------------------------------------------------------------------------------
 
 
@@ -133,6 +175,28 @@ class ThrowRecord:
     max_torque_ratio: float = math.nan
     within_datasheet: bool | None = None
 
+    def __repr__(self) -> str:
+        release = "compensated" if self.threshold_deg is None else f"launch angle {self.threshold_deg:+g}°"
+        if self.gripper_period is not None:
+            release += f", gripper every {self.gripper_period * 1e3:g} ms"
+        return f"ThrowRecord(#{self.index} {_target(self.target)} m, {self.method}, {release}: {self.summary()})"
+
+    def summary(self) -> str:
+        """The outcome in a few words: errors in cm and degrees, or why there are none."""
+        if not self.planned:
+            return f"refused: {(self.refusal or '').split('. ')[0]}"
+        if self.error is not None:
+            return f"error: {self.error}"
+        if not self.landed:
+            return f"no landing (released={self.released})"
+        violations = f", limits exceeded: {', '.join(self.violations)}" if self.violations else ""
+        return (f"xy {100 * self.xy_error:.2f} cm, angle {self.angle_error_deg:+.2f}°, "
+                f"φ {self.heading_error_deg:+.3f}°{violations}")
+
+
+def _target(values: list[float]) -> str:
+    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+
 
 def _fill(record: ThrowRecord, result: Any) -> ThrowRecord:
     record.sim_time = float(result.wall_time)
@@ -168,9 +232,11 @@ def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, f
 
     Raises:
         InfeasibleThrow: tossopt refuses the target (without the slower diagnosis).
+        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``.
     """
+    _check_method(method, ("tossopt", "seed"))
     if method == "tossopt":
-        from .planner import get_planner
+        from .planning.planner import get_planner
 
         return get_planner(robot, limits).plan(target, approach, diagnose=False, budget=None)
     from .baselines.seed import seed_plan
@@ -183,9 +249,14 @@ def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, f
 
 def simulate_throw(method: str, throw: Any, threshold_deg: float | None,
                    gripper_period: float | None = None) -> Any:
-    """Simulate a throw the way its method releases: compensated (tossopt) or launch angle (seed)."""
+    """Simulate a throw the way its method releases: compensated (tossopt) or launch angle (seed).
+
+    Raises:
+        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``.
+    """
     from .sim import simulate
 
+    _check_method(method, ("tossopt", "seed"))
     if method == "tossopt":
         return simulate(throw)
     return simulate(throw, release="seed", threshold_deg=float(threshold_deg or 0.0), gripper_period=gripper_period)
@@ -231,9 +302,9 @@ def _progress(done: int, total: int, started: float, label: str) -> None:
     width = 30
     filled = int(width * done / max(total, 1))
     elapsed = time.perf_counter() - started
-    eta = elapsed / done * (total - done) if done else math.nan
+    eta = f"{elapsed / done * (total - done):4.0f} s" if done else "   ? s"
     print(f"\r  {label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {elapsed:5.0f} s"
-          f"  eta {eta:4.0f} s", end="", file=sys.stderr, flush=True)
+          f"  eta {eta}", end="", file=sys.stderr, flush=True)
 
 
 def run_pool(function: Any, jobs: list[Any], *, workers: int = 2, label: str = "eval",
@@ -242,7 +313,11 @@ def run_pool(function: Any, jobs: list[Any], *, workers: int = 2, label: str = "
 
     Returns:
         The records, in job order.
+
+    Raises:
+        InvalidRequest: fewer than one worker.
     """
+    workers = check_workers(workers)
     started = time.perf_counter()
     results: dict[int, list[Any]] = {}
     if progress:
@@ -270,7 +345,15 @@ def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, fl
 
     Returns:
         The records in target order (per target: one, or one per seed threshold).
+
+    Raises:
+        InvalidRequest: targets that are not (N, 3), an unknown method or names, a malformed
+            approach, or fewer than one worker.
     """
+    targets = check_targets(targets)
+    _check_method(method, ("tossopt", "seed"))
+    check_setup(robot, limits, approach)
+    workers = check_workers(workers)
     jobs = [(i, tuple(map(float, t)), method, approach, robot, limits) for i, t in enumerate(targets)]
     return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress)
 
@@ -311,6 +394,11 @@ class Row:
     errors: int
     mean_plan_time_s: float
     mean_sim_time_s: float
+
+    def __repr__(self) -> str:
+        return (f"Row({self.method}, {self.release}: {self.planned}/{self.targets} planned, {self.landed} landed, "
+                f"RMS XY {_f(self.rms_xy_cm, 2)} cm, RMS angle {_f(self.rms_angle_deg, 2)}°, "
+                f"RMS φ {_f(self.rms_phi_deg, 3)}°)")
 
 
 def summarize(records: list[ThrowRecord]) -> list[Row]:
@@ -400,7 +488,8 @@ def report(records: list[ThrowRecord], *, grid: str, robot: str, limits: str, sm
     refused = [r for r in records if not r.planned]
     return _jsonable({
         "grid": grid, "robot": robot, "limits": limits, "small": small, "workers": workers,
-        "approach_deg": np.degrees(approach).tolist(), "near_distance": NEAR_DISTANCE,
+        "approach_deg": np.degrees(approach).tolist(), "approach_text": _approach_text(approach),
+        "near_distance": NEAR_DISTANCE,
         "wall_time_s": timings, "rows": [asdict(r) for r in summarize(records)],
         "refused": [{"target": r.target, "method": r.method, "reason": r.refusal} for r in refused],
         "throws": [asdict(r) for r in records],
@@ -414,7 +503,8 @@ def markdown_report(data: dict[str, Any], rows: list[Row]) -> str:
         f"# tossopt eval: {data['grid']} grid{' (small)' if data['small'] else ''}, {data['robot']}, "
         f"{data['limits']} limits",
         "",
-        f"Approach request {data['approach_deg']}°; errors over the throws that landed; \"≤ 3 m\": targets "
+        f"Approach request {data.get('approach_text', data['approach_deg'])}; errors over the throws that landed; "
+        f"\"≤ 3 m\": targets "
         f"within {data['near_distance']:g} m of the base; \"short\": share of landed throws that fell short; "
         f"release Δt, Δp, Δv: mean magnitudes of the ball state at separation minus the plan's release; "
         f"\"recontact\": landed throws whose ball touched the robot more than {1e3 * RECONTACT:g} ms after "
@@ -459,26 +549,46 @@ def _figures(png: str, records: list[ThrowRecord], targets: np.ndarray, approach
     return written
 
 
+def _approach_text(approach: float | tuple[float, float]) -> str:
+    if isinstance(approach, tuple):
+        return f"{math.degrees(approach[0]):.1f}° to {math.degrees(approach[1]):.1f}°"
+    return f"{math.degrees(approach):.1f}°"
+
+
+def _outputs(args: argparse.Namespace) -> dict[str, Path | None]:
+    """The ``json``, ``markdown`` and ``png`` paths of ``args``, checked before any work."""
+    from .viz.output import writable_file
+
+    paths: dict[str, Path | None] = {}
+    for name, suffix in (("json", None), ("markdown", None), ("png", ".png")):
+        value = getattr(args, name, None)
+        paths[name] = None if value is None else writable_file(value, f"--{name}", suffix=suffix)
+    return paths
+
+
 def main(args: argparse.Namespace) -> int:
     """``tossopt eval``: evaluate a grid in simulation, print the table and write the outputs.
 
     Args:
         args: ``grid`` (``"seed"``/``"reach"``), ``robot``, ``limits``, ``method``
             (``"tossopt"``, ``"seed"`` or ``"both"``), ``json``, ``markdown``, ``png`` (paths or
-            None), ``small`` (bool), ``workers`` (int).
+            None), ``small`` (bool), ``workers`` (int); optionally ``perturb``, ``closed_loop``,
+            ``perturb_seed`` (see :func:`perturbed_main`).
 
     Returns:
         0.
 
     Raises:
-        InvalidRequest: an unknown grid or method, or fewer than one worker.
+        InvalidRequest: an unknown grid, method, robot or scenario, fewer than one worker, or an
+            output path that cannot be written (all checked before the first target is planned).
     """
-    if args.method not in METHODS:
-        raise InvalidRequest(f"method must be one of {METHODS}, got {args.method!r}")
-    if int(args.workers) < 1:
-        raise InvalidRequest(f"workers must be at least 1, got {args.workers}")
+    _check_method(args.method, METHODS)
+    workers = check_workers(args.workers)
     targets, approach = grid_targets(args.grid, bool(args.small))
-    if getattr(args, "perturb", None):
+    check_setup(args.robot, args.limits, approach)
+    outputs = _outputs(args)
+    progress = sys.stderr.isatty()
+    if getattr(args, "perturb", None) is not None:
         return perturbed_main(args, targets, approach)
     if getattr(args, "closed_loop", False):
         raise InvalidRequest("--closed-loop corrects perturbed throws: give --perturb too")
@@ -487,22 +597,22 @@ def main(args: argparse.Namespace) -> int:
     timings: dict[str, float] = {}
     for method in methods:
         started = time.perf_counter()
-        records += run_grid(targets, method, approach, robot=args.robot, limits=args.limits,
-                            workers=int(args.workers))
+        records += run_grid(targets, method, approach, robot=args.robot, limits=args.limits, workers=workers,
+                            progress=progress)
         timings[method] = time.perf_counter() - started
     data = report(records, grid=args.grid, robot=args.robot, limits=args.limits, small=bool(args.small),
-                  approach=approach, timings=timings, workers=int(args.workers))
+                  approach=approach, timings=timings, workers=workers)
     rows = summarize(records)
     text = markdown_report(data, rows)
     print(text)
-    if args.json:
-        Path(args.json).write_text(json.dumps(data, indent=1))
-        print(f"wrote {args.json}", file=sys.stderr)
-    if args.markdown:
-        Path(args.markdown).write_text(text)
-        print(f"wrote {args.markdown}", file=sys.stderr)
-    if args.png:
-        for written in _figures(args.png, records, targets, approach, args.robot, args.limits):
+    if outputs["json"] is not None:
+        outputs["json"].write_text(json.dumps(data, indent=1))
+        print(f"wrote {outputs['json']}", file=sys.stderr)
+    if outputs["markdown"] is not None:
+        outputs["markdown"].write_text(text)
+        print(f"wrote {outputs['markdown']}", file=sys.stderr)
+    if outputs["png"] is not None:
+        for written in _figures(str(outputs["png"]), records, targets, approach, args.robot, args.limits):
             print(f"wrote {written}", file=sys.stderr)
     return 0
 
@@ -513,34 +623,48 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
     ``args.perturb``: a scenario of :data:`tossopt.robustness.SCENARIOS` or ``"all"``;
     ``args.closed_loop``: also the once-corrected throw; ``args.perturb_seed``: the seed.
     tossopt's plans only; the seed's launch-angle release runs on them beside the compensated one.
+    ``args.png``: the RMS error per scenario and controller as bars.
 
     Raises:
-        InvalidRequest: an unknown scenario, or ``--method`` other than tossopt.
+        InvalidRequest: an unknown scenario, ``--method`` other than tossopt, a negative seed, or
+            an output path that cannot be written.
     """
     from .robustness import SCENARIOS, robustness_table, run_robustness, summarize_robustness
 
+    if args.perturb not in (*SCENARIOS, "all"):
+        raise InvalidRequest(f"--perturb must be one of {', '.join(repr(s) for s in SCENARIOS)} or 'all', "
+                             f"got {args.perturb!r}")
     if args.method != "tossopt":
         raise InvalidRequest(f"--perturb runs tossopt's plans (with its and the seed's release), "
                              f"not --method {args.method}")
+    outputs = _outputs(args)
+    workers = check_workers(args.workers)
     scenarios = SCENARIOS if args.perturb == "all" else (args.perturb,)
     started = time.perf_counter()
     records = run_robustness(targets, approach, tuple(scenarios), robot=args.robot, limits=args.limits,
-                             closed_loop=bool(args.closed_loop), seed=int(getattr(args, "perturb_seed", 0)),
-                             workers=int(args.workers))
+                             closed_loop=bool(args.closed_loop), seed=getattr(args, "perturb_seed", 0),
+                             workers=workers, progress=sys.stderr.isatty())
     rows = summarize_robustness(records)
     text = (f"# tossopt eval: {args.grid} grid{' (small)' if args.small else ''} under perturbations, "
-            f"{args.robot}, {args.limits} limits\n\nXY error to the target over the landed throws; "
-            f"\"seed\": the seed's launch-angle release (0°, 20 Hz gripper) on the same plans; \"closed loop\": "
-            f"compensated, re-planned once for the target minus the first throw's miss. Wall time "
-            f"{time.perf_counter() - started:.0f} s on {args.workers} worker(s).\n\n{robustness_table(rows)}\n")
+            f"{args.robot}, {args.limits} limits\n\nApproach request {_approach_text(approach)}; XY error to the "
+            f"target over the landed throws; \"seed\": the seed's launch-angle release (0°, 20 Hz gripper) on the "
+            f"same plans; \"closed loop\": compensated, re-planned once for the target minus the first throw's "
+            f"miss. Wall time {time.perf_counter() - started:.0f} s on {workers} worker(s).\n\n"
+            f"{robustness_table(rows)}\n")
     print(text)
-    if args.json:
+    if outputs["json"] is not None:
         data = {"grid": args.grid, "robot": args.robot, "limits": args.limits, "small": bool(args.small),
                 "scenarios": list(scenarios), "closed_loop": bool(args.closed_loop),
                 "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
-        Path(args.json).write_text(json.dumps(_jsonable(data), indent=1))
-        print(f"wrote {args.json}", file=sys.stderr)
-    if args.markdown:
-        Path(args.markdown).write_text(text)
-        print(f"wrote {args.markdown}", file=sys.stderr)
+        outputs["json"].write_text(json.dumps(_jsonable(data), indent=1))
+        print(f"wrote {outputs['json']}", file=sys.stderr)
+    if outputs["markdown"] is not None:
+        outputs["markdown"].write_text(text)
+        print(f"wrote {outputs['markdown']}", file=sys.stderr)
+    if outputs["png"] is not None:
+        from .viz.figures import robustness_bars
+
+        robustness_bars(rows, path=outputs["png"], title=f"Landing error under perturbations, {args.grid} grid, "
+                                                          f"{args.limits} limits")
+        print(f"wrote {outputs['png']}", file=sys.stderr)
     return 0

@@ -10,7 +10,7 @@ again in the same cell (the sensor noise, being random, gets a fresh stream). It
 second throw's miss of the *original* target.
 
 :func:`evaluate_robustness` runs one target under named scenarios (``none``, ``random`` or one
-kind of :data:`~tossopt.sim.PERTURBATION_KINDS` at an end of the issue's range) with the default
+kind of :data:`~tossopt.sim.PERTURBATION_KINDS` at an end of the studied range) with the default
 compensated release, the seed's launch-angle release (``release="seed"``, 20 Hz gripper,
 threshold 0°) and, if asked, the corrected compensated throw. ``tossopt eval --perturb`` and
 ``benchmarks/robustness.py`` are built on it.
@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidRequest, TossoptError
+from .validation import finite_number
 
 SCENARIOS = ("none", "random", "delay -20 ms", "delay +20 ms", "mass x0.5", "mass x2", "offset 1 cm",
              "friction 0.3", "friction 1.0", "sensor noise")
@@ -57,6 +58,16 @@ class CorrectedThrow:
     refusal: str | None = None
     timing_error: float = 0.0
 
+    def __repr__(self) -> str:
+        first = f"first throw {100 * float(self.first.xy_error):.2f} cm off" if self.first.landed else \
+            "first throw did not land"
+        if self.second is None:
+            second = f"refused: {self.refusal}" if self.refusal else "no second throw"
+        else:
+            second = f"second throw {100 * self.xy_error:.2f} cm off"
+        timing = f", timing {1e3 * self.timing_error:+.1f} ms" if self.timing_error else ""
+        return f"CorrectedThrow({first}, {second}{timing})"
+
     @property
     def miss(self) -> np.ndarray:
         """(2,) the first throw's horizontal landing minus the target [m]."""
@@ -86,11 +97,24 @@ def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[flo
 
     Returns:
         ``delta`` [s] and the (2,) residual miss it does not explain [m].
+
+    Raises:
+        InvalidRequest: ``plan`` is not a plan, ``miss`` not 2 finite numbers, ``bound`` not positive.
     """
     from scipy.optimize import minimize_scalar
 
     from .ballistics import descending_crossing
 
+    _check_plan(plan, "timing_fit")
+    try:
+        miss = np.asarray(miss, dtype=float).reshape(2)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"miss must be the (2,) horizontal miss [m], got {miss!r}") from exc
+    if not np.all(np.isfinite(miss)):
+        raise InvalidRequest(f"miss must be finite, got {miss.tolist()}")
+    bound = finite_number(bound, "bound", expected="a number [s]")
+    if not 0 < bound <= 1.0:
+        raise InvalidRequest(f"bound must lie in (0, 1] s, got {bound:g}")
     trajectory, robot = plan.trajectory, plan.robot
     height, t_release = float(plan.target[2]), float(plan.release.time)
 
@@ -113,6 +137,13 @@ def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[flo
                           options={"xatol": 1e-5})
     delta = float(fit.x)
     return delta, np.asarray(miss - (landing(delta) - base))
+
+
+def _check_plan(plan: Any, caller: str) -> None:
+    missing = [name for name in ("robot", "target", "trajectory", "release") if not hasattr(plan, name)]
+    if missing:
+        raise InvalidRequest(f"{caller}() takes a plan from tossopt.plan(...), got {type(plan).__name__} without "
+                             f"{', '.join(missing)}")
 
 
 def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compensated",
@@ -140,13 +171,19 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
         The :class:`CorrectedThrow`.
 
     Raises:
-        InvalidRequest: ``plan`` is not a tossopt plan (it has no ``robot``/``target``).
+        InvalidRequest: ``plan`` is not a tossopt plan, ``perturbation`` not a Perturbation, or
+            ``timing`` with another release than ``"compensated"``.
     """
-    from .planner import get_planner
+    from .planning.planner import get_planner
     from .sim import Perturbation, simulate
 
-    if not hasattr(plan, "robot") or not hasattr(plan, "target"):
-        raise InvalidRequest(f"correct_once() takes a plan from tossopt.plan(...), got {type(plan).__name__}")
+    _check_plan(plan, "correct_once")
+    if perturbation is not None and not isinstance(perturbation, Perturbation):
+        raise InvalidRequest(f"perturbation must be a tossopt.sim.Perturbation or None, got "
+                             f"{type(perturbation).__name__}")
+    if timing and release != "compensated":
+        raise InvalidRequest(f"the timing fit corrects the compensated controller's delay; release={release!r} "
+                             f"has none: use timing=False")
     perturbation = perturbation or Perturbation()
     target = np.asarray(plan.target, dtype=float)
     first = simulate(plan, release=release, perturbation=perturbation)
@@ -177,13 +214,20 @@ def scenario_perturbation(scenario: str, rng: np.random.Generator) -> Any:
     """
     from .sim.perturb import Perturbation, extreme
 
+    if not isinstance(rng, np.random.Generator):
+        raise InvalidRequest(f"rng must be a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
+
     if scenario == "none":
         return Perturbation()
     if scenario == "random":
         return Perturbation.random(rng)
     if scenario not in SCENARIOS:
-        raise InvalidRequest(f"perturbation scenario must be one of {SCENARIOS}, got {scenario!r}")
+        raise InvalidRequest(f"perturbation scenario must be one of {_names(SCENARIOS)}, got {scenario!r}")
     return extreme(scenario, rng)
+
+
+def _names(values: tuple[str, ...]) -> str:
+    return ", ".join(repr(v) for v in values)
 
 
 @dataclass
@@ -214,6 +258,25 @@ class RobustRecord:
     aim: list[float] = field(default_factory=list)
     timing_error: float = math.nan
 
+    def __repr__(self) -> str:
+        return f"RobustRecord(#{self.index} {_target(self.target)} m, {self.scenario}, {self.controller}: " \
+               f"{self.summary()})"
+
+    def summary(self) -> str:
+        """The outcome in a few words: the XY error in cm, or why there is none."""
+        if self.error is not None:
+            return f"error: {self.error}"
+        if self.refusal is not None:
+            return f"refused: {self.refusal.split('. ')[0]}"
+        if not self.landed:
+            return "no landing"
+        first = f" (first throw {100 * self.first_xy_error:.2f} cm)" if math.isfinite(self.first_xy_error) else ""
+        return f"xy {100 * self.xy_error:.2f} cm{first}"
+
+
+def _target(values: list[float]) -> str:
+    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+
 
 def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], tuple[str, ...], int]
                         ) -> list[RobustRecord]:
@@ -229,7 +292,7 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
     Returns:
         One record per scenario and controller (one per scenario if the target is refused).
     """
-    from .planner import get_planner
+    from .planning.planner import get_planner
     from .sim import simulate
 
     index, target_t, approach, robot, limits, scenarios, controllers, seed = job
@@ -288,6 +351,13 @@ class RobustRow:
     refused: int
     errors: int
 
+    def __repr__(self) -> str:
+        refused = f", {self.refused} refused" if self.refused else ""
+        errors = f", {self.errors} errors" if self.errors else ""
+        return (f"RobustRow({self.scenario}, {self.controller}: {self.landed}/{self.planned} landed, RMS XY "
+                f"{_f(self.rms_xy_cm, 2)} cm, median {_f(self.median_xy_cm, 2)} cm, worst {_f(self.worst_xy_cm, 1)} "
+                f"cm{refused}{errors})")
+
 
 def summarize_robustness(records: list[RobustRecord]) -> list[RobustRow]:
     """One row per scenario and controller, in the order they first appear."""
@@ -330,13 +400,21 @@ def run_robustness(targets: np.ndarray, approach: float | tuple[float, float], s
     """:func:`evaluate_robustness` over every target, in a pool of ``workers`` processes.
 
     Raises:
-        InvalidRequest: an unknown scenario or fewer than one worker.
+        InvalidRequest: an unknown scenario, targets that are not (N, 3), a negative or fractional
+            seed, or fewer than one worker.
     """
-    from .evaluate import run_pool
+    from .evaluate import check_targets, check_workers, run_pool
 
+    if isinstance(scenarios, str):
+        raise InvalidRequest(f"scenarios must be a tuple of names, e.g. ({scenarios!r},), got the string "
+                             f"{scenarios!r}")
     for scenario in scenarios:
         if scenario not in SCENARIOS:
-            raise InvalidRequest(f"perturbation scenario must be one of {SCENARIOS}, got {scenario!r}")
+            raise InvalidRequest(f"perturbation scenario must be one of {_names(SCENARIOS)}, got {scenario!r}")
+    targets = check_targets(targets)
+    workers = check_workers(workers)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidRequest(f"seed must be a whole number >= 0, got {seed!r}")
     controllers = CONTROLLERS[:3] if closed_loop else CONTROLLERS[:2]
     jobs = [(i, tuple(map(float, t)), approach, robot, limits, tuple(scenarios), controllers, seed)
             for i, t in enumerate(targets)]

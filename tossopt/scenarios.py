@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InfeasibleThrow
+from .errors import InfeasibleThrow, InvalidRequest, UnknownScenario
+from .robot import LIMIT_PROFILES
 
 SEED_APPROACH = (math.radians(-89.0), math.radians(-45.0))
 """The seed's approach request: at most −45° [rad] (it bounded the angle, never targeted it)."""
@@ -51,6 +52,21 @@ class Scenario:
         """Horizontal distance of the target from the base [m]."""
         return math.hypot(self.target[0], self.target[1])
 
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, target {_point(self.target)} m, {_approach(self.approach)})"
+
+
+def _point(values: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+
+
+def _approach(request: float | tuple[float, float] | None) -> str:
+    if request is None:
+        return "any descending approach"
+    if isinstance(request, tuple):
+        return f"approach {math.degrees(request[0]):.1f}° to {math.degrees(request[1]):.1f}°"
+    return f"approach {math.degrees(request):.1f}°"
+
 
 SCENARIOS: tuple[Scenario, ...] = (
     Scenario("bin at 1.41 m", (-1.0, 1.0, 0.0)),
@@ -68,12 +84,12 @@ def scenario(name: str) -> Scenario:
     """The scenario called ``name`` (see :data:`SCENARIOS`).
 
     Raises:
-        KeyError: no scenario of that name.
+        UnknownScenario: (an ``InvalidRequest`` and a ``KeyError``) no scenario of that name.
     """
     for s in SCENARIOS:
         if s.name == name:
             return s
-    raise KeyError(f"no scenario {name!r}; the scenarios are {[s.name for s in SCENARIOS]}")
+    raise UnknownScenario(f"no scenario {name!r}; the scenarios are {', '.join(repr(s.name) for s in SCENARIOS)}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +111,15 @@ class ScenarioOutcome:
     result: Any
     seed_result: Any
     plan_time: float
+
+    def __repr__(self) -> str:
+        return f"ScenarioOutcome({self.scenario.name!r}, {self.limits} limits: {self.summary()})"
+
+    def summary(self) -> str:
+        """:meth:`describe`, the refusal cut to its first sentence."""
+        if self.refusal is not None:
+            return f"refused: {self.refusal.reason or str(self.refusal).split('. ')[0]}"
+        return self.describe()
 
     @property
     def feasible(self) -> bool:
@@ -123,8 +148,16 @@ def run_scenario(item: Scenario, limits: str = "seed", *, robot: str = "iiwa7", 
 
     Returns:
         The :class:`ScenarioOutcome`; a refusal is kept in it, never raised.
+
+    Raises:
+        InvalidRequest: ``item`` is not a :class:`Scenario`, or an unknown limits profile.
     """
-    from .planner import get_planner
+    if not isinstance(item, Scenario):
+        raise InvalidRequest(f"run_scenario() takes a Scenario (scenario(name) or one of SCENARIOS), got "
+                             f"{type(item).__name__}")
+    if limits not in LIMIT_PROFILES:
+        raise InvalidRequest(f"limits must be one of {', '.join(repr(n) for n in LIMIT_PROFILES)}, got {limits!r}")
+    from .planning.planner import get_planner
 
     started = time.perf_counter()
     plan: Any = None

@@ -2,19 +2,34 @@
 
 The only part of tossopt that imports meshcat and matplotlib; ``import tossopt`` never loads it.
 Playback: ``play(plan_or_result)`` and ``save_html(plan_or_result, path)``. Figures (in
-``tossopt.viz.figures``, loaded on first use): ``joint_trajectories``, ``cost_landscape``,
-``reach_map``, ``error_map``.
+``tossopt.viz.figures``): ``joint_trajectories``, ``cost_landscape``, ``reach_map``,
+``error_map``. Each name is loaded on first use (meshcat and matplotlib take a while to
+import), so ``tossopt.viz.output`` checks a path without loading either.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-from .motion import ThrowMotion, motion_of
-from .playback import Playback, meshcat_server, play, save_html
-from .scene import Camera, build_scene, default_camera
-
-_FIGURES = ("cost_landscape", "error_map", "joint_trajectories", "reach_map", "seed_cost_grid")
+_HOMES = {
+    "ThrowMotion": "motion",
+    "motion_of": "motion",
+    "Playback": "playback",
+    "meshcat_server": "playback",
+    "play": "playback",
+    "save_html": "playback",
+    "Camera": "scene",
+    "build_scene": "scene",
+    "default_camera": "scene",
+    "cost_landscape": "figures",
+    "error_map": "figures",
+    "joint_trajectories": "figures",
+    "reach_map": "figures",
+    "seed_cost_grid": "figures",
+    "writable_file": "output",
+}
+_MODULES = ("figures", "motion", "output", "playback", "scene")
 
 __all__ = [
     "Camera",
@@ -31,13 +46,17 @@ __all__ = [
     "reach_map",
     "save_html",
     "seed_cost_grid",
+    "writable_file",
 ]
 
 
 def __getattr__(name: str) -> Any:
-    # matplotlib takes a while to import: load the figures only when one is asked for.
-    if name in _FIGURES:
-        from . import figures
-
-        return getattr(figures, name)
+    if name in _HOMES:
+        return getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    if name in _MODULES:
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'tossopt.viz' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*__all__, *_MODULES, "__doc__", "__name__", "__file__", "__path__"})

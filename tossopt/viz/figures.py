@@ -12,13 +12,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+import matplotlib.colors
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..ballistics import seed_prediction
+from ..errors import InvalidRequest
 from ..robot import Robot, load_robot
 from .motion import ThrowMotion, is_sim_result, planned_motion, reference_motion, simulated_motion
+from .output import writable_file
 
 SEED_TARGET = (-3.0, 3.0, 0.0)
 """The target [m] of the seed's Fig. 4."""
@@ -31,6 +35,11 @@ def _new_figure(size: tuple[float, float]) -> Figure:
     figure = Figure(figsize=size, layout="constrained")
     FigureCanvasAgg(figure)
     return figure
+
+
+def _checked(path: str | Path | None) -> Path | None:
+    """The PNG path a figure will be saved to, checked before the figure is drawn."""
+    return None if path is None else writable_file(path, "path", suffix=".png")
 
 
 def _save(figure: Figure, path: str | Path | None, dpi: int = 110) -> Figure:
@@ -59,7 +68,13 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
 
     Returns:
         The figure.
+
+    Raises:
+        InvalidRequest: ``dt`` is not positive, or ``path`` cannot be written.
     """
+    path = _checked(path)
+    if not dt > 0 or not math.isfinite(dt):
+        raise InvalidRequest(f"dt must be a positive number of seconds, got {dt!r}")
     if is_sim_result(plan_or_result):
         planned = reference_motion(plan_or_result, plan)
         simulated: ThrowMotion | None = simulated_motion(plan_or_result, plan)
@@ -169,6 +184,12 @@ class CostGrid:
     cost: np.ndarray
     target: np.ndarray
 
+    def __repr__(self) -> str:
+        lam, tau = self.minimum
+        target = ", ".join(f"{float(v) + 0.0:g}" for v in self.target)
+        return (f"CostGrid(target ({target}) m, {len(self.release_fractions)} λ × {len(self.throw_times)} τ, "
+                f"minimum {float(np.min(self.cost)):.3g} at λ = {lam:.3f}, τ = {tau:.3f} s)")
+
     @property
     def minimum(self) -> tuple[float, float]:
         """(λ, τ [s]) of the lowest grid cost."""
@@ -218,7 +239,11 @@ def cost_landscape(target: Any = SEED_TARGET, *, robot: Robot | None = None, gri
 
     Returns:
         The figure: one axes (the landscape, the minimum as a white star) and its colour bar.
+
+    Raises:
+        InvalidRequest: ``path`` cannot be written.
     """
+    path = _checked(path)
     grid = grid or seed_cost_grid(target, robot=robot)
     figure = _new_figure((7.0, 5.0))
     ax = figure.subplots()
@@ -238,46 +263,90 @@ def cost_landscape(target: Any = SEED_TARGET, *, robot: Robot | None = None, gri
 # --- reach map ----------------------------------------------------------------------------------
 
 
+REACH_COLORMAP = "viridis"
+"""The reach map's colours, from distance 0 (dark blue, never black) to the farthest (yellow)."""
+NO_THROW_COLOR = "0.85"
+"""Cells where no throw was found: light grey, hatched and labelled, never a colour of the scale."""
+
+
 def reach_map(headings: Any, heights: Any, max_distances: Any, *, path: str | Path | None = None,
-              title: str | None = None) -> Figure:
+              title: str | None = None, optimum: Any = None,
+              label: str = "farthest throw [m]") -> Figure:
     """How far the arm can throw, per heading and target height.
 
     Args:
         headings: (H,) throw headings [rad] from the base.
         heights: (Z,) target heights [m].
         max_distances: (Z, H) greatest horizontal throw distance [m]; NaN or ≤ 0 where no
-            throw is possible.
-        path: PNG to write, if any.
+            throw was found.
+        path: PNG to write, if any (checked before drawing).
         title: figure title.
+        optimum: optional (Z, H) second figure [m] (the reach problem's optimum beside the
+            verified distances), drawn dashed in the polar plot.
+        label: what ``max_distances`` are, for the map's title and colour bar.
 
     Returns:
-        The figure: a polar plot (one curve per height) and a heading × height map with its
-        colour bar.
+        The figure: a polar plot (one curve per height, and one dashed per height for
+        ``optimum``) and a heading × height map with its colour bar. The map's scale starts at
+        0 m, so a short reach reads as short, not as missing; cells without a throw are grey,
+        hatched and marked "none"; every cell is labelled with its distance.
 
     Raises:
-        ValueError: if the shapes do not match.
+        InvalidRequest: the shapes do not match, or ``path`` cannot be written.
     """
+    path = _checked(path)
     headings = np.asarray(headings, dtype=float)
     heights = np.asarray(heights, dtype=float)
     distances = np.asarray(max_distances, dtype=float)
     if distances.shape != (len(heights), len(headings)):
-        raise ValueError(f"max_distances must have shape (len(heights), len(headings)) = "
-                         f"({len(heights)}, {len(headings)}), got {distances.shape}")
+        raise InvalidRequest(f"max_distances must have shape (len(heights), len(headings)) = "
+                             f"({len(heights)}, {len(headings)}), got {distances.shape}")
+    extra = None if optimum is None else np.asarray(optimum, dtype=float)
+    if extra is not None and extra.shape != distances.shape:
+        raise InvalidRequest(f"optimum must have the shape of max_distances, {distances.shape}, got {extra.shape}")
     shown = np.where(distances > 0, distances, np.nan)
     figure = _new_figure((12.0, 5.2))
     polar = figure.add_subplot(1, 2, 1, projection="polar")
     order = np.argsort(headings)
     closed = np.append(order, order[:1])
     for i, height in enumerate(heights):
-        polar.plot(headings[closed], shown[i, closed], marker="o", markersize=3, label=f"z = {height:+.2f} m")
-    polar.set_title("max throw distance [m] by heading")
+        polar.plot(headings[closed], shown[i, closed], marker="o", markersize=3, color=f"C{i % 10}",
+                   label=f"z = {height + 0.0:+.2f} m")
+    if extra is not None:
+        extra_shown = np.where(extra > 0, extra, np.nan)
+        for i in range(len(heights)):
+            polar.plot(headings[closed], extra_shown[i, closed], linestyle="--", linewidth=0.8, color=f"C{i % 10}",
+                       gid="optimum")
+        polar.plot([], [], linestyle="--", color="0.4", label="reach problem's optimum")
+    polar.set_title("farthest throw [m] by heading")
     polar.legend(loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize="small")
+
     flat = figure.add_subplot(1, 2, 2)
-    mesh = flat.pcolormesh(np.degrees(headings[order]), heights, shown[:, order], shading="nearest",
-                           cmap="magma")
+    degrees = np.degrees(headings[order])
+    cells = shown[:, order]
+    finite = cells[np.isfinite(cells)]
+    top = float(finite.max()) if finite.size else 1.0
+    colormap = matplotlib.colormaps[REACH_COLORMAP].with_extremes(bad=NO_THROW_COLOR)
+    mesh = flat.pcolormesh(degrees, heights, np.ma.masked_invalid(cells), shading="nearest", cmap=colormap,
+                           vmin=0.0, vmax=top)
+    missing = ~np.isfinite(cells)
+    if missing.any():
+        # Hatch the empty cells: a grey of its own, outside the colour scale.
+        flat.pcolor(degrees, heights, np.ma.masked_where(~missing, np.ones_like(cells)), shading="nearest",
+                    hatch="xx", cmap=matplotlib.colors.ListedColormap([NO_THROW_COLOR]), edgecolor="0.55",
+                    linewidth=0.0, gid="no throw")
+    for i, height in enumerate(heights):
+        for k, heading in enumerate(degrees):
+            value = cells[i, k]
+            text = "none" if not np.isfinite(value) else f"{value:.2f}"
+            dark = np.isfinite(value) and value < 0.6 * top
+            flat.text(heading, height, text, ha="center", va="center", fontsize="small",
+                      color="white" if dark else "black")
+    flat.set_xticks(degrees)
     flat.set_xlabel("heading [deg]")
+    flat.set_yticks(heights)
     flat.set_ylabel("target height [m]")
-    flat.set_title("max throw distance [m]")
+    flat.set_title(label)
     figure.colorbar(mesh, ax=flat, label="distance [m]")
     if title:
         figure.suptitle(title)
@@ -303,12 +372,15 @@ def error_map(targets: Any, errors: Any, *, path: str | Path | None = None, titl
         colour bar.
 
     Raises:
-        ValueError: if the lengths differ.
+        InvalidRequest: the lengths differ, or ``path`` cannot be written.
     """
+    path = _checked(path)
     targets = np.asarray(targets, dtype=float)
     errors = np.asarray(errors, dtype=float)
     if targets.ndim != 2 or targets.shape[1] not in (2, 3) or len(errors) != len(targets):
-        raise ValueError(f"targets must be (N, 2|3) and errors (N,), got {targets.shape} and {errors.shape}")
+        raise InvalidRequest(f"targets must be (N, 2|3) and errors (N,), got {targets.shape} and {errors.shape}")
+    if failed is not None and np.shape(failed) != errors.shape:
+        raise InvalidRequest(f"failed must have one flag per target, shape {errors.shape}, got {np.shape(failed)}")
     missing = ~np.isfinite(errors) if failed is None else np.asarray(failed, dtype=bool) | ~np.isfinite(errors)
     figure = _new_figure((7.0, 6.0))
     ax = figure.subplots()
@@ -344,6 +416,7 @@ def robustness_bars(rows: Any, *, path: str | Path | None = None, title: str = "
     Returns:
         The figure.
     """
+    path = _checked(path)
     rows = list(rows)
     scenarios = list(dict.fromkeys(r.scenario for r in rows))
     controllers = list(dict.fromkeys(r.controller for r in rows))

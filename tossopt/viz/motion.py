@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import ballistics
 from ..arrays import readonly as _readonly
+from ..errors import InvalidRequest
 from ..robot import Robot, load_robot
 
 HOLD_AFTER_LANDING = 0.5
@@ -102,10 +103,16 @@ class ThrowMotion:
                             ("ball_positions", 3)):
             value = _readonly(getattr(self, name))
             if value.shape != (n, width):
-                raise ValueError(f"{name} must have shape ({n}, {width}), got {value.shape}")
+                raise InvalidRequest(f"{name} must have shape ({n}, {width}), got {value.shape}")
             object.__setattr__(self, name, value)
         for name in ("times", "release_position", "release_velocity", "target", "arc", "landing"):
             object.__setattr__(self, name, _readonly(getattr(self, name)))
+
+    def __repr__(self) -> str:
+        kind = "simulated" if self.simulated else "planned"
+        target = ", ".join(f"{float(v) + 0.0:.2f}" for v in self.target)
+        return (f"ThrowMotion({self.robot.name}, {kind}, {len(self.times)} samples over {self.duration:.2f} s, "
+                f"release at {self.release_time:.3f} s, target ({target}) m)")
 
     @property
     def duration(self) -> float:
@@ -118,8 +125,8 @@ class ThrowMotion:
 
     def resampled(self, rate: float) -> ThrowMotion:
         """The same motion at ``rate`` [Hz], by linear interpolation (for animations)."""
-        if rate <= 0:
-            raise ValueError(f"rate must be positive, got {rate} Hz")
+        if not rate > 0:
+            raise InvalidRequest(f"rate must be positive, got {rate} Hz")
         t0, t1 = float(self.times[0]), float(self.times[-1])
         times = np.arange(t0, t1 + 0.5 / rate, 1.0 / rate)
         times[-1] = min(times[-1], t1)
@@ -301,9 +308,17 @@ def reference_motion(result: Any, plan: Any = None) -> ThrowMotion:
 
 
 def motion_of(plan_or_result: Any, plan: Any = None) -> ThrowMotion:
-    """The ThrowMotion of a Plan or of a SimResult (duck-typed); ``plan`` helps a result without one."""
+    """The ThrowMotion of a Plan or of a SimResult (duck-typed); ``plan`` helps a result without one.
+
+    Raises:
+        InvalidRequest: ``plan_or_result`` is none of them, or ``plan`` is not a plan.
+    """
+    if plan is not None and not hasattr(plan, "trajectory"):
+        raise InvalidRequest(f"plan must be the Plan the result came from, got {type(plan).__name__}")
     if isinstance(plan_or_result, ThrowMotion):
         return plan_or_result
     if is_sim_result(plan_or_result):
         return simulated_motion(plan_or_result, plan)
+    if not hasattr(plan_or_result, "trajectory"):
+        raise InvalidRequest(f"expected a Plan, a SimResult or a ThrowMotion, got {type(plan_or_result).__name__}")
     return planned_motion(plan_or_result)

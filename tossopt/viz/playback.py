@@ -25,7 +25,9 @@ with warnings.catch_warnings():
     import meshcat
     import meshcat.animation
 
-from .motion import ThrowMotion
+from ..errors import InvalidRequest
+from .motion import ThrowMotion, is_sim_result
+from .output import writable_file
 from .scene import DEFAULT_FPS, Camera, build_scene
 
 LOOP_REPETITIONS = 1000
@@ -81,8 +83,14 @@ def save_html(plan_or_result: Any, path: str | Path, *, plan: Any = None, fps: f
 
     Returns:
         The path written.
+
+    Raises:
+        InvalidRequest: ``path`` cannot be written (checked before the server starts), a ``fps``
+            that is not positive, or something that is not a throw.
     """
-    path = Path(path)
+    path = writable_file(path, "path")
+    _check_fps(fps)
+    _check_throw(plan_or_result, "save_html")
     with meshcat_server() as vis:
         animation, _ = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera)
         vis.set_animation(animation, play=True, repetitions=LOOP_REPETITIONS if loop else 1)
@@ -107,6 +115,10 @@ class Playback:
         self.motion = motion
         self.url: str = vis.url()
         self._proc = vis.window.server_proc
+
+    def __repr__(self) -> str:
+        state = "running" if self.running else "stopped"
+        return f"Playback({self.url}, {state}, {self.motion.duration:.2f} s of motion)"
 
     @property
     def visualizer(self) -> meshcat.Visualizer:
@@ -138,6 +150,10 @@ class Playback:
 
         Ctrl-C ends the wait quietly: leaving the ``with`` block then stops the server.
         """
+        if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+                                    or not timeout >= 0):
+            raise InvalidRequest(f"timeout must be a number of seconds >= 0, or None to wait until Ctrl-C; "
+                                 f"got {timeout!r}")
         deadline = None if timeout is None else time.monotonic() + timeout
         previous = None
         if threading.current_thread() is threading.main_thread():
@@ -169,6 +185,16 @@ class Playback:
             self.close()
 
 
+def _check_fps(fps: Any) -> None:
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps <= 1000:
+        raise InvalidRequest(f"fps must be a frame rate in (0, 1000] Hz, got {fps!r}")
+
+
+def _check_throw(obj: Any, caller: str) -> None:
+    if not (isinstance(obj, ThrowMotion) or is_sim_result(obj) or hasattr(obj, "trajectory")):
+        raise InvalidRequest(f"{caller}() takes a Plan, a SimResult or a ThrowMotion, got {type(obj).__name__}")
+
+
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -194,7 +220,15 @@ def play(plan_or_result: Any, *, plan: Any = None, open_browser: bool = False, f
 
     Returns:
         The running ``Playback``.
+
+    Raises:
+        InvalidRequest: a ``fps`` that is not positive, ``repetitions`` not a whole number >= 1,
+            or something that is not a throw (checked before the server starts).
     """
+    _check_fps(fps)
+    if isinstance(repetitions, bool) or not isinstance(repetitions, int) or repetitions < 1:
+        raise InvalidRequest(f"repetitions must be a whole number >= 1, got {repetitions!r}")
+    _check_throw(plan_or_result, "play")
     vis = _start_server()
     try:
         animation, motion = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera)

@@ -24,6 +24,7 @@ with warnings.catch_warnings():
     import meshcat.transformations as mtf
     from pinocchio.visualize import MeshcatVisualizer
 
+from ..errors import InvalidRequest
 from .motion import ThrowMotion, motion_of
 
 DEFAULT_FPS = 30.0
@@ -179,10 +180,10 @@ def build_scene(
         resampled at ``fps``.
 
     Raises:
-        ValueError: if ``fps`` is not positive.
+        InvalidRequest: (a ``ValueError`` too) if ``fps`` is not positive.
     """
     if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps} Hz")
+        raise InvalidRequest(f"fps must be positive, got {fps} Hz")
     motion = motion_of(plan_or_result, plan).resampled(fps)
     viz = _visualizer(motion, vis)
     viz.display(motion.full_configurations()[0])
