@@ -85,17 +85,17 @@ def test_warm_start_from_a_neighbour_converges_in_few_iterations(plan):
 
 
 
-def test_a_warm_start_solved_with_a_tighter_release_keeps_it():
-    """A throw whose default release would graze a finger is solved with a tighter finger cone;
-    its neighbour, warm-started from it, is solved with the same tightening from the warm
-    start itself, instead of grazing again and searching the table."""
-    target = np.array([2.10673871, 1.68468502, 0.22298116])
-    tight = tossopt.plan(target, approach_angle=np.radians(-45))
-    assert tight.release_tightening < 1.0, "precondition: this target needs the tighter release"
-    near = tossopt.plan(target + [0.02, -0.01, 0.01], approach_angle=np.radians(-45), warm_start=tight)
-    assert near.release_tightening == tight.release_tightening
+def test_a_warm_start_solved_with_a_tighter_release_keeps_it(plan):
+    """A throw solved with a tighter finger cone (its default release would have grazed a
+    finger) passes the same tightening to a neighbour warm-started from it."""
+    from dataclasses import replace
+
+    tight = replace(plan, release_tightening=0.4)
+    near = tossopt.plan((1.82, 0.6, 0.01), approach_angle=np.radians(-45), warm_start=tight)
+    assert near.release_tightening == 0.4
     assert near.solver.warm_started and near.solver.starts_tried == 1
-    assert near.to_dict()["release_tightening"] == tight.release_tightening
+    assert near.to_dict()["release_tightening"] == 0.4
+
 
 def test_gentlest_throw_is_not_at_the_speed_limit_for_a_near_target(plan):
     assert plan.checks.max_speed_ratio < 0.95

@@ -28,6 +28,7 @@ from ..robot import Limits, Robot, load_robot
 from ..trajectory import ThrowTrajectory
 from ..validation import check_budget, check_stroke, check_target, finite_number, parse_approach_angle
 from ..verify import verify_plan
+from ..verify import wait_compiled as verify_compiled
 from . import diagnosis, search
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .table import ReleaseTable
@@ -97,9 +98,16 @@ class Planner:
         line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
         self.problem = ThrowProblem(self.kinematics, _collision_free_limits(robot), line,
                                     settings or ProblemSettings())
+        self.problem.compile()
         self._table_size = table_size
         self._table: ReleaseTable | None = None
         self._lock = threading.Lock()
+
+    def wait_compiled(self, timeout: float | None = None) -> bool:
+        """Block until the problem's and the checks' compiled code is in use (on a machine's first
+        use it compiles in the background, in a minute or so, while CasADi's virtual machine
+        serves; later processes load it from the cache). True if it is."""
+        return self.problem.wait_compiled(timeout) and verify_compiled(self.robot, timeout)
 
     @property
     def table(self) -> ReleaseTable:
@@ -121,30 +129,32 @@ class Planner:
         ``diagnose=False``: a refusal says only what the search tried (no reach or angle-range
         solves). ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
         planner's problem to try first (a saved plan's, to replay it)."""
-        t0 = time.perf_counter()
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
-        record = search.Record(request, target_arr, budget=check_budget(budget))
-        record.solve_time = t0
+        record = search.Record(request, target_arr, budget=check_budget(budget), started_at=time.perf_counter())
         if warm_start is not None and not isinstance(warm_start, Plan):
             raise InvalidRequest(f"warm_start must be a Plan, got {type(warm_start).__name__}")
+        guess = None
         if initial_guess is not None:
             guess = np.asarray(initial_guess, float)
             if guess.shape != (self.problem.size,):
                 raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
-        else:
-            guess = None
-        result = search.run(self, record, self._starts(record, warm_start, guess, initial_multipliers))
-        if result is not None:
-            return result
+        given = list(self._given(record, warm_start, guess, initial_multipliers))
         if not diagnose:
-            raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}", reason="no start converged",
-                                  budget_spent=record.budget_spent)
-        raise diagnosis.diagnose(self, record, search_evidence(self, record))
+            result = search.run(self, record, iter([*given, *search.table_starts(self, target_arr, request)]))
+            if result is None:
+                raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}",
+                                      reason="no start converged", budget_spent=record.budget_spent)
+            return result
+        result = search.search(self, record, given)
+        if result is None:
+            raise diagnosis.diagnose(self, record)
+        return result
 
-    def _starts(self, record: search.Record, warm_start: Plan | None, guess: np.ndarray | None,
-                multipliers: dict[str, np.ndarray] | None) -> Iterator[search.Start]:
-        target, heading = record.target, math.atan2(record.target[1], record.target[0])
+    def _given(self, record: search.Record, warm_start: Plan | None, guess: np.ndarray | None,
+               multipliers: dict[str, np.ndarray] | None) -> Iterator[search.Start]:
+        """The caller's starts: an initial guess, a warm start (turned to the target's heading)."""
+        heading = record.heading
         if guess is not None:
             yield search.Start(guess, "initial guess", multipliers)
         if warm_start is not None:
@@ -156,7 +166,6 @@ class Planner:
             if warm_start.release_tightening < 1.0:  # its neighbours usually need the same
                 yield search.Start(x, "warm start", dict(warm_start.multipliers), warm_start.release_tightening)
             yield search.Start(x, "warm start", dict(warm_start.multipliers))
-        yield from search.table_starts(self, target, record.request)
 
     def finish(self, record: search.Record, solution: Solution, start: search.Start) -> Plan:
         """The checked :class:`Plan` of a solution (raises :class:`PlanCheckFailed`)."""
@@ -169,8 +178,9 @@ class Planner:
                           time=trajectory.release_time, fraction=lam, throw_time=tau)
         now = time.perf_counter()
         report = SolverReport(solution.status, solution.iterations, record.starts, start.source == "warm start",
-                              0.0, now - record.solve_time, start.source, tuple(record.failures))
-        return Plan(target=readonly(target), release=release, flight_time=float(self.problem.part(solution.x, "flight")),
+                              0.0, now - record.started_at, start.source, tuple(record.failures))
+        flight = float(self.problem.part(solution.x, "flight"))
+        return Plan(target=readonly(target), release=release, flight_time=flight,
                     approach_angle=checks.approach_angle, requested_angle=request, landing=readonly(checks.landing),
                     trajectory=trajectory, robot=self.robot, stroke=self.stroke, checks=checks, solver=report,
                     solution=readonly(solution.x), multipliers={k: v.copy() for k, v in solution.multipliers.items()},
@@ -193,14 +203,11 @@ class Planner:
         return found.distance, (found.solution if found.solution is not None else np.zeros(self.problem.size))
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
-        """The range ``(steepest, shallowest)`` of approach angles [rad] found to reach ``target``."""
-        record = search.Record(parse_approach_angle(None), check_target(target), budget=SEARCH_BUDGET)
-        return diagnosis.angle_range(self, record)
-
-
-def search_evidence(planner: Planner, record: search.Record) -> diagnosis.Evidence:
-    """What a refusal reports, from throws solved for it (see :mod:`.diagnosis`)."""
-    return diagnosis.gather(planner, record)
+        """The range ``(steepest, shallowest)`` of approach angles [rad] of throws found to
+        ``target`` (``None`` if none is found)."""
+        record = search.Record(search.ANY_ANGLE, check_target(target))
+        search.angle_range(self, record)
+        return record.angles
 
 
 def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free") -> Planner:

@@ -11,30 +11,39 @@ Named variables (:data:`ThrowProblem.layout` gives their slices in ``x``)::
     q (n), dq (n)   release configuration [rad] and joint velocity [rad/s]
     wind, follow    stroke lengths before and after release [s at release speed]
     flight          flight time from release to target [s]
-    acc, jerk       path acceleration and jerk the ramps may use [1/s, 1/s²] (``r̈``, ``r⃛``)
-    peak            largest (joint speed / limit)², minimised for the gentlest throw
     reach           the target's distance along a heading [m] (free only in the reach problem)
 
 Constraints, by name (:attr:`ThrowProblem.groups`): the ballistic path from the release state
 passes through the target; the approach angle lies in ``[low, high]`` (or equals it); the
-path acceleration and jerk keep every joint within its limits; the ramp from rest and the
-stop fit in ``wind`` and ``follow``; both stroke ends lie inside the joint ranges (so the whole
-line does); the ball leaves through the open side of the grasp and does not drift into a
-finger; the ball stays above the base plane at five points of the stroke. The joint speeds are
-bounds on ``dq``.
+ramp from rest and the stop fit in ``wind`` and ``follow``; both stroke ends lie inside the
+joint ranges (so the whole line does); the ball leaves through the open side of the grasp and
+does not drift into a finger; the ball stays above the base plane at five points of the
+stroke. The joint speeds are bounds on ``dq``.
+
+The ramps' path acceleration and jerk are not variables: along the line a joint moves at
+``r̈·dq_i``, so the path may accelerate at ``A = min_i a_i/|dq_i|``; the problem uses the
+smooth ``1/‖dq/a‖_p`` (``p`` = :data:`SMOOTH_NORM`), never above it, and the ramp length
+``1/(2A) + A/(2J)`` that follows (an upper bound of Ruckig's ramp at the true limits, see
+:func:`tossopt.trajectory.ramp_distance`). The gentlest throw minimises ``‖dq/v‖_p²``, a
+smooth stand-in for the largest joint speed ratio. Both keep the problem small: 18 variables
+and about 30 constraints for a 7-joint arm.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import tempfile
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..ballistics import GRAVITY
+from ..codegen import CompiledLibrary, checksum_path
 from ..kinematics import FrameKinematics
 from ..robot import Limits
 
@@ -53,6 +62,8 @@ OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
               "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
 """Weights of (gentleness, reach, approach slope) for each objective of :func:`parameters`."""
 N_PARAMETERS = 11
+SMOOTH_NORM = 8
+"""The ``p`` of the smooth maxima (``‖x‖_8`` is within 28 % of ``max |x_i|`` for 7 joints, above it)."""
 IPOPT_LOCK = threading.Lock()
 """IPOPT solves take turns, process-wide: MUMPS, its linear solver, is not thread-safe."""
 
@@ -86,8 +97,13 @@ class ProblemSettings:
     max_stroke_time: float = 10.0
 
 
+def smooth_max(x: ca.SX) -> ca.SX:
+    """``‖x‖_p`` with ``p`` = :data:`SMOOTH_NORM`: smooth, and at least ``max |x_i|``."""
+    return (ca.sum1((x**2) ** (SMOOTH_NORM // 2)) + 1e-30) ** (1.0 / SMOOTH_NORM)
+
+
 def _layout(n: int) -> dict[str, slice]:
-    sizes = {"q": n, "dq": n, "wind": 1, "follow": 1, "flight": 1, "acc": 1, "jerk": 1, "peak": 1, "reach": 1}
+    sizes = {"q": n, "dq": n, "wind": 1, "follow": 1, "flight": 1, "reach": 1}
     out, start = {}, 0
     for name, size in sizes.items():
         out[name] = slice(start, start + size)
@@ -123,7 +139,7 @@ class ThrowProblem:
         self.n = int(self.kinematics.nq)
         self.layout = _layout(self.n)
         self.size = self.layout["reach"].stop
-        self._solvers: dict[tuple[bool, int], ca.Function] = {}
+        self._solvers: dict[tuple[bool, int, bool], ca.Function] = {}
         self._build()
 
     # -- construction ---------------------------------------------------------------------------
@@ -133,7 +149,7 @@ class ThrowProblem:
         p = ca.SX.sym("p", N_PARAMETERS)
         v = {name: x[idx] for name, idx in self.layout.items()}
         q, dq, wind, follow = v["q"], v["dq"], v["wind"], v["follow"]
-        flight, acc, jerk, peak, reach = v["flight"], v["acc"], v["jerk"], v["peak"], v["reach"]
+        flight, reach = v["flight"], v["reach"]
         target = p[0:3] + ca.vertcat(reach * ca.cos(p[3]), reach * ca.sin(p[3]), 0.0)
         gravity = ca.DM([0.0, 0.0, -GRAVITY])
 
@@ -153,10 +169,8 @@ class ThrowProblem:
         add("approach_low", vz_land - p[4] * horizontal, 0.0, ca.inf)
         add("approach_high", vz_land - p[5] * horizontal, -ca.inf, 0.0)
         ratios = (dq / lim.velocity) ** 2
-        add("peak", ratios - peak, -ca.inf, 0.0)
-        add("acceleration", ca.vertcat(acc * dq, -acc * dq) - np.tile(lim.acceleration, 2), -ca.inf, 0.0)
-        add("jerk", ca.vertcat(jerk * dq, -jerk * dq) - np.tile(lim.jerk, 2), -ca.inf, 0.0)
-        ramp = 1 / (2 * acc) + acc / (2 * jerk)  # from rest to ṙ = 1 (trajectory.ramp_distance)
+        by_acceleration = smooth_max(dq / lim.acceleration)  # = 1 / A
+        ramp = 0.5 * by_acceleration + 0.5 * smooth_max(dq / lim.jerk) / by_acceleration  # 1/(2A) + A/(2J)
         spare = st.stroke_margin * (wind + follow)
         add("ramp", ramp - wind + spare, -ca.inf, 0.0)
         add("stop", ramp - follow + spare, -ca.inf, 0.0)
@@ -180,6 +194,7 @@ class ThrowProblem:
             add("stroke_line", ca.vertcat(q_pre[1:] - self.stroke.pre[1:], q_post[1:] - self.stroke.post[1:]),
                 0.0, 0.0)
 
+        peak = smooth_max(dq / lim.velocity) ** 2
         gentle = peak + 0.1 * ca.sum1(ratios) / n + 1e-3 * ca.sumsqr((wind + follow) * dq)
         slope = vz_land / horizontal
         objective = p[6] * gentle - p[7] * reach + p[8] * slope + 1e-4 * peak
@@ -197,6 +212,18 @@ class ThrowProblem:
         self.lbx, self.ubx = self._variable_bounds()
         self.constraints = ca.Function("constraints", [x, p], [g, objective])
         self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
+        self._compiled: _CompiledNLP | None = None
+
+    def compile(self, *, background: bool = True) -> None:
+        """Compile the problem's functions and derivatives (CasADi's generated C, cached per
+        machine; see :mod:`tossopt.codegen`). Until they are, IPOPT evaluates them on CasADi's
+        virtual machine: the same functions, a few times slower."""
+        if self._compiled is None:
+            self._compiled = _CompiledNLP(self.nlp, background=background)
+
+    def wait_compiled(self, timeout: float | None = None) -> bool:
+        """Block until IPOPT runs on the compiled functions; True if it does."""
+        return self._compiled is not None and self._compiled.wait(timeout)
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lim, st, L = self.limits, self.settings, self.layout
@@ -205,8 +232,7 @@ class ThrowProblem:
         ubx[L["q"]] = lim.position_upper - st.position_margin
         lbx[L["dq"]], ubx[L["dq"]] = -lim.velocity, lim.velocity
         for name, (lo, hi) in {"wind": (1e-3, st.max_stroke_time), "follow": (1e-3, st.max_stroke_time),
-                               "flight": (st.min_flight_time, 10.0), "acc": (1e-3, 1e6), "jerk": (1e-2, 1e8),
-                               "peak": (0.0, 1.0), "reach": (0.0, 0.0)}.items():
+                               "flight": (st.min_flight_time, 10.0), "reach": (0.0, 0.0)}.items():
             lbx[L[name]], ubx[L[name]] = lo, hi
         if self.stroke.kind != "free":  # the base joint only turns a fixed line: it does not move
             lbx[L["dq"].start], ubx[L["dq"].start] = 0.0, 0.0
@@ -224,10 +250,16 @@ class ThrowProblem:
         return lbg, ubg
 
     def _solver(self, warm: bool, max_iter: int) -> ca.Function:
-        key = (warm, max_iter)
+        library = self._compiled.path() if self._compiled is not None else None
+        key = (warm, max_iter, library is not None)
         if key not in self._solvers:  # (called with the lock held)
             options = dict(IPOPT_OPTIONS, **(WARM_OPTIONS if warm else {}), **{"ipopt.max_iter": max_iter})
-            self._solvers[key] = ca.nlpsol(f"throw_{'warm_' if warm else ''}{max_iter}", "ipopt", self.nlp, options)
+            name = f"throw_{'warm_' if warm else ''}{max_iter}"
+            if library is None:
+                self._solvers[key] = ca.nlpsol(name, "ipopt", self.nlp, options)
+            else:
+                options.pop("expand")
+                self._solvers[key] = ca.nlpsol(name, "ipopt", str(library), options)
         return self._solvers[key]
 
     def solve(self, x0: np.ndarray, params: np.ndarray, *, exact_angle: bool, max_iter: int = 200,
@@ -272,6 +304,44 @@ class ThrowProblem:
         q, dq = x[self.layout["q"]], x[self.layout["dq"]]
         wind, follow = float(x[self.layout["wind"]][0]), float(x[self.layout["follow"]][0])
         return q - wind * dq, q + follow * dq, wind / (wind + follow), wind + follow
+
+
+class _CompiledNLP:
+    """The functions IPOPT evaluates (objective, constraints and their derivatives), compiled once
+    per machine, and a private copy of the checked library for IPOPT to load."""
+
+    NAMES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+    def __init__(self, nlp: dict[str, ca.SX], *, background: bool) -> None:
+        solver = ca.nlpsol("throw", "ipopt", nlp, dict(IPOPT_OPTIONS))
+        functions = [solver.oracle()] + [solver.get_function(name) for name in self.NAMES]
+        self._library = CompiledLibrary(functions, f"throw_nlp_{nlp['x'].numel()}", background=background)
+        self._folder: tempfile.TemporaryDirectory[str] | None = None
+        self._path: Path | None = None
+        self._lock = threading.Lock()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self._library.wait(timeout) and self.path() is not None
+
+    def path(self) -> Path | None:
+        """The private copy of the compiled library (made once, when it is compiled), or None."""
+        if self._path is None and self._library.compiled:
+            with self._lock:
+                if self._path is None:
+                    self._path = self._copy()
+        return self._path
+
+    def _copy(self) -> Path | None:
+        try:
+            data = self._library.library.read_bytes()
+            if hashlib.sha256(data).hexdigest() != checksum_path(self._library.library).read_text().strip():
+                return None
+        except OSError:
+            return None
+        self._folder = tempfile.TemporaryDirectory(prefix="tossopt-nlp-")
+        path = Path(self._folder.name) / self._library.library.name
+        path.write_bytes(data)
+        return path
 
 
 @dataclass(frozen=True)

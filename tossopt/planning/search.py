@@ -1,16 +1,18 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
 1. The caller's warm start (a previous plan), turned to the new target's heading, with its
-   multipliers.
+   multipliers (and its tighter release first, if it needed one).
 2. The release table's best throws for the request (:mod:`.table`), from distinct
    configurations, each polished by IPOPT under every constraint; the first that passes the
    checks is the plan.
-3. A throw whose ball would graze a finger on its way out is solved again with a tighter
-   finger cone and drift bound (:data:`RELEASE_TIGHTENING`).
+3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
+   as a start in turn: the farthest throw at the target's heading and height (the reach
+   problem), then throws to the target itself at any approach angle, pushed to the steepest
+   and the shallowest. A refusal's figures are therefore throws the search has just tried
+   from, and planning inside them finds these throws again.
 
-When no start gives a plan, :func:`evidence` gathers what a refusal reports (the farthest throw
-at this heading and height, the workable approach angles at this target), each from throws
-that were actually solved, so the refusal's figures can be planned.
+A throw whose ball would graze a finger on its way out is solved again with a tighter finger
+cone and drift bound (:data:`RELEASE_TIGHTENING`).
 
 The constants below are the whole of the search's tuning.
 """
@@ -18,36 +20,42 @@ The constants below are the whole of the search's tuning.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import PlanCheckFailed
+from ..validation import AngleRequest, parse_approach_angle
 from .problem import Solution, parameters
 
 if TYPE_CHECKING:
     from ..plans import Plan
-    from ..validation import AngleRequest
     from .planner import Planner
+    from .table import ReleaseTable
 
 STARTS = 8
-"""Table throws polished per request, best first (the coverage benchmark measures how many a
-request needs; past 8 almost none is found that the first 8 missed)."""
+"""Table throws polished per request, best first (see the coverage benchmark)."""
 MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
 SCORED_ANGLES = 7
 """Approach angles a range (or ``None``) is scored at, evenly spread over it."""
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
-REACH_STARTS = 3
-"""Table throws the reach problem is solved from (the farthest-scored ones)."""
+REACH_PROBES = (0.75, 1.25, 1.75, 2.25, 2.75, 3.25, 4.0, 5.0, 6.5, 8.0)
+"""Distances [m] at which the table is asked for throws before the reach problem is solved
+from the farthest ones; 3 starts, each capped at :data:`REACH_ITER`."""
+REACH_ITER = 250
+"""IPOPT's iteration cap of one reach solve (it converges slowly; a feasible point counts)."""
+
+ANY_ANGLE = parse_approach_angle(None)
+STEEPEST = math.radians(-89.0)
 
 
 @dataclass
 class Record:
-    """What one search tried: its solves, failures and iterations (the evidence of a refusal)."""
+    """What one search tried: its solves, failures and iterations, and the evidence it solved."""
 
     request: AngleRequest
     target: np.ndarray
@@ -56,13 +64,21 @@ class Record:
     starts: int = 0
     budget: int | None = None
     budget_spent: bool = False
-    solve_time: float = 0.0
+    started_at: float = 0.0
+    reach: Reach | None = None
+    reach_any_angle: Reach | None = None
+    angles: tuple[float, float] | None = None
+
+    @property
+    def heading(self) -> float:
+        return math.atan2(self.target[1], self.target[0])
+
+    @property
+    def distance(self) -> float:
+        return math.hypot(self.target[0], self.target[1])
 
     def left(self) -> int | None:
         return None if self.budget is None else self.budget - self.iterations
-
-    def spend(self, solution: Solution) -> None:
-        self.iterations += solution.iterations
 
 
 @dataclass(frozen=True)
@@ -73,6 +89,15 @@ class Start:
     source: str
     multipliers: dict[str, np.ndarray] | None = None
     tightening: float = 1.0
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The farthest throw found at a heading, height and angle request: its distance [m] (0 if
+    none) and solution."""
+
+    distance: float
+    solution: np.ndarray | None
 
 
 def scored_angles(request: AngleRequest) -> np.ndarray:
@@ -89,54 +114,63 @@ def scored_angles(request: AngleRequest) -> np.ndarray:
 def table_starts(planner: Planner, target: np.ndarray, request: AngleRequest, count: int = STARTS) -> list[Start]:
     """The table's best ``count`` throws for the request, from distinct configurations."""
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request))
+    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count)
     starts, seen = [], set()
-    layout = planner.problem.layout
     for k in range(len(scored)):
         row = int(scored.index[k])
         if row in seen:
             continue
         seen.add(row)
-        x = np.zeros(planner.problem.size)
-        x[layout["q"]], x[layout["dq"]] = scored.q[k], scored.dq[k]
-        for name in ("wind", "follow", "flight", "acc", "jerk"):
-            x[layout[name]] = getattr(scored, name)[k]
-        x[layout["peak"]] = min(float(scored.peak[k]) ** 2, 1.0)
-        starts.append(Start(x, "table" if scored.violation[k] <= 0 else "table (rough)"))
+        starts.append(Start(start_vector(planner, scored, k), "table" if scored.violation[k] <= 0 else "table (rough)"))
         if len(starts) == count:
             break
     return starts
 
 
-def turned(planner: Planner, x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
-    """A solution turned about the base axis (the base joint only), a full turn back where that fits."""
-    x = np.array(x, float)
-    base = planner.problem.layout["q"].start
-    angle = math.remainder(x[base] + to_heading - from_heading, 2 * math.pi)
-    x[base] = angle
+def start_vector(planner: Planner, scored: object, k: int) -> np.ndarray:
+    """The problem's variable vector of the ``k``-th throw of a :class:`.table.Scored`."""
+    layout = planner.problem.layout
+    x = np.zeros(planner.problem.size)
+    for name in ("q", "dq", "wind", "follow", "flight"):
+        x[layout[name]] = getattr(scored, name)[k]
     return x
 
 
-def run(planner: Planner, record: Record, starts: Iterator[Start]) -> Plan | None:
-    """The plan of the first start that solves and passes the checks (or ``None``)."""
-    return run_with(planner, record, starts, max_iter=MAX_ITER)
+def turned(planner: Planner, x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
+    """A solution turned about the base axis (the base joint only), to within half a turn of zero."""
+    x = np.array(x, float)
+    base = planner.problem.layout["q"].start
+    x[base] = math.remainder(x[base] + to_heading - from_heading, 2 * math.pi)
+    return x
 
 
-def run_with(planner: Planner, record: Record, starts: Iterator[Start], *, max_iter: int) -> Plan | None:
-    """:func:`run` with IPOPT's iteration cap ``max_iter`` per solve."""
+# -- the search -----------------------------------------------------------------------------------
+def search(planner: Planner, record: Record, given: Iterable[Start]) -> Plan | None:
+    """The plan of the first start that solves and passes the checks, in the order of the
+    module's docstring; ``None`` with the evidence of a refusal in ``record``."""
+    plan = run(planner, record, iter([*given, *table_starts(planner, record.target, record.request)]))
+    if plan is not None or record.budget_spent:
+        return plan
+    return run(planner, record, evidence_starts(planner, record), budgeted=False)
+
+
+def run(planner: Planner, record: Record, starts: Iterator[Start], *, max_iter: int = MAX_ITER,
+        budgeted: bool = True) -> Plan | None:
+    """The plan of the first of ``starts`` that solves and passes the checks (or ``None``);
+    ``budgeted``: stop when the record's budget is spent (and say so)."""
     request, target = record.request, record.target
-    params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings)
     for start in starts:
-        left = record.left()
+        left = record.left() if budgeted else None
         if left is not None and left <= 0:
             record.budget_spent = True
             return None
         record.starts += 1
         cap = max_iter if left is None else min(max_iter, left)
-        solution = planner.problem.solve(start.x, params if start.tightening == 1.0 else parameters(
-            target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-            tightening=start.tightening), exact_angle=request.exact, max_iter=cap, multipliers=start.multipliers)
-        record.spend(solution)
+        params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
+                            tightening=start.tightening)
+        solution = planner.problem.solve(start.x, params, exact_angle=request.exact, max_iter=cap,
+                                         multipliers=start.multipliers)
+        record.iterations += solution.iterations
         if not solution.success:
             record.failures.append(f"{start.source}: {solution.status}")
             if solution.iterations >= cap and cap < max_iter:
@@ -162,7 +196,7 @@ def _tightened(planner: Planner, record: Record, solution: Solution, start: Star
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=share)
         tight = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
-        record.spend(tight)
+        record.iterations += tight.iterations
         if not tight.success:
             continue
         try:
@@ -173,70 +207,125 @@ def _tightened(planner: Planner, record: Record, solution: Solution, start: Star
     return None
 
 
-# -- evidence of a refusal ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Reach:
-    """The farthest throw found at a heading, height and angle request: its distance [m] (0 if
-    none) and solution (a start for throws nearer than it)."""
-
-    distance: float
-    solution: np.ndarray | None
-
-
-def reach(planner: Planner, heading: float, height: float, request: AngleRequest,
-          probes: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 6.0)) -> Reach:
-    """The farthest throw [m from the base axis] at ``heading`` and ``height``: the reach problem
-    (IPOPT maximising the target's distance) from the table's best throws at the farthest
-    probe distance where the table has one."""
-    angles = scored_angles(request)
-    best_starts: list[Start] = []
-    for distance in probes:
-        scored = planner.table.score(distance, height, heading, angles)
-        if len(scored) and scored.violation[0] <= 0:
-            target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
-            best_starts = [(s, distance) for s in table_starts(planner, target, request, REACH_STARTS)]  # type: ignore[misc]
-        elif best_starts:
-            break
-    if not best_starts:
-        target = np.array([probes[0] * math.cos(heading), probes[0] * math.sin(heading), height])
-        best_starts = [(s, probes[0]) for s in table_starts(planner, target, request, REACH_STARTS)]  # type: ignore[misc]
-    params = parameters(np.array([0.0, 0.0, height]), request.tan_low, request.tan_high, heading=heading,
-                        objective="reach", settings=planner.problem.settings)
-    best = Reach(0.0, None)
+# -- evidence, tried as starts ----------------------------------------------------------------------
+def evidence_starts(planner: Planner, record: Record) -> Iterator[Start]:
+    """Solve the refusal's evidence into ``record`` and yield each of its throws as a start."""
     layout = planner.problem.layout
-    for start, distance in best_starts:  # type: ignore[misc]
-        x0 = start.x.copy()
+    height = float(record.target[2])
+    record.reach = reach(planner, record.heading, height, record.request)
+    if record.reach.solution is not None and record.reach.distance >= record.distance:
+        x = record.reach.solution.copy()
+        x[layout["reach"]] = 0.0
+        yield Start(x, "farthest throw")
+    if record.request.exact or record.request.low > STEEPEST or record.request.high < 0.0:
+        if record.distance > record.reach.distance:
+            record.reach_any_angle = reach(planner, record.heading, height, ANY_ANGLE)
+            if record.distance > record.reach_any_angle.distance:
+                return  # out of reach at any angle: no angle range to look for
+        throws = angle_range(planner, record)
+        for x, source in throws:
+            yield Start(x, source)
+
+
+def reach(planner: Planner, heading: float, height: float, request: AngleRequest) -> Reach:
+    """The farthest throw [m from the base axis] at ``heading`` and ``height``: the reach problem
+    (IPOPT maximising the target's distance) from the table's best throws at the farthest of
+    :data:`REACH_PROBES` where it has some (and the next one out)."""
+    problem, layout = planner.problem, planner.problem.layout
+    angles = scored_angles(request)
+    feasible: list[tuple[float, np.ndarray]] = []
+    beyond: list[tuple[float, np.ndarray]] = []
+    for distance in REACH_PROBES:
+        scored = planner.table.score(distance, height, heading, angles, count=4)
+        if not len(scored):
+            break
+        throws = [(distance, start_vector(planner, scored, k)) for k in range(len(scored))]
+        if scored.violation[0] <= 0.0:
+            feasible = throws
+        else:
+            beyond = throws
+            break
+    starts = feasible[:2] + beyond[:1] if feasible else beyond[:3]
+    params = parameters(np.array([0.0, 0.0, height]), request.tan_low, request.tan_high, heading=heading,
+                        objective="reach", settings=problem.settings)
+    best = Reach(0.0, None)
+    for distance, x0 in starts:
         x0[layout["reach"]] = distance
-        solution = planner.problem.solve(x0, params, exact_angle=request.exact, free_reach=True, max_iter=300)
-        feasible = solution.success or solution.violation < 1e-8
+        # The start's target is at ``distance`` along the heading from the base axis.
+        solution = problem.solve(x0, params, exact_angle=request.exact, free_reach=True, max_iter=REACH_ITER)
         found = float(solution.x[layout["reach"]][0])
-        if feasible and found > best.distance:
+        if (solution.success or solution.violation < 1e-8) and found > best.distance:
             best = Reach(found, solution.x)
     return best
 
 
+def angle_range(planner: Planner, record: Record) -> list[tuple[np.ndarray, str]]:
+    """Throws to ``record.target`` at any approach angle: the first the table's starts give, pushed
+    by IPOPT to the steepest and the shallowest angle; ``record.angles`` is set to the range
+    they span (each end a solved, feasible throw). Returns the throws, ends first."""
+    problem, target = planner.problem, record.target
+    params = parameters(target, math.tan(STEEPEST), 0.0, settings=problem.settings)
+    found = None
+    for start in table_starts(planner, target, ANY_ANGLE):
+        solution = problem.solve(start.x, params, exact_angle=False, max_iter=MAX_ITER)
+        if solution.success:
+            found = solution.x
+            break
+    if found is None:
+        return []
+    throws = []
+    for objective in ("steepest", "shallowest"):
+        pushed = problem.solve(found, parameters(target, math.tan(STEEPEST), 0.0, objective=objective,
+                                                 settings=problem.settings), exact_angle=False, max_iter=MAX_ITER)
+        if pushed.success or pushed.violation < 1e-8:
+            throws.append((pushed.x, f"{objective} throw"))
+    throws.append((found, "any-angle throw"))
+    angles = [approach_of(planner, x) for x, _ in throws]
+    record.angles = (min(angles), max(angles))
+    return throws
+
+
+def approach_of(planner: Planner, x: np.ndarray) -> float:
+    """The approach angle [rad] of a solution's throw."""
+    _, _, vz_land, horizontal = planner.problem.release(x)
+    return math.atan2(float(vz_land), float(horizontal))
+
+
 # -- the reference search -------------------------------------------------------------------------
+REFERENCE_TABLE_SIZE = 2**15
+"""Configurations of the reference search's own table (drawn apart from the planner's)."""
+
+
 def exhaustive(planner: Planner, target: np.ndarray, request: AngleRequest, *, starts: int = 64,
                seed: int = 0) -> Plan | None:
-    """A slow multi-start reference: IPOPT from ``starts`` table throws (the best ones first, then
-    rows drawn at random and perturbed), without a budget; the first plan that passes the checks.
+    """A slow multi-start reference: IPOPT from ``starts`` throws of a table four times larger
+    than the planner's and drawn apart from it (its best throws first, then ones drawn at
+    random among its 512 best, perturbed), without a budget; the first plan that passes the
+    checks. Not used by :func:`tossopt.plan`: the coverage benchmark measures the planner
+    against it."""
+    from .table import ReleaseTable
 
-    Not used by :func:`tossopt.plan`: the coverage benchmark measures the planner against it.
-    """
     rng = np.random.default_rng(seed)
-    best = table_starts(planner, target, request, count=max(starts // 4, 1))
+    target = np.asarray(target, float)
+    problem, layout = planner.problem, planner.problem.layout
+    table = _REFERENCE_TABLES.get(id(planner))
+    if table is None:
+        table = ReleaseTable(planner.kinematics, problem.limits, problem.settings, problem.stroke,
+                             size=REFERENCE_TABLE_SIZE, seed=seed + 1)
+        _REFERENCE_TABLES[id(planner)] = table
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request))
-    layout, problem = planner.problem.layout, planner.problem
-    extra = []
-    for k in rng.choice(len(scored), size=min(starts - len(best), len(scored)), replace=False):
-        x = np.zeros(problem.size)
-        q = scored.q[k] + rng.normal(0.0, 0.1, scored.q[k].size)
-        x[layout["q"]] = np.clip(q, problem.lbx[layout["q"]], problem.ubx[layout["q"]])
-        x[layout["dq"]] = scored.dq[k]
-        for name in ("wind", "follow", "flight", "acc", "jerk"):
-            x[layout[name]] = getattr(scored, name)[k]
-        x[layout["peak"]] = min(float(scored.peak[k]) ** 2, 1.0)
-        extra.append(Start(x, "random table row"))
-    record = Record(request, np.asarray(target, float))
-    return run_with(planner, record, iter(best + extra), max_iter=400)
+    scored = table.score(distance, float(target[2]), heading, scored_angles(request))
+    first = min(starts // 4, len(scored))
+    picks = list(range(first)) + sorted(rng.choice(np.arange(first, len(scored)), size=max(
+        min(starts - first, len(scored) - first), 0), replace=False).tolist())
+    trials = []
+    for k in picks:
+        x = start_vector(planner, scored, int(k))
+        if k >= first:
+            q = x[layout["q"]] + rng.normal(0.0, 0.1, problem.n)
+            x[layout["q"]] = np.clip(q, problem.lbx[layout["q"]], problem.ubx[layout["q"]])
+        trials.append(Start(x, "reference table"))
+    return run(planner, Record(request, target), iter(trials), max_iter=400, budgeted=False)
+
+
+_REFERENCE_TABLES: dict[int, ReleaseTable] = {}

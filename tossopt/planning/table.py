@@ -2,24 +2,27 @@
 
 The base joint only turns a throw: a release configuration with the base joint at zero,
 turned by ``θ``, throws to every target on a circle about the base axis. So the table holds
-configurations with the base joint at zero (quasi-random, over the other joints' ranges) and,
-for each, its ball position, gripper axes and the weighted pseudo-inverse of its Jacobian
-(forward kinematics and Jacobian from CasADi, evaluated over the whole table at once).
+configurations with the base joint at zero (quasi-random over the other joints' ranges) and,
+for each, what the score needs: the ball's position, the gripper's axes, the weighted
+pseudo-inverse of the Jacobian and the hand's centripetal acceleration as a quadratic form of
+the ball's velocity (CasADi's kinematics, evaluated over the whole table at once).
 
 For a target at horizontal distance ``D`` and height ``z`` and an exact approach angle ``α``,
-each configuration's throw follows in closed form (see :meth:`ReleaseTable.score`):
+each configuration's throw follows in closed form (:meth:`ReleaseTable.score`):
 
-* the launch direction lies in the plane between the finger pads (the clean-release cone's
-  axis) and points at the target: its elevation is ``tan γ = tan|α| − 2 h / d`` (seed,
-  Appendix A), with ``h`` the drop from release to target and ``d`` the horizontal distance,
-  which fixes the launch heading up to two branches;
+* the launch lies in the plane between the finger pads (the clean-release cone's axis) and
+  points at the target; its elevation is ``tan γ = tan|α| − 2 h / d`` (seed, Appendix A), with
+  ``h`` the drop from release to target and ``d`` the horizontal distance, which fixes the
+  launch heading up to two branches (a fixed point in ``d``);
 * the horizontal speed is ``v_h² = g d² / (2 (d tan|α| − h))``;
-* the gentlest joint velocity for that ball velocity, ``dq = W (J W)⁺ v`` with ``W`` the
-  joint-speed limits, and its peak ratio to the limits;
-* the ramp from rest and the stop at the joints' acceleration and jerk limits, and whether
-  both stroke ends stay inside the joint ranges (the base joint's turn included).
+* the gentlest joint velocity for that ball velocity, ``dq = W (J W)⁺ v`` (``W``: the joint
+  speed limits), its peak ratio to the limits, and the hand's acceleration at release;
+* the ramp from rest and the stop at the joints' acceleration and jerk limits, whether both
+  stroke ends stay inside the joint ranges (the base joint's turn included) and the ball above
+  the floor along them (to second order).
 
-The best-scored configurations are the starts that the full problem polishes.
+A throw the score finds inside every one of these bounds is a start of the full problem that
+often satisfies it outright; the best-scored ones are what the search tries.
 """
 
 from __future__ import annotations
@@ -34,16 +37,33 @@ from scipy.stats import qmc
 from ..ballistics import GRAVITY
 from ..kinematics import FrameKinematics
 from ..robot import Limits
-from .problem import ProblemSettings, Stroke
+from .problem import SMOOTH_NORM, ProblemSettings, Stroke
 
 TABLE_SIZE = 2**13
-"""Configurations in a free-stroke table: 8,192 quasi-random ones (built in about a second;
-the coverage benchmark measures what a larger one would add)."""
+"""Configurations drawn for a free-stroke table: 8,192 quasi-random ones (those whose ball is
+above the lowest height are kept; built in well under a second)."""
 LINE_SIZE = 512
 """Release points along a fixed stroke line."""
 MIN_THROW = 0.1
 """Shortest horizontal throw [m] from the release point the closed form is used for (nearer, the
 launch heading is ill-defined)."""
+ROUGH_SELECT = 2048
+"""Rows whose fixed point is run to the end, chosen after its first step by their peak joint speed."""
+PRESELECT = 512
+"""Throws of a request scored in full (the clean-release bounds, the stroke's ranges and
+heights), chosen by what is cheap to score for every row: whether the closed form has a
+throw, and its peak joint speed ratio."""
+FIXED_POINT_STEPS = 6
+"""Steps of the fixed point between the launch heading and the throw's length (converged to
+well inside the clean-release cone; rows that are not count as violating it)."""
+
+
+def _smooth_max(x: np.ndarray) -> np.ndarray:
+    """:func:`.problem.smooth_max` of each row."""
+    power = x * x
+    for _ in range(int(math.log2(SMOOTH_NORM)) - 1):
+        power = power * power
+    return (np.sum(power, axis=-1) + 1e-30) ** (1.0 / SMOOTH_NORM)
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -52,14 +72,14 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Scored:
-    """Throws of one request from table configurations, best first (arrays of equal length).
+    """The best throws of one request from table configurations, best first.
 
     Attributes:
-        index: the configuration's row in the table. angle: the approach angle used [rad].
+        index: the configuration's row in the table. angle: the approach angle [rad].
         q, dq: the release state, base joint turned to the target [rad, rad/s].
-        wind, follow, flight, acc, jerk: the rest of a start vector (see :mod:`.problem`).
+        wind, follow, flight: the rest of a start vector (see :mod:`.problem`).
         peak: the largest joint speed / limit. violation: how far the closed-form throw is from
-            every bound the table checks (0: none violated).
+            the bounds the score checks (0: inside all of them).
     """
 
     index: np.ndarray
@@ -69,8 +89,6 @@ class Scored:
     wind: np.ndarray
     follow: np.ndarray
     flight: np.ndarray
-    acc: np.ndarray
-    jerk: np.ndarray
     peak: np.ndarray
     violation: np.ndarray
 
@@ -89,14 +107,13 @@ class ReleaseTable:
                  stroke: Stroke, *, size: int | None = None, seed: int = 0) -> None:
         self.limits, self.settings, self.stroke = limits, settings, stroke
         n = kinematics.nq
-        low = limits.position_lower + settings.position_margin
-        high = limits.position_upper - settings.position_margin
-        self.low, self.high = low, high
+        self.low = limits.position_lower + settings.position_margin
+        self.high = limits.position_upper - settings.position_margin
+        self.direction: np.ndarray | None = None
         if stroke.kind == "free":
             sample = qmc.Sobol(n - 1, scramble=True, seed=seed).random(size or TABLE_SIZE)
             q = np.zeros((sample.shape[0], n))
-            q[:, 1:] = low[1:] + sample * (high[1:] - low[1:])
-            self.direction: np.ndarray | None = None
+            q[:, 1:] = self.low[1:] + sample * (self.high[1:] - self.low[1:])
         else:
             assert stroke.pre is not None and stroke.post is not None
             fractions = np.linspace(0.02, 0.98, size or LINE_SIZE)
@@ -104,137 +121,186 @@ class ReleaseTable:
             q[:, 0] = 0.0
             self.direction = np.array(stroke.post - stroke.pre, float)
             self.direction[0] = 0.0
-        qs = ca.SX.sym("q", n)
-        rows = ca.vertcat(kinematics.position(qs), ca.vec(kinematics.rotation(qs)),
-                          ca.vec(kinematics.jacobian(qs)))
-        out = np.array(ca.Function("table", [qs], [rows]).map(q.shape[0])(q.T)).T
+        qs, dqs = ca.SX.sym("q", n), ca.SX.sym("dq", n)
+        centripetal = kinematics.centripetal(qs, dqs)  # quadratic in dq: ½ its Hessian is the form
+        forms = [0.5 * ca.hessian(centripetal[i], dqs)[0] for i in range(3)]
+        rows = ca.vertcat(kinematics.position(qs), ca.vec(kinematics.rotation(qs)), ca.vec(kinematics.jacobian(qs)),
+                          *[ca.vec(f) for f in forms])
+        out = np.array(ca.Function("table", [qs], [ca.substitute(rows, dqs, ca.DM.zeros(n))]).map(q.shape[0])(q.T)).T
+        keep = out[:, 2] >= settings.min_height
+        q, out = q[keep], out[keep]
         self.q = q
         self.position = out[:, :3]
         rotation = out[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major
-        self.finger_normal, self.palm_axis = rotation[:, :, 0], rotation[:, :, 1]
-        jacobian = out[:, 12:].reshape(-1, n, 3).transpose(0, 2, 1)  # (N, 3, n)
+        self.finger_normal, self.palm_axis = rotation[:, :, 0].copy(), rotation[:, :, 1].copy()
+        jacobian = out[:, 12:12 + 3 * n].reshape(-1, n, 3).transpose(0, 2, 1)  # (N, 3, n)
+        self.jacobian = jacobian
         weighted = jacobian * limits.velocity  # J W
         gram = weighted @ weighted.transpose(0, 2, 1) + 1e-12 * np.eye(3)
-        # (J W)⁺ = (J W)ᵀ (J W (J W)ᵀ)⁻¹: joint-speed ratios for a ball velocity, (N, n, 3).
-        self.pinv = np.linalg.solve(gram, weighted).transpose(0, 2, 1)
-        self.jacobian = jacobian
-        keep = self.position[:, 2] >= settings.min_height
-        for name in ("q", "position", "finger_normal", "palm_axis", "pinv", "jacobian"):
-            setattr(self, name, getattr(self, name)[keep])
+        # (J W)⁺ = (J W)ᵀ (J W (J W)ᵀ)⁻¹, as (N, 3, n): a ball velocity times it gives the ratios.
+        self.pinv_t = np.linalg.solve(gram, weighted)
+        hessians = out[:, 12 + 3 * n:].reshape(-1, 3, n, n)  # symmetric: layout does not matter
+        # The centripetal acceleration as a quadratic form of the ball velocity v (through
+        # dq = W (J W)⁺ v): a_i = vᵀ Q_i v, (N, 3, 3, 3).
+        m = self.pinv_t * limits.velocity  # (N, 3, n): dq = v @ m
+        self.forms = np.einsum("naj,nijk,nbk->niab", m, hessians, m)
+        self.hessians = hessians
+        # The launch heading's fixed point needs, per row: the finger normal's heading, its
+        # slope (−n_z / |n_xy|) and the release point's squared distance from the base axis.
+        normal = self.finger_normal
+        self._normal_heading = np.arctan2(normal[:, 1], normal[:, 0])
+        self._normal_slope = -normal[:, 2] / (np.hypot(normal[:, 0], normal[:, 1]) + 1e-12)
+        self._radius2 = self.position[:, 0] ** 2 + self.position[:, 1] ** 2
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
 
     # -- scoring ----------------------------------------------------------------------------------
-    def score(self, distance: float, height: float, heading: float, angles: np.ndarray) -> Scored:
-        """Every configuration's throw to the target at ``distance`` [m] from the base axis,
-        ``height`` [m] and ``heading`` [rad], at each of ``angles`` [rad] (negative), best first."""
+    def score(self, distance: float, height: float, heading: float, angles: np.ndarray, *,
+              count: int | None = None) -> Scored:
+        """Throws of the table's configurations to the target at ``distance`` [m] from the base
+        axis, ``height`` [m] and ``heading`` [rad], at each of ``angles`` [rad] (negative): the
+        best ``count`` (default all), best first."""
         if self.direction is not None:
-            return self._score_line(distance, height, heading, angles)
-        N = len(self)
-        tan_a = np.tan(np.abs(np.asarray(angles, float)))
-        # Rows: configuration × angle × launch branch.
-        rows = np.arange(N).repeat(tan_a.size * 2)
-        tan_a = np.tile(tan_a.repeat(2), N)
-        branch = np.tile([1.0, -1.0], N * (tan_a.size // (2 * N)))
-        p, normal = self.position[rows], self.finger_normal[rows]
-        drop = p[:, 2] - height
-        rho = np.hypot(normal[:, 0], normal[:, 1]) + 1e-12
-        phi_n = np.arctan2(normal[:, 1], normal[:, 0])
-        p_xy2 = p[:, 0] ** 2 + p[:, 1] ** 2
-        d = np.full(rows.size, max(distance, 0.1))
-        ok = np.ones(rows.size, bool)
-        for _ in range(6):  # the launch elevation depends on d, and d on the launch heading
-            tan_g = tan_a - 2 * drop / np.maximum(d, 1e-3)
-            c = -tan_g * normal[:, 2] / rho
-            ok = np.abs(c) <= 1.0
-            phi = phi_n + branch * np.arccos(np.clip(c, -1.0, 1.0))
-            ex, ey = np.cos(phi), np.sin(phi)
-            pe = p[:, 0] * ex + p[:, 1] * ey
-            disc = pe**2 - p_xy2 + distance**2
-            ok &= disc >= 0
-            d = np.maximum(-pe + np.sqrt(np.maximum(disc, 0.0)), 1e-3)
-        rise = d * tan_a - drop
-        ok &= (rise > 1e-6) & (d >= MIN_THROW)
-        v_h = np.sqrt(GRAVITY * d**2 / (2 * np.maximum(rise, 1e-6)))
-        tan_g = tan_a - 2 * drop / d
-        ok &= d / v_h >= self.settings.min_flight_time
-        velocity = np.stack([v_h * ex, v_h * ey, v_h * tan_g], axis=1)
-        speed = np.linalg.norm(velocity, axis=1)
-        palm = np.einsum("ij,ij->i", self.palm_axis[rows], velocity) / np.maximum(speed, 1e-9)
-        violation = np.maximum(-math.sin(self.settings.palm_angle) - palm, 0.0)
-        # The fixed point above converges to the plane between the pads; where it has not yet,
-        # the launch must at least lie inside the clean-release cone about it.
-        off_plane = np.abs(np.einsum("ij,ij->i", normal, velocity)) / np.maximum(speed, 1e-9)
-        violation = violation + np.maximum(off_plane - math.sin(self.settings.clean_release_angle), 0.0)
-        ratios = np.einsum("ijk,ik->ij", self.pinv[rows], velocity)
-        # Where the closed form has no throw (no launch heading in the finger plane, or none
-        # that rises enough), the row is kept as a rough start, ranked after all others.
-        violation = violation + np.where(ok, 0.0, 10.0)
-        target_xy = p[:, :2] + d[:, None] * np.stack([ex, ey], axis=1)
+            return self._score_line(distance, height, heading, np.asarray(angles, float), count)
+        tan_a = np.tan(np.abs(np.asarray(angles, float))).repeat(2)[None, :]  # (1, B)
+        branch = np.tile([1.0, -1.0], tan_a.size // 2)[None, :]
+        # One step of the fixed point for every row, the rest for the most promising ones.
+        rows = np.arange(len(self))
+        velocity, d, flight, ex, ey, ok = self._launch(rows, distance, height, tan_a, branch, 1, None)
+        if rows.size > ROUGH_SELECT:
+            peak = np.max(np.abs(velocity @ self.pinv_t), axis=-1)
+            best = np.argpartition(np.where(ok, peak, 10.0 + peak).min(axis=1), ROUGH_SELECT)[:ROUGH_SELECT]
+            rows, d = rows[best], d[best]
+        velocity, d, flight, ex, ey, ok = self._launch(rows, distance, height, tan_a, branch,
+                                                       FIXED_POINT_STEPS - 1, d)
+        ratios = velocity @ self.pinv_t[rows]  # (rows, B, n)
+        peak = np.max(np.abs(ratios), axis=-1)
+        # What is cheap for every row first; the rest for the most promising ones only.
+        rough = np.where(ok, np.maximum(peak - 1.0, 0.0), 10.0)
+        key = np.where(rough <= 0.0, peak, 10.0 + rough).ravel()
+        keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
+        local, column = np.divmod(keep, tan_a.size)
+        velocity, d = velocity[local, column], d[local, column]
+        chosen = rows[local]
+        target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[local, column], ey[local, column]], axis=-1)
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
-        return self._finish(rows, -np.arctan(tan_a), ratios, turn, d, v_h, violation)
+        acceleration = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity)
+        violation = self._release_violation(chosen, velocity, acceleration) + rough[local, column]
+        return self._finish(chosen, -np.arctan(tan_a[0, column]), ratios[local, column], velocity, acceleration,
+                            turn, flight[local, column], violation, count)
 
-    def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray) -> Scored:
+    def _launch(self, rows: np.ndarray, distance: float, height: float, tan_a: np.ndarray, branch: np.ndarray,
+                steps: int, d: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        """The launch of each of the table's ``rows`` at each angle and branch, after ``steps`` of
+        the fixed point from ``d`` (default: the target's distance): ball velocity (rows, B, 3),
+        throw length d, flight time, launch heading (cos, sin), and whether the closed form holds."""
+        p = self.position[rows][:, None, :]
+        drop = p[..., 2] - height
+        slope, heading = self._normal_slope[rows][:, None], self._normal_heading[rows][:, None]
+        radius2 = self._radius2[rows][:, None]
+        if d is None:
+            d = np.full((rows.size, tan_a.size), max(distance, MIN_THROW))
+        for _ in range(steps):  # the launch elevation depends on d, and d on the launch heading
+            c = (tan_a - 2 * drop / d) * slope
+            phi = heading + branch * np.arccos(np.clip(c, -1.0, 1.0))
+            ex, ey = np.cos(phi), np.sin(phi)
+            pe = p[..., 0] * ex + p[..., 1] * ey
+            disc = pe * pe - radius2 + distance**2
+            d = np.maximum(np.sqrt(np.maximum(disc, 0.0)) - pe, 1e-3)
+        ok = (np.abs(c) <= 1.0) & (disc >= 0) & (d >= MIN_THROW)
+        rise = d * tan_a - drop
+        ok &= rise > 1e-6
+        v_h = np.sqrt(GRAVITY * d * d / (2 * np.maximum(rise, 1e-6)))
+        velocity = np.stack([v_h * ex, v_h * ey, v_h * (tan_a - 2 * drop / d)], axis=-1)
+        flight = d / v_h
+        ok &= flight >= self.settings.min_flight_time
+        return velocity, d, flight, ex, ey, ok
+
+    def _release_violation(self, rows: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
+        """How far each throw (of the table's ``rows``) is outside the clean-release bounds (see
+        :mod:`.problem`)."""
+        st = self.settings
+        normal, palm = self.finger_normal[rows], self.palm_axis[rows]
+        speed = np.linalg.norm(velocity, axis=-1) + 1e-9
+        sin_cone, sin_palm = math.sin(st.clean_release_angle), math.sin(st.palm_angle)
+        violation = np.maximum(np.abs(np.sum(normal * velocity, axis=-1)) / speed - sin_cone, 0.0)
+        violation += np.maximum(-sin_palm - np.sum(palm * velocity, axis=-1) / speed, 0.0)
+        relative = np.array([0.0, 0.0, -GRAVITY]) - acceleration  # the ball's, relative to the hand
+        size = np.linalg.norm(relative, axis=-1) + 1e-9
+        side = np.abs(np.sum(normal * relative, axis=-1))
+        violation += np.maximum(side / size - sin_cone, 0.0) + np.maximum(side - st.max_finger_drift, 0.0) / GRAVITY
+        violation += np.maximum(-sin_palm - np.sum(palm * relative, axis=-1) / size, 0.0)
+        return violation
+
+    def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray,
+                    count: int | None) -> Scored:
         """:meth:`score` for a fixed stroke line: the launch direction is the line's own, so only
         its speed is free; the approach angle it gives is compared with the requested ones."""
         assert self.direction is not None
         N = len(self)
-        angles = np.asarray(angles, float)
-        rows = np.arange(N).repeat(angles.size)
-        wanted = np.tile(angles, N)
-        p = self.position[rows]
-        v_dir = np.einsum("ijk,k->ij", self.jacobian[rows], self.direction)
+        p = self.position
+        v_dir = self.jacobian @ self.direction  # (N, 3)
         horizontal = np.hypot(v_dir[:, 0], v_dir[:, 1]) + 1e-12
         e = v_dir[:, :2] / horizontal[:, None]
         tan_g = v_dir[:, 2] / horizontal
         pe = p[:, 0] * e[:, 0] + p[:, 1] * e[:, 1]
         disc = pe**2 - (p[:, 0] ** 2 + p[:, 1] ** 2) + distance**2
-        ok = disc >= 0
         d = np.maximum(-pe + np.sqrt(np.maximum(disc, 0.0)), 1e-3)
         drop = p[:, 2] - height
         rise = d * tan_g + drop
-        ok &= (rise > 1e-6) & (d >= MIN_THROW)
+        ok = (disc >= 0) & (rise > 1e-6) & (d >= MIN_THROW)
         v_h = np.sqrt(GRAVITY * d**2 / (2 * np.maximum(rise, 1e-6)))
-        ok &= d / v_h >= self.settings.min_flight_time
-        tan_land = -tan_g - 2 * drop / d  # the approach angle this throw arrives at
-        scale = v_h / horizontal  # joint speed = scale · direction
-        ratios = scale[:, None] * (self.direction / self.limits.velocity)[None, :]
-        violation = np.abs(np.arctan(tan_land) - wanted) + np.where(ok, 0.0, 10.0)
+        flight = d / v_h
+        ok &= flight >= self.settings.min_flight_time
+        arrives = np.arctan(-tan_g - 2 * drop / d)  # the approach angle this throw arrives at
+        scale = v_h / horizontal  # joint velocity = scale · direction
+        velocity = scale[:, None] * v_dir
+        dq = scale[:, None] * self.direction
+        acceleration = np.einsum("nj,nijk,nk->ni", dq, self.hessians, dq)
+        release = self._release_violation(np.arange(N), velocity, acceleration)
+        mismatch = np.abs(arrives[:, None] - angles[None, :])  # (N, A)
+        violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
-        return self._finish(rows, wanted, ratios, turn, d, v_h, violation)
+        A = angles.size
+        rows = np.arange(N).repeat(A)
+        return self._finish(rows, np.tile(angles, N), (dq / self.limits.velocity)[rows], velocity[rows],
+                            acceleration[rows], turn[rows], flight[rows], violation.ravel(), count)
 
-    def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, turn: np.ndarray,
-                d: np.ndarray, v_h: np.ndarray, violation: np.ndarray) -> Scored:
+    def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, velocity: np.ndarray,
+                acceleration: np.ndarray, turn: np.ndarray, flight: np.ndarray, violation: np.ndarray,
+                count: int | None) -> Scored:
+        """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``."""
         lim, st = self.limits, self.settings
         dq = ratios * lim.velocity
         peak = np.max(np.abs(ratios), axis=1)
         violation = violation + np.maximum(peak - 1.0, 0.0)
-        share = np.maximum(np.abs(dq), 1e-9)
-        acc = np.min(lim.acceleration / share, axis=1)
-        jerk = np.min(lim.jerk / share, axis=1)
-        ramp = (1 / (2 * acc) + acc / (2 * jerk)) * (1 + 3 * st.stroke_margin) + 1e-3
-        q = self.q[rows].copy()
+        # The ramp the problem allows (its smooth path limits, see .problem), with a little to spare.
+        by_acceleration = _smooth_max(dq / lim.acceleration)
+        ramp = (0.5 * by_acceleration + 0.5 * _smooth_max(dq / lim.jerk) / by_acceleration) * (
+            1 + 3 * st.stroke_margin) + 1e-3
+        q = self.q[rows]
         # The base joint turns the throw to its heading; a full turn either way where that fits better.
-        base_low, base_high = self.low[0], self.high[0]
-        best = None
+        over = np.full(rows.size, np.inf)
+        base = turn
         for shift in (0.0, 2 * np.pi, -2 * np.pi):
             q0 = turn + shift
-            ends = np.stack([q0 - ramp * dq[:, 0], q0 + ramp * dq[:, 0], q0], axis=1)
-            over = np.maximum(base_low - ends.min(axis=1), 0.0) + np.maximum(ends.max(axis=1) - base_high, 0.0)
-            if best is None:
-                best, base = over, q0
-            else:
-                better = over < best
-                best, base = np.where(better, over, best), np.where(better, q0, base)
-        assert best is not None
+            reach = ramp * np.abs(dq[:, 0])
+            out = np.maximum(self.low[0] - (q0 - reach), 0.0) + np.maximum(q0 + reach - self.high[0], 0.0)
+            better = out < over
+            over, base = np.where(better, out, over), np.where(better, q0, base)
         q[:, 0] = base
-        q_pre, q_post = q - ramp[:, None] * dq, q + ramp[:, None] * dq
-        outside = (np.maximum(self.low - q_pre, 0.0) + np.maximum(q_pre - self.high, 0.0)
-                   + np.maximum(self.low - q_post, 0.0) + np.maximum(q_post - self.high, 0.0))
-        violation = violation + outside[:, 1:].sum(axis=1) + best
-        order = np.lexsort((peak, violation))
-        return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order],
-                      wind=ramp[order], follow=ramp[order], flight=(d / v_h)[order], acc=acc[order],
-                      jerk=jerk[order], peak=peak[order], violation=violation[order])
+        r = ramp[:, None]
+        outside = (np.maximum(self.low - (q - r * dq), 0.0) + np.maximum(q - r * dq - self.high, 0.0)
+                   + np.maximum(self.low - (q + r * dq), 0.0) + np.maximum(q + r * dq - self.high, 0.0))
+        violation = violation + outside[:, 1:].sum(axis=1) + over
+        # The ball's height along the stroke, to second order in the path (the problem checks five points).
+        z, vz, az = self.position[rows, 2], velocity[:, 2], acceleration[:, 2]
+        for s in (-1.0, -0.5, 0.5, 1.0):
+            violation += np.maximum(st.min_height - (z + s * ramp * vz + 0.5 * (s * ramp) ** 2 * az), 0.0)
+        key = np.where(violation <= 0.0, peak, 10.0 + violation)
+        pick = np.argpartition(key, count)[:count] if count is not None and count < key.size else np.arange(key.size)
+        order = pick[np.argsort(key[pick], kind="stable")]
+        return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=ramp[order],
+                      follow=ramp[order], flight=flight[order], peak=peak[order], violation=violation[order])
