@@ -10,19 +10,41 @@ per plan and whether every thread's checks equal the sequential ones).
     python benchmarks/check_time.py
     python benchmarks/check_time.py --repeats 50 --threads 8 --json out.json
 
-Run it at two commits on the same machine, one after the other, to compare them.
+To compare two commits on the same throws (their planners may differ), save the throws at one
+and load them at the other, one run after the other on the same machine:
+
+    python benchmarks/check_time.py --save throws.json
+    python benchmarks/check_time.py --load throws.json     # here, and at the other commit
+
+or let the script do it, alternating the two source folders for a few rounds and keeping each
+plan's best round (the least disturbed by other work on the machine):
+
+    git archive <commit> | tar -x -C /tmp/other
+    python benchmarks/check_time.py --compare /tmp/other --rounds 5
+
+The package is imported from this checkout (or from ``$CHECK_TIME_SOURCE``), never from an
+installed copy.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
+
+SOURCE = Path(__file__).resolve().parents[1]
+sys.path.insert(0, os.environ.get("CHECK_TIME_SOURCE", str(SOURCE)))
 
 
 def plans(count: int, seed: int) -> list:
@@ -41,6 +63,54 @@ def plans(count: int, seed: int) -> list:
     return found
 
 
+def saved(plans_: list) -> list[dict]:
+    """What rebuilds each plan's checked throw: its stroke, release, target and angle request."""
+    return [{"q_pre": p.trajectory.q_pre.tolist(), "q_post": p.trajectory.q_post.tolist(),
+             "release_fraction": p.trajectory.release_fraction, "throw_time": p.trajectory.throw_time,
+             "target": p.target.tolist(), "angle": [p.requested_angle.low, p.requested_angle.high]} for p in plans_]
+
+
+def loaded(rows: list[dict], robot) -> list:  # noqa: ANN001
+    """The throws of :func:`saved`, rebuilt, as objects with a plan's fields the checks read."""
+    from types import SimpleNamespace
+
+    from tossopt.trajectory import ThrowTrajectory
+    from tossopt.validation import AngleRequest
+
+    return [SimpleNamespace(trajectory=ThrowTrajectory.build(np.array(r["q_pre"]), np.array(r["q_post"]),
+                                                             r["release_fraction"], r["throw_time"], robot.limits),
+                            target=np.array(r["target"]), requested_angle=AngleRequest(*r["angle"]))
+            for r in rows]
+
+
+def compare(args: argparse.Namespace) -> None:
+    """Check the same throws with this checkout and with ``args.compare``, alternating."""
+    other = Path(args.compare).resolve()
+    cache = Path(os.environ.get("TOSSOPT_CACHE", Path.home() / ".cache" / "tossopt"))
+    other_cache = cache / f"other-{hashlib.sha256(bytes(other)).hexdigest()[:8]}"  # its libraries apart
+    sources = {"this": (SOURCE, cache), "other": (other, other_cache)}
+    with tempfile.TemporaryDirectory() as tmp:
+        throws = args.load or str(Path(tmp) / "throws.json")
+        if not args.load:
+            subprocess.run([sys.executable, __file__, "-n", str(args.n), "--seed", str(args.seed), "--repeats", "1",
+                            "--save", throws], check=True, stdout=subprocess.DEVNULL)
+        best: dict[str, list[float]] = {}
+        for round_ in range(args.rounds):
+            for label, (source, own_cache) in sources.items():
+                out = str(Path(tmp) / f"{label}.json")
+                env = {**os.environ, "CHECK_TIME_SOURCE": str(source), "TOSSOPT_CACHE": str(own_cache)}
+                subprocess.run([sys.executable, __file__, "--load", throws, "--repeats", str(args.repeats),
+                                "--json", out], check=True, env=env, stdout=subprocess.DEVNULL)
+                per_plan = json.loads(Path(out).read_text())["per_plan_ms"]
+                best[label] = [min(a, b) for a, b in zip(best.get(label, per_plan), per_plan)]
+                print(f"round {round_ + 1}, {label} ({source}): mean {statistics.mean(per_plan):.3f} ms")
+    this, that = statistics.mean(best["this"]), statistics.mean(best["other"])
+    print(f"each plan's best round: this {this:.3f} ms, other {that:.3f} ms per plan; this / other = {this / that:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"this_ms": best["this"], "other_ms": best["other"],
+                                               "ratio": this / that, "rounds": args.rounds}, indent=1))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("-n", type=int, default=20, help="plans (default 20)")
@@ -48,20 +118,27 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=0, help="also check the plans from this many threads")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--json", default="", help="write the figures to this file")
+    parser.add_argument("--save", default="", help="write the planned throws to this file")
+    parser.add_argument("--load", default="", help="check the throws of this file instead of planning")
+    parser.add_argument("--compare", default="", help="another source folder: check the same throws with both")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds of --compare")
     args = parser.parse_args()
+    if args.compare:
+        compare(args)
+        return
 
+    import tossopt
     from tossopt import verify
 
-    try:
-        from tossopt.planning.planner import get_planner
-    except ImportError:  # the planner's module before it moved to tossopt.planning
-        from tossopt.planner import get_planner  # type: ignore[no-redef]
-
-    planner = get_planner()
-    robot, settings = planner.robot, planner.problem.settings
+    robot = tossopt.load_robot("iiwa7")
+    # The checks read no problem settings; without a planner nothing else compiles while they are timed.
+    settings = None
     if not verify.wait_compiled(robot, 900):
         print("warning: the checks' compiled code is not in use (no compiler?): timing the uncompiled functions")
-    found = plans(args.n, args.seed)
+    found = loaded(json.loads(Path(args.load).read_text()), robot) if args.load else plans(args.n, args.seed)
+    if args.save:
+        with open(args.save, "w") as out:
+            json.dump(saved(found), out)
 
     def check(plan):  # noqa: ANN001, ANN202
         return verify.verify_plan(robot, plan.trajectory, plan.target, plan.requested_angle, settings)

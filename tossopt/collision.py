@@ -409,10 +409,12 @@ class SafetyChecker:
 
         def on_stroke(group: _Group, margin: float) -> tuple[float, int, float, bool]:
             rate = float(abs_u[group.joints] @ self.reach[group.joints])
+            data, results = workspace.of(group)
 
             def evaluate(s: float) -> tuple[float, int, float]:
                 samples[0] += 1
-                return (*self._distance(workspace, group, q_pre + s * u), rate)
+                k = pin.computeDistances(self.model, workspace.data, self.geometry, data, q_pre + s * u)
+                return results[k].min_distance, k, rate  # type: ignore[index]
 
             d, k, s, ok, _ = _certify(evaluate, s_lo, s_hi, margin)
             return d, k, s, ok
