@@ -150,3 +150,11 @@ def test_a_pickled_robot_gets_a_workspace_of_its_own():
     q = np.array([0.3, 0.8, -0.2, -1.2, 0.4, 0.9, 0.1])
     assert np.array_equal(again.object_state(q, q)[1], robot.object_state(q, q)[1])
     assert again._data is not robot._data
+
+
+def test_threads_loading_a_robot_at_once_get_the_same_one():
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(8) as pool:
+        robots = list(pool.map(lambda _: load_robot("iiwa14", "seed"), range(16)))
+    assert all(robot is robots[0] for robot in robots)

@@ -181,9 +181,12 @@ def _check_name(value: str, allowed: tuple[str, ...], what: str) -> None:
         )
 
 
-@functools.lru_cache(maxsize=8)
+_LOADING = threading.Lock()
+
+
 def load_robot(name: str = "iiwa7", limits: str = "datasheet") -> Robot:
-    """Load an iiwa with its WSG 50-like gripper.
+    """Load an iiwa with its WSG 50-like gripper (once per name and limits profile: every call,
+    from any thread, gets the same :class:`Robot`).
 
     Args:
         name: ``"iiwa7"`` (KUKA LBR iiwa 7 R800, the seed's arm) or ``"iiwa14"``.
@@ -192,6 +195,12 @@ def load_robot(name: str = "iiwa7", limits: str = "datasheet") -> Robot:
     Raises:
         UnknownRobot: for any other name.
     """
+    with _LOADING:
+        return _load_robot(name, limits)
+
+
+@functools.lru_cache(maxsize=8)
+def _load_robot(name: str, limits: str) -> Robot:
     _check_name(name, ROBOT_NAMES, "robot")
     _check_name(limits, LIMIT_PROFILES, "limits profile")
     facts = _facts()
