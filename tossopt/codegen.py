@@ -166,10 +166,13 @@ class CompiledLibrary:
             if self.library.exists():
                 self._discard()  # a library without its checksum is not trusted
             return False
-        if hashlib.sha256(data).hexdigest() != expected or not self._load(data):
-            self._discard()
-            return False
-        return True
+        try:
+            if hashlib.sha256(data).hexdigest() == expected and self._load(data):
+                return True
+        except OSError:
+            return False  # no private copy could be written: the entry may be sound, and stays
+        self._discard()
+        return False
 
     def _discard(self) -> None:
         for path in (self.library, checksum_path(self.library)):
@@ -177,8 +180,9 @@ class CompiledLibrary:
                 path.unlink()
 
     def _compile(self) -> None:
-        folder = tempfile.mkdtemp(prefix="tossopt-compile-")
+        folder = None
         try:
+            folder = tempfile.mkdtemp(prefix="tossopt-compile-")
             (Path(folder) / "f.c").write_text(self._source)
             if not _COMPILERS.run(["gcc", "-fPIC", "-shared", self._optimisation, "f.c", "-o", "f.so", "-lm"], folder):
                 return  # the virtual machine keeps serving
@@ -195,19 +199,21 @@ class CompiledLibrary:
                 temporary.write_bytes(content)
                 os.replace(temporary, path)
         except OSError:
-            return  # an unwritable cache: the library is in use in this process all the same
+            return  # no work folder, or an unwritable cache (then the library is in use here all the same)
         finally:
-            shutil.rmtree(folder, ignore_errors=True)
+            if folder is not None:
+                shutil.rmtree(folder, ignore_errors=True)
 
     def _load(self, data: bytes) -> bool:
-        """Load the functions from a private copy of the library's bytes; False if they do not load."""
-        try:
-            with tempfile.TemporaryDirectory(prefix="tossopt-load-") as tmp:
-                path = Path(tmp) / self.library.name
-                path.write_bytes(data)
+        """Load the functions from a private copy of the library's bytes; False if CasADi cannot
+        load them (``OSError`` if no private copy can be written)."""
+        with tempfile.TemporaryDirectory(prefix="tossopt-load-") as tmp:
+            path = Path(tmp) / self.library.name
+            path.write_bytes(data)
+            try:
                 compiled = {name: ca.external(name, str(path)) for name in self._names}
-        except (OSError, RuntimeError):
-            return False
+            except RuntimeError:
+                return False
         with self._lock:
             self._compiled, self._loaded = compiled, True
         return True

@@ -198,7 +198,7 @@ class _JointTable:
     unsafe: tuple[tuple[float, float], ...]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Group:
     """Pairs evaluated together (one coal workspace per thread with only them active), and the
     joints that move them (indices into q)."""
