@@ -13,13 +13,14 @@ the arm follows the reference exactly. Torques are clipped at the effort limits 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InvalidRequest
+from ..validation import finite_number
 from .scene import Scene
 
 
@@ -37,8 +38,11 @@ class ArmGains:
     kd: float = 80.0
 
     def __post_init__(self) -> None:
-        if self.kp < 0 or self.kd < 0 or not (math.isfinite(self.kp) and math.isfinite(self.kd)):
-            raise ValueError(f"gains must be finite and >= 0, got kp={self.kp}, kd={self.kd}")
+        for name, unit in (("kp", "[1/s²]"), ("kd", "[1/s]")):
+            value = finite_number(getattr(self, name), f"gain {name}", expected=f"a number {unit}")
+            if value < 0:
+                raise InvalidRequest(f"gain {name} must be 0 or more {unit}, got {value:g}")
+            object.__setattr__(self, name, value)
 
 
 def _arm_without_ball(scene: Scene) -> pin.Model:
@@ -68,6 +72,10 @@ class ArmController:
         self._data_without = self._without_ball.createData()
         self._limit = np.asarray(scene.robot.limits.effort) if scene.torque_limited else None
         self.last_command = np.zeros(7)
+
+    def __repr__(self) -> str:
+        clipped = "clipped at the effort limits" if self._limit is not None else "unclipped"
+        return f"ArmController({self.scene.robot.name}, kp={self.gains.kp:g}, kd={self.gains.kd:g}, {clipped})"
 
     def torque(self, q: np.ndarray, dq: np.ndarray, q_ref: np.ndarray, dq_ref: np.ndarray,
                ddq_ref: np.ndarray, *, holding: bool) -> np.ndarray:

@@ -27,8 +27,39 @@ import mujoco
 import numpy as np
 
 from ..ballistics import GRAVITY
+from ..errors import InvalidRequest, SimulationFailed
+from ..validation import finite_number
 from .control import ArmController
 from .scene import Scene
+
+
+def _triple(values: np.ndarray) -> str:
+    return "(" + ", ".join(f"{round(float(v), 2) + 0.0:.2f}" for v in values) + ")"
+
+
+def _rig_arguments(scene: Scene, q: np.ndarray | None, settle: float, max_time: float,
+                   release_dt: float | None, settings: GripperSettings | None) -> np.ndarray:
+    """Check a rig's arguments; returns ``q`` (7,) [rad]."""
+    if not isinstance(scene, Scene):
+        raise InvalidRequest(f"scene must be a tossopt.sim.Scene (build_scene(robot)), got {type(scene).__name__}")
+    if settings is not None and not isinstance(settings, GripperSettings):
+        raise InvalidRequest(f"settings must be a GripperSettings or None, got {type(settings).__name__}")
+    for name, value, high in (("settle", settle, 10.0), ("max_time", max_time, 10.0)):
+        number = finite_number(value, name, expected="a number [s]")
+        if not 0 < number <= high:
+            raise InvalidRequest(f"{name} must be above 0 and at most {high:g} s, got {number:g}")
+    if release_dt is not None:
+        step = finite_number(release_dt, "release_dt", expected="a number [s]")
+        if not 1e-6 <= step <= scene.timestep:
+            raise InvalidRequest(f"release_dt must lie in [1e-06, {scene.timestep:g}] s (at most the scene's "
+                                 f"step), got {step:g}")
+    try:
+        joints = np.zeros(7) if q is None else np.asarray(q, dtype=float).reshape(7)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"q must be 7 joint positions [rad], got {q!r}") from exc
+    if not np.all(np.isfinite(joints)):
+        raise InvalidRequest(f"q must be finite, got {joints.tolist()}")
+    return joints
 
 
 @dataclass(frozen=True)
@@ -52,11 +83,14 @@ class GripperSettings:
     command_period: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("max_speed", "max_acceleration", "open_position", "squeeze"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"gripper {name} must be positive, got {getattr(self, name)}")
-        if self.command_period < 0:
-            raise ValueError(f"command_period must be >= 0 s, got {self.command_period}")
+        units = {"max_speed": "[m/s]", "max_acceleration": "[m/s²]", "open_position": "[m]", "squeeze": "[m]",
+                 "command_period": "[s]"}
+        for name, unit in units.items():
+            value = finite_number(getattr(self, name), f"gripper {name}", expected=f"a number {unit}")
+            if value < 0 or (value == 0 and name != "command_period"):
+                allowed = "0 or more" if name == "command_period" else "positive"
+                raise InvalidRequest(f"gripper {name} must be {allowed} {unit}, got {value:g}")
+            object.__setattr__(self, name, value)
 
     @classmethod
     def from_robot_facts(cls, gripper: dict[str, float], *, command_period: float = 0.0) -> GripperSettings:
@@ -111,8 +145,8 @@ class Gripper:
 
     def __init__(self, scene: Scene, settings: GripperSettings | None = None,
                  model: mujoco.MjModel | None = None, latency: float = 0.0) -> None:
-        if not latency >= 0:
-            raise ValueError(f"a gripper latency must be >= 0 s, got {latency}")
+        if not latency >= 0 or not math.isfinite(latency):
+            raise InvalidRequest(f"a gripper latency must be a finite number of seconds >= 0, got {latency}")
         self.scene = scene
         self.latency = float(latency)
         self.model = scene.model if model is None else model
@@ -124,6 +158,13 @@ class Gripper:
         self.opened_at: float | None = None
         self.slipped_at: float | None = None
         self._start = np.zeros(2)
+
+    def __repr__(self) -> str:
+        state = ("holding" if self.requested_at is None else
+                 f"open requested at {self.requested_at:.4f} s" if self.opened_at is None else
+                 f"opened at {self.opened_at:.4f} s")
+        return (f"Gripper({self.scene.robot.name}, {self.settings.max_speed:g} m/s, "
+                f"{self.settings.max_acceleration:g} m/s², {state})")
 
     @property
     def can_lock(self) -> bool:
@@ -203,6 +244,11 @@ class OpeningDelay:
     held_drift: float
     effective: float = math.nan
 
+    def __repr__(self) -> str:
+        return (f"OpeningDelay(separation {1e3 * self.separation:.2f} ms, effective {1e3 * self.effective:.2f} ms, "
+                f"1 cm open after {1e3 * self.one_centimetre:.1f} ms, grip {self.grip_force:.1f} N, "
+                f"held drift {1e3 * self.held_drift:.3f} mm)")
+
 
 @dataclass(frozen=True)
 class GraspMotion:
@@ -224,9 +270,19 @@ class GraspMotion:
 
     def __post_init__(self) -> None:
         for name in ("load", "angular_velocity", "angular_acceleration"):
-            array = np.array(getattr(self, name), dtype=float).reshape(3)
+            value = getattr(self, name)
+            try:
+                array = np.array(value, dtype=float).reshape(3)
+            except (TypeError, ValueError) as exc:
+                raise InvalidRequest(f"GraspMotion {name} must be 3 numbers, got {value!r}") from exc
+            if not np.all(np.isfinite(array)):
+                raise InvalidRequest(f"GraspMotion {name} must be finite, got {array.tolist()}")
             array.setflags(write=False)
             object.__setattr__(self, name, array)
+
+    def __repr__(self) -> str:
+        return (f"GraspMotion(load={_triple(self.load)} m/s², angular_velocity={_triple(self.angular_velocity)} "
+                f"rad/s, angular_acceleration={_triple(self.angular_acceleration)} rad/s²)")
 
     def relative_acceleration(self, r: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Acceleration [m/s²] relative to the frame of a free point at ``r`` [m] moving at ``u`` [m/s]."""
@@ -276,6 +332,11 @@ class ReleaseTiming:
             array = np.array(getattr(self, name), dtype=float)
             array.setflags(write=False)
             object.__setattr__(self, name, array)
+
+    def __repr__(self) -> str:
+        return (f"ReleaseTiming(delay {1e3 * self.delay:.2f} ms, separation {1e3 * self.separation:.2f} ms, "
+                f"sideways push {1e3 * float(np.linalg.norm(self.push)):.1f} mm/s, load {_triple(self.load)} m/s², "
+                f"step {1e3 * self.timestep:g} ms)")
 
 
 @dataclass(frozen=True)
@@ -371,8 +432,10 @@ def _run_rig(scene: Scene, q: np.ndarray, motion: GraspMotion, settle: float, se
             t_cm = t + h - t_cmd
         if timing is not None and (t_cm is not None or not one_centimetre):
             return _RigRun(timing, math.nan if t_cm is None else t_cm, grip_force, drift)
-    raise RuntimeError(f"the gripper did not release the ball within {max_time} s of the open command "
-                       f"(load {np.round(load, 2).tolist()} m/s² in the grasp frame)")
+    raise SimulationFailed(f"the gripper did not release the ball within {max_time} s of the open command "
+                           f"(load {np.round(load, 2).tolist()} m/s² in the grasp frame): the fingers could not "
+                           f"open, or the load holds the ball against a finger; give a longer max_time or check "
+                           f"the gripper settings")
 
 
 def measure_release(
@@ -408,12 +471,14 @@ def measure_release(
         The :class:`ReleaseTiming`.
 
     Raises:
-        RuntimeError: if the ball has not left the fingers within ``max_time``.
+        InvalidRequest: arguments of the wrong type, shape or range.
+        SimulationFailed: (a ``RuntimeError`` too) if the ball has not left the fingers within
+            ``max_time``.
     """
-    q = np.zeros(7) if q is None else np.asarray(q, dtype=float)
+    q = _rig_arguments(scene, q, settle, max_time, release_dt, settings)
     base = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
     if not isinstance(motion, GraspMotion):
-        motion = GraspMotion(load=np.asarray(motion, dtype=float))
+        motion = GraspMotion(load=motion)
     return _run_rig(scene, q, motion, settle, base, release_dt, max_time).timing
 
 
@@ -461,11 +526,15 @@ def measure_opening_delay(
         The measured :class:`OpeningDelay`.
 
     Raises:
-        RuntimeError: if the ball does not separate or the fingers do not open within ``max_time``.
+        InvalidRequest: arguments of the wrong type, shape or range.
+        SimulationFailed: (a ``RuntimeError`` too) if the ball does not separate or the fingers do
+            not open within ``max_time``.
     """
-    q = np.zeros(7) if q is None else np.asarray(q, dtype=float)
+    q = _rig_arguments(scene, q, settle, max_time, release_dt, settings)
     base = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
-    pull = GRAVITY if pull is None else float(pull)
+    pull = GRAVITY if pull is None else finite_number(pull, "pull", expected="a number [m/s²]")
+    if not 0 <= pull <= 100 * GRAVITY:
+        raise InvalidRequest(f"pull must lie in [0, {100 * GRAVITY:g}] m/s², got {pull:g}")
     if pull > 0:
         load = np.array([0.0, pull, 0.0])
     else:

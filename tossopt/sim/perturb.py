@@ -47,10 +47,14 @@ POSITION_NOISE = 1e-4
 VELOCITY_NOISE = 1e-2
 """Default joint velocity noise [rad/s] (filtered 1 ms position differences)."""
 
-ISSUE_DELAY = 0.02
-ISSUE_MASS = (0.5, 2.0)
-ISSUE_OFFSET = 0.01
-ISSUE_FRICTION = (0.3, 1.0)
+STUDIED_DELAY = 0.02
+"""The studied range's extra opening delay, either way [s]."""
+STUDIED_MASS = (0.5, 2.0)
+"""The studied range of ball mass factors."""
+STUDIED_OFFSET = 0.01
+"""The studied grasp offset [m]."""
+STUDIED_FRICTION = (0.3, 1.0)
+"""The studied range of ball–pad friction coefficients."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +71,8 @@ class Perturbation:
         velocity_noise: joint velocity sensor noise, standard deviation [rad/s], ``[0, 1]``.
         seed: seed of the sensor noise (one stream per throw).
 
-    Compared by identity (it holds an array); compare ``repr`` for equal values.
+    Compared by identity (it holds an array); compare ``repr`` (which names every value that
+    differs from the default) for equal values. :meth:`describe` says it in ms, ×, cm.
 
     Raises:
         InvalidRequest: a value that is not a finite number or lies out of its range.
@@ -108,6 +113,20 @@ class Perturbation:
             raise InvalidRequest(f"perturbation seed must be a non-negative integer, got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))
 
+    def __repr__(self) -> str:
+        # Every value that differs from the default, so that equal reprs mean equal perturbations.
+        parts = []
+        for name, default in (("opening_delay", 0.0), ("mass_factor", 1.0), ("friction", None),
+                              ("position_noise", 0.0), ("velocity_noise", 0.0)):
+            value = getattr(self, name)
+            if value != default:
+                parts.append(f"{name}={value!r}")
+        if np.any(self.ball_offset):
+            parts.insert(2, f"ball_offset=({', '.join(repr(float(v)) for v in self.ball_offset)})")
+        if self.seed:
+            parts.append(f"seed={self.seed}")
+        return f"Perturbation({', '.join(parts)})"
+
     @property
     def noisy(self) -> bool:
         """Whether the joint sensors are noisy."""
@@ -125,16 +144,16 @@ class Perturbation:
 
     @classmethod
     def random(cls, rng: np.random.Generator) -> Perturbation:
-        """A random perturbation within the issue's ranges, drawn from ``rng``.
+        """A random perturbation within the studied ranges, drawn from ``rng``.
 
         Delay uniform in ±20 ms; mass ×0.5–×2 log-uniform; a 1 cm offset in a random direction of
         the pads' plane; friction uniform in 0.3–1.0; sensor noise on at the default figures.
         """
         angle = rng.uniform(0.0, 2 * math.pi)
-        return cls(opening_delay=float(rng.uniform(-ISSUE_DELAY, ISSUE_DELAY)),
-                   mass_factor=float(math.exp(rng.uniform(math.log(ISSUE_MASS[0]), math.log(ISSUE_MASS[1])))),
+        return cls(opening_delay=float(rng.uniform(-STUDIED_DELAY, STUDIED_DELAY)),
+                   mass_factor=float(math.exp(rng.uniform(math.log(STUDIED_MASS[0]), math.log(STUDIED_MASS[1])))),
                    ball_offset=offset_towards(angle),
-                   friction=float(rng.uniform(*ISSUE_FRICTION)),
+                   friction=float(rng.uniform(*STUDIED_FRICTION)),
                    position_noise=POSITION_NOISE, velocity_noise=VELOCITY_NOISE,
                    seed=int(rng.integers(2**31)))
 
@@ -182,7 +201,7 @@ class Perturbation:
         mujoco.mj_forward(model, data)
 
 
-def offset_towards(angle: float, length: float = ISSUE_OFFSET) -> np.ndarray:
+def offset_towards(angle: float, length: float = STUDIED_OFFSET) -> np.ndarray:
     """A ball offset of ``length`` [m] in the pads' plane, ``angle`` [rad] from the palm's normal (y)."""
     return readonly([0.0, length * math.cos(angle), length * math.sin(angle)])
 
@@ -212,7 +231,7 @@ PERTURBATION_KINDS = ("delay -20 ms", "delay +20 ms", "mass x0.5", "mass x2", "o
 
 
 def extreme(kind: str, rng: np.random.Generator) -> Perturbation:
-    """One perturbation kind alone at an end of the issue's range (:data:`PERTURBATION_KINDS`).
+    """One perturbation kind alone at an end of the studied range (:data:`PERTURBATION_KINDS`).
 
     ``rng`` draws the offset's direction and the noise seed.
 
@@ -221,13 +240,13 @@ def extreme(kind: str, rng: np.random.Generator) -> Perturbation:
     """
     angle, seed = rng.uniform(0.0, 2 * math.pi), int(rng.integers(2**31))
     kinds = {
-        "delay -20 ms": Perturbation(opening_delay=-ISSUE_DELAY),
-        "delay +20 ms": Perturbation(opening_delay=ISSUE_DELAY),
-        "mass x0.5": Perturbation(mass_factor=ISSUE_MASS[0]),
-        "mass x2": Perturbation(mass_factor=ISSUE_MASS[1]),
+        "delay -20 ms": Perturbation(opening_delay=-STUDIED_DELAY),
+        "delay +20 ms": Perturbation(opening_delay=STUDIED_DELAY),
+        "mass x0.5": Perturbation(mass_factor=STUDIED_MASS[0]),
+        "mass x2": Perturbation(mass_factor=STUDIED_MASS[1]),
         "offset 1 cm": Perturbation(ball_offset=offset_towards(angle)),
-        "friction 0.3": Perturbation(friction=ISSUE_FRICTION[0]),
-        "friction 1.0": Perturbation(friction=ISSUE_FRICTION[1]),
+        "friction 0.3": Perturbation(friction=STUDIED_FRICTION[0]),
+        "friction 1.0": Perturbation(friction=STUDIED_FRICTION[1]),
         "sensor noise": Perturbation(position_noise=POSITION_NOISE, velocity_noise=VELOCITY_NOISE, seed=seed),
     }
     if kind not in kinds:

@@ -15,7 +15,9 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InvalidRequest
 from ..robot import Robot
+from ..validation import finite_number
 
 
 class ReleaseController(Protocol):
@@ -39,10 +41,16 @@ class CompensatedRelease:
     """
 
     def __init__(self, release_time: float, delay: float, timestep: float) -> None:
-        if not math.isfinite(delay):
-            raise ValueError(f"an opening delay must be finite [s], got {delay}")
+        release_time = finite_number(release_time, "release_time", expected="a number [s]")
+        delay = finite_number(delay, "an opening delay", expected="a number [s]")
+        timestep = finite_number(timestep, "timestep", expected="a number [s]")
+        if timestep <= 0:
+            raise InvalidRequest(f"timestep must be positive [s], got {timestep:g}")
         self.open_time = release_time - delay
         self._half_step = 0.5 * timestep
+
+    def __repr__(self) -> str:
+        return f"CompensatedRelease(open at {self.open_time:.4f} s)"
 
     def should_open(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
         return t >= self.open_time - self._half_step
@@ -77,7 +85,13 @@ class LaunchAngleRelease:
     def __init__(self, robot: Robot, planned_velocity: np.ndarray, threshold: float, direction: int,
                  arm_fraction: float = 0.1) -> None:
         if direction not in (-1, 1):
-            raise ValueError(f"direction must be +1 or -1, got {direction}")
+            raise InvalidRequest(f"direction must be +1 or -1, got {direction!r}")
+        threshold = finite_number(threshold, "threshold", expected="a number [rad]")
+        if abs(threshold) >= math.pi / 2:
+            raise InvalidRequest(f"threshold is in radians and must lie within ±pi/2, got {threshold:g}")
+        arm_fraction = finite_number(arm_fraction, "arm_fraction", expected="a number")
+        if not 0 <= arm_fraction < 1:
+            raise InvalidRequest(f"arm_fraction must lie in [0, 1), got {arm_fraction:g}")
         self.robot = robot
         self.planned_angle = launch_angle(planned_velocity)
         self.threshold = float(threshold)
@@ -85,6 +99,10 @@ class LaunchAngleRelease:
         self.arm_speed = arm_fraction * float(np.linalg.norm(planned_velocity))
         self._data = robot.model.createData()
         self.last_angle = math.nan
+
+    def __repr__(self) -> str:
+        return (f"LaunchAngleRelease(planned launch angle {math.degrees(self.planned_angle):.2f}°, threshold "
+                f"{math.degrees(self.threshold):+.2f}°, direction {self.direction:+d})")
 
     def ball_velocity(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """World velocity [m/s] of the ball centre for joint state ``q``, ``dq``."""

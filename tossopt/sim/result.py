@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidRequest
 from ..robot import Limits
 
 _ARRAYS = (
@@ -19,6 +20,11 @@ _ARRAYS = (
     "release_tracking_velocity",
 )
 _NAN3 = (math.nan, math.nan, math.nan)
+
+
+def _point(values: np.ndarray, digits: int = 3) -> str:
+    """``(x, y, z)`` rounded, without ``-0.000`` (a rounded negative zero reads as a sign)."""
+    return "(" + ", ".join(f"{round(float(v), digits) + 0.0:.{digits}f}" for v in values) + ")"
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,8 +136,18 @@ class SimResult:
             object.__setattr__(self, name, array)
         n, m = len(self.times), len(self.joint_positions)
         if self.ball_positions.shape != (n, 3) or m > n:
-            raise ValueError(f"inconsistent sample counts: {n} times, {self.ball_positions.shape} ball, "
+            raise InvalidRequest(f"inconsistent sample counts: {n} times, {self.ball_positions.shape} ball, "
                              f"{m} joint samples")
+
+    def __repr__(self) -> str:
+        if self.landed:
+            outcome = (f"landed at {_point(self.landing)} m, xy error {100 * self.xy_error:.2f} cm, "
+                       f"angle error {math.degrees(self.angle_error):+.2f}°")
+        else:
+            outcome = f"no landing (released={self.released})"
+        perturbed = "" if self.perturbation == "none" else f", perturbation: {self.perturbation}"
+        return (f"SimResult(target {_point(self.target)} m, {self.release_mode} release: {outcome}, "
+                f"{len(self.times)} samples{perturbed})")
 
     @property
     def joint_times(self) -> np.ndarray:

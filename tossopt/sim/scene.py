@@ -31,7 +31,9 @@ import mujoco
 import numpy as np
 
 from ..ballistics import GRAVITY
+from ..errors import InvalidRequest
 from ..robot import Robot
+from ..validation import finite_number
 
 ARM_JOINTS = tuple(f"iiwa_joint_{k}" for k in range(1, 8))
 BALL_SITE = "ball_center_site"
@@ -76,15 +78,30 @@ class SceneOptions:
     grip_lock: bool = True
 
     def __post_init__(self) -> None:
-        if not 0 < self.timestep <= 0.01:
-            raise ValueError(f"timestep must lie in (0, 0.01] s, got {self.timestep}")
-        if self.fine_timestep is not None and not 0 < self.fine_timestep <= self.timestep:
-            raise ValueError(f"fine_timestep must lie in (0, timestep] s, got {self.fine_timestep}")
+        timestep = finite_number(self.timestep, "timestep", expected="a number [s]")
+        if not 0 < timestep <= 0.01:
+            raise InvalidRequest(f"timestep must lie in (0, 0.01] s, got {timestep:g}")
+        object.__setattr__(self, "timestep", timestep)
+        if self.fine_timestep is not None:
+            fine = finite_number(self.fine_timestep, "fine_timestep", expected="a number [s] or None")
+            if not 0 < fine <= timestep:
+                raise InvalidRequest(f"fine_timestep must lie in (0, timestep = {timestep:g}] s, got {fine:g}")
+            object.__setattr__(self, "fine_timestep", fine)
         if self.condim not in (1, 3, 4, 6):
-            raise ValueError(f"condim must be 1, 3, 4 or 6, got {self.condim}")
-        for name in ("impratio", "finger_kp", "finger_force"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+            raise InvalidRequest(f"condim must be 1, 3, 4 or 6, got {self.condim!r}")
+        for name in ("impratio", "finger_kp", "finger_kv", "finger_force"):
+            value = finite_number(getattr(self, name), name)
+            if value < 0 or (value == 0 and name != "finger_kv"):
+                raise InvalidRequest(f"{name} must be {'0 or more' if name == 'finger_kv' else 'positive'}, "
+                                     f"got {value:g}")
+        for name, size in (("friction", 3), ("solimp", 5), ("solref", 2)):
+            value = getattr(self, name)
+            if value is None and name == "solref":
+                continue
+            numbers = np.asarray(value, dtype=float) if isinstance(value, (tuple, list, np.ndarray)) else None
+            if numbers is None or numbers.shape != (size,) or not np.all(np.isfinite(numbers)):
+                raise InvalidRequest(f"{name} must be {size} finite numbers, got {value!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in numbers))  # hashable: scenes are cached
 
     @property
     def contact_solref(self) -> tuple[float, float]:
@@ -130,6 +147,13 @@ class Scene:
     torque_limited: bool
     grip_lock: int = -1
     grasp_body: int = -1
+
+    def __repr__(self) -> str:
+        fine = self.options.fine_timestep
+        return (f"Scene({self.robot.name}, {self.robot.limits.name} limits, step {self.timestep * 1e3:g} ms"
+                f"{'' if fine is None else f', release step {fine * 1e3:g} ms'}, "
+                f"grip lock {'on' if self.grip_lock >= 0 else 'off'}, "
+                f"torques {'clipped' if self.torque_limited else 'unclipped'})")
 
     @property
     def timestep(self) -> float:
@@ -242,7 +266,15 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
 
     Returns:
         The compiled :class:`Scene`.
+
+    Raises:
+        InvalidRequest: ``robot`` is not a :class:`~tossopt.Robot` or ``options`` not a
+            :class:`SceneOptions`.
     """
+    if not isinstance(robot, Robot):
+        raise InvalidRequest(f"build_scene() takes a tossopt.Robot (tossopt.load_robot()), got {type(robot).__name__}")
+    if options is not None and not isinstance(options, SceneOptions):
+        raise InvalidRequest(f"options must be a SceneOptions or None, got {type(options).__name__}")
     options = options or SceneOptions()
     spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
     spec.compiler.fusestatic = False  # keep the ball_center frame as a body
