@@ -173,3 +173,89 @@ def test_eval_command_rejects_bad_perturbation_options_with_a_typed_error(method
                               closed_loop=closed_loop, perturb_seed=0)
     with pytest.raises(InvalidRequest, match=match):
         main(args)
+
+
+# --- reprs and input checks ----------------------------------------------------------------------
+
+
+def test_records_and_rows_have_short_readable_reprs():
+    landed = ThrowRecord(2, [1.2, -1e-12, 0.5], 1.2, "tossopt", None, True, landed=True, released=True,
+                         xy_error=0.0011, angle_error_deg=0.02, heading_error_deg=-0.004)
+    assert repr(landed) == "ThrowRecord(#2 (1.20, 0.00, 0.50) m, tossopt, compensated: xy 0.11 cm, angle +0.02°, " \
+                           "φ -0.004°)"
+    refused = ThrowRecord(5, [6.0, 0.0, 0.0], 6.0, "tossopt", None, False,
+                          refusal="cannot throw to target (6.000, 0.000, 0.000) m. Try a closer target.")
+    assert refused.summary() == "refused: cannot throw to target (6.000, 0.000, 0.000) m"
+    (row,) = summarize([landed, refused])
+    text = repr(row)
+    assert text.startswith("Row(tossopt, compensated: 1/2 planned, 1 landed, RMS XY 0.11 cm") and len(text) < 150
+
+
+@pytest.mark.parametrize(("call", "words"), [
+    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.zeros((2, 2)), "tossopt", -0.7),
+     ["targets", "(N, 3)"]),
+    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "drake", -0.7),
+     ["method", "'tossopt'"]),
+    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
+                                                                            robot="ur5"), ["robot", "'iiwa7'"]),
+    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", 0.7),
+     ["approach_angle"]),
+    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
+                                                                            workers=0), ["workers", ">= 1"]),
+    (lambda: __import__("tossopt.evaluate", fromlist=["make_throw"]).make_throw(
+        "both", np.ones(3), -0.7, "iiwa7", "datasheet"), ["method", "'seed'"]),
+])
+def test_a_grid_run_checks_its_arguments_before_any_worker_starts(call, words, monkeypatch):
+    from tossopt import evaluate
+
+    monkeypatch.setattr(evaluate, "run_pool", lambda *a, **k: pytest.fail("the run started"))
+    with pytest.raises(InvalidRequest) as refused:
+        call()
+    for word in words:
+        assert word in str(refused.value)
+
+
+def test_eval_checks_its_output_paths_before_the_first_target(tmp_path, monkeypatch):
+    from tossopt import evaluate
+
+    monkeypatch.setattr(evaluate, "run_grid", lambda *a, **k: pytest.fail("the evaluation started"))
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt",
+                              json=str(tmp_path / "missing" / "r.json"), markdown=None, png=None, small=True,
+                              workers=1)
+    with pytest.raises(InvalidRequest, match="--json .* does not exist"):
+        main(args)
+
+
+def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch):
+    from tossopt import robustness
+    from tossopt.robustness import RobustRecord
+
+    def fake_run(targets, approach, scenarios, **options):
+        return [RobustRecord(0, [1.2, 0.5, 0.0], 1.3, s, "", c, True, landed=True, xy_error=0.01 * (k + 1))
+                for s in scenarios for k, c in enumerate(("compensated", "seed"))]
+
+    monkeypatch.setattr(robustness, "run_robustness", fake_run)
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt", json=None,
+                              markdown=None, png=str(tmp_path / "bars.png"), small=True, workers=1,
+                              perturb="mass x2", closed_loop=False, perturb_seed=0)
+    assert main(args) == 0
+    assert (tmp_path / "bars.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_scenarios_say_their_approach_in_degrees_and_an_unknown_one_is_a_typed_error():
+    from tossopt.errors import UnknownScenario
+    from tossopt.scenarios import ScenarioOutcome, run_scenario, scenario
+
+    assert repr(scenario("high goal")) == "Scenario('high goal', target (-1.00, 1.00, 4.00) m, approach -89.0° to " \
+                                          "-45.0°)"
+    with pytest.raises(UnknownScenario, match="no scenario 'free throw'; the scenarios are 'bin at 1.41 m'") as e:
+        scenario("free throw")
+    assert isinstance(e.value, KeyError) and isinstance(e.value, InvalidRequest)
+    with pytest.raises(InvalidRequest, match="limits must be one of"):
+        run_scenario(scenario("high goal"), "loose")
+    with pytest.raises(InvalidRequest, match="takes a Scenario"):
+        run_scenario("high goal")
+    outcome = ScenarioOutcome(scenario("high goal"), "datasheet", None,
+                              __import__("tossopt").InfeasibleThrow("long. Try x.", reason="too high"), None, None,
+                              0.1)
+    assert repr(outcome) == "ScenarioOutcome('high goal', datasheet limits: refused: too high)"

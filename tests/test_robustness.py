@@ -121,7 +121,7 @@ def test_the_timing_fit_finds_an_early_release_and_cancels_it(plan) -> None:
     assert corrected.xy_error < 0.1 * corrected.first.xy_error
 
 
-def test_random_perturbations_stay_in_the_issues_ranges_and_replay_from_their_seed() -> None:
+def test_random_perturbations_stay_in_the_studied_ranges_and_replay_from_their_seed() -> None:
     draws = [Perturbation.random(np.random.default_rng([7, k])) for k in range(300)]
     delays = np.array([p.opening_delay for p in draws])
     masses = np.array([p.mass_factor for p in draws])
@@ -157,3 +157,61 @@ def test_out_of_range_or_non_finite_perturbations_raise_a_typed_error(values) ->
 def test_simulate_refuses_a_perturbation_that_is_not_one(plan) -> None:
     with pytest.raises(InvalidRequest, match="perturbation"):
         simulate(plan, perturbation={"opening_delay": 0.02})  # type: ignore[arg-type]
+
+
+# --- reprs and input checks ----------------------------------------------------------------------
+
+
+def test_a_corrected_throw_and_its_records_have_short_readable_reprs(plan) -> None:
+    from tossopt.robustness import CorrectedThrow, RobustRecord, RobustRow
+
+    corrected = correct_once(plan, Perturbation(opening_delay=0.01))
+    text = repr(corrected)
+    assert len(text) < 200 and "array(" not in text and "SimResult(" not in text
+    assert text.startswith("CorrectedThrow(first throw ") and "second throw" in text
+    record = RobustRecord(3, [1.2, 0.5, -1e-12], 1.3, "mass x2", "mass ×2.00", "compensated", True, landed=True,
+                          xy_error=0.0123)
+    assert repr(record) == "RobustRecord(#3 (1.20, 0.50, 0.00) m, mass x2, compensated: xy 1.23 cm)"
+    refused = RobustRecord(4, [9.0, 0.0, 0.0], 9.0, "none", "", "seed", False, refusal="too far. Try closer.")
+    assert refused.summary() == "refused: too far"
+    row = RobustRow("none", "seed", 6, 5, 1.234, 1.0, 2.5, 1, 0)
+    assert repr(row) == ("RobustRow(none, seed: 5/6 landed, RMS XY 1.23 cm, median 1.00 cm, worst 2.5 cm, "
+                         "1 refused)")
+    assert isinstance(corrected, CorrectedThrow)
+
+
+@pytest.mark.parametrize(("call", "words"), [
+    (lambda plan: correct_once(plan, release="seed", timing=True), ["timing fit", "compensated"]),
+    (lambda plan: correct_once(plan, perturbation="delay +20 ms"), ["perturbation", "Perturbation"]),
+    (lambda plan: correct_once("plan"), ["correct_once", "tossopt.plan"]),
+    (lambda plan: __import__("tossopt.robustness", fromlist=["timing_fit"]).timing_fit(plan, [0.01]),
+     ["miss", "(2,)"]),
+    (lambda plan: __import__("tossopt.robustness", fromlist=["timing_fit"]).timing_fit(plan, [0.01, 0.0],
+                                                                                        bound=-1.0),
+     ["bound", "(0, 1]"]),
+    (lambda plan: scenario_perturbation("none", 3), ["rng", "default_rng"]),
+])
+def test_the_robustness_calls_check_their_arguments_with_a_typed_error(plan, call, words) -> None:
+    with pytest.raises(InvalidRequest) as refused:
+        call(plan)
+    for word in words:
+        assert word in str(refused.value)
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ({"scenarios": "random"}, ["scenarios must be a tuple", "('random',)"]),
+    ({"scenarios": ("gravity x2",)}, ["must be one of", "'sensor noise'"]),
+    ({"seed": -1}, ["seed", ">= 0"]),
+    ({"workers": 0}, ["workers", ">= 1"]),
+    ({"targets": np.zeros((3, 2))}, ["targets", "(N, 3)"]),
+])
+def test_a_robustness_run_checks_its_arguments_before_any_worker_starts(options, words, monkeypatch) -> None:
+    from tossopt import evaluate
+    from tossopt.robustness import run_robustness
+
+    monkeypatch.setattr(evaluate, "run_pool", lambda *a, **k: pytest.fail("the run started"))
+    arguments = {"targets": np.array([[1.2, 0.5, 0.0]]), "approach": -0.7, "scenarios": ("none",), **options}
+    with pytest.raises(InvalidRequest) as refused:
+        run_robustness(arguments.pop("targets"), arguments.pop("approach"), arguments.pop("scenarios"), **arguments)
+    for word in words:
+        assert word in str(refused.value)

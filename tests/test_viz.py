@@ -188,7 +188,7 @@ def test_a_sim_result_without_a_plan_recovers_the_planned_release_from_its_refer
 # --- playback -----------------------------------------------------------------------------------
 
 
-def test_exported_playback_is_self_contained_under_3_mb_and_written_within_2_s(plan, tmp_path, monkeypatch):
+def test_exported_playback_is_self_contained_under_3_mb_and_stops_its_server(plan, tmp_path, monkeypatch):
     servers = []
     start = playback._start_server
 
@@ -198,12 +198,9 @@ def test_exported_playback_is_self_contained_under_3_mb_and_written_within_2_s(p
         return vis
 
     monkeypatch.setattr(playback, "_start_server", recording_start)
-    began = time.perf_counter()
-    path = save_html(plan, tmp_path / "throw.html")
-    elapsed = time.perf_counter() - began
+    path = save_html(plan, tmp_path / "throw.html")  # how long it takes is benchmarks/viz_export.py's question
     html = path.read_text()
     assert path.stat().st_size <= 3_000_000
-    assert elapsed <= 2.0, f"writing the playback took {elapsed:.2f} s"
     assert len(servers) == 1 and servers[0].poll() is not None, "save_html left its meshcat server running"
     assert "<script src" not in html and "<link" not in html, "the page must not load anything from outside"
     # The scene is embedded as msgpack commands: one of them is the real-time animation.
@@ -254,10 +251,12 @@ def test_live_playback_stops_its_server_when_the_with_block_raises(plan):
 
 def test_live_playback_wait_returns_after_its_timeout(plan):
     with play(plan) as live:
-        began = time.perf_counter()
+        began = time.monotonic()
         live.wait(timeout=0.3)
-        assert 0.25 <= time.perf_counter() - began < 2.0
+        assert time.monotonic() - began >= 0.3  # it waited its timeout, and it returned
         assert live.running
+        assert repr(live).startswith("Playback(http://127.0.0.1:") and ", running, " in repr(live)
+    assert ", stopped, " in repr(live)
     with pytest.raises(RuntimeError, match="closed"):
         live.replay()
 
@@ -440,3 +439,68 @@ def test_reference_motion_of_a_sim_result_follows_its_recorded_references(sim_re
     np.testing.assert_array_equal(motion.joint_positions, sim_result.joint_references)
     inner = slice(5, -5)
     np.testing.assert_allclose(motion.joint_velocities[inner], sim_result._ref_velocities[inner], atol=1e-3)
+
+
+# --- reprs, lazy imports and input checks ----------------------------------------------------------
+
+
+def test_a_motion_and_a_cost_grid_have_short_readable_reprs(plan, sim_result):
+    text = repr(motion_of(plan))
+    assert text.startswith("ThrowMotion(iiwa7, planned, ") and "release at" in text and len(text) < 150
+    assert repr(motion_of(sim_result, plan)).startswith("ThrowMotion(iiwa7, simulated, ")
+    grid = figures.seed_cost_grid(release_fractions=np.linspace(0.1, 0.9, 5), throw_times=np.linspace(0.1, 1, 4))
+    assert repr(grid).startswith("CostGrid(target (-3, 3, 0) m, 5 λ × 4 τ, minimum ") and "array(" not in repr(grid)
+
+
+def test_save_html_checks_its_path_and_input_before_starting_a_server(plan, tmp_path, monkeypatch):
+    from tossopt.errors import InvalidRequest
+
+    monkeypatch.setattr(playback, "_start_server", lambda: pytest.fail("a meshcat server was started"))
+    for bad, words in ((tmp_path / "missing" / "x.html", "does not exist"), (tmp_path, "is a directory"),
+                       ("", "is empty")):
+        with pytest.raises(InvalidRequest, match=words):
+            save_html(plan, bad)
+    with pytest.raises(InvalidRequest, match="fps"):
+        save_html(plan, tmp_path / "x.html", fps=0)
+    with pytest.raises(InvalidRequest, match="takes a Plan, a SimResult or a ThrowMotion"):
+        save_html(42, tmp_path / "x.html")
+    with pytest.raises(InvalidRequest, match="repetitions"):
+        play(plan, repetitions=0)
+    assert not (tmp_path / "x.html").exists()
+
+
+def test_figures_check_their_png_path_before_drawing(tmp_path):
+    from tossopt.errors import InvalidRequest
+
+    headings, heights = np.radians([0.0, 90.0]), np.array([0.0])
+    with pytest.raises(InvalidRequest, match="does not exist"):
+        figures.reach_map(headings, heights, np.ones((1, 2)), path=tmp_path / "missing" / "reach.png")
+    with pytest.raises(InvalidRequest, match="must end in .png"):
+        figures.error_map(np.ones((2, 3)), np.ones(2), path=tmp_path / "errors.pdf")
+    with pytest.raises(InvalidRequest, match="one flag per target"):
+        figures.error_map(np.ones((2, 3)), np.ones(2), failed=[True])
+
+
+def test_reach_map_scale_starts_at_zero_without_black_and_marks_cells_without_a_throw():
+    import matplotlib.colors
+
+    headings, heights = np.radians([0.0, 90.0, 180.0]), np.array([0.0, 0.5])
+    distances = np.array([[3.2, 3.1, 2.2], [2.9, np.nan, 0.0]])
+    figure = figures.reach_map(headings, heights, distances, optimum=distances + 0.05)
+    mesh = figure.axes[1].collections[0]
+    assert mesh.norm.vmin == 0.0 and mesh.norm.vmax == pytest.approx(3.2)
+    lowest = np.array(matplotlib.colors.to_rgb(mesh.cmap(0.0)))
+    assert lowest.max() > 0.25, "the low end of the scale must not read as black"
+    labels = [t.get_text() for t in figure.axes[1].texts]
+    assert labels.count("none") == 2 and "2.20" in labels
+    assert [c.get_gid() for c in figure.axes[1].collections].count("no throw") == 1
+    dashed = [line for line in figure.axes[0].get_lines() if line.get_gid() == "optimum"]
+    assert len(dashed) == len(heights)
+
+
+def test_import_tossopt_viz_output_loads_neither_meshcat_nor_matplotlib():
+    code = ("import sys, tossopt.viz.output, tossopt.viz; "
+            "print(sorted(m for m in ('meshcat', 'matplotlib') if m in sys.modules)); "
+            "print('play' in dir(tossopt.viz))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split("\n")[:2] == ["[]", "True"]

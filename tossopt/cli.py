@@ -182,8 +182,7 @@ def _output(args: argparse.Namespace, name: str, suffix: str | None = None) -> P
 
 def _num(value: float, digits: int) -> str:
     """``value`` with ``digits`` decimals, never ``-0.000`` (a rounded negative zero reads as a sign)."""
-    text = f"{value:.{digits}f}"
-    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
+    return f"{round(value, digits) + 0.0:.{digits}f}"  # round() gives -0.0 for those; + 0.0 makes it 0.0
 
 
 def _vec(values: Any, digits: int) -> str:
@@ -330,7 +329,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
     planner = get_planner(args.robot, args.limits, args.stroke)
     angle = math.radians(args.approach_deg)
     headings = np.radians(np.arange(0.0, 360.0 - 1e-9, args.heading_step))
-    heights = [0.0 + float(h) for h in args.heights]  # + 0.0: no -0.00 row
+    heights = [float(h) + 0.0 for h in args.heights]  # + 0.0: a -0 height is 0
     optimum = np.zeros((len(heights), len(headings)))
     verified = np.full_like(optimum, math.nan)
     total = optimum.size

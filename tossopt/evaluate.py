@@ -195,7 +195,7 @@ class ThrowRecord:
 
 
 def _target(values: list[float]) -> str:
-    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+    return "(" + ", ".join(f"{round(v, 2) + 0.0:.2f}" for v in values) + ")"
 
 
 def _fill(record: ThrowRecord, result: Any) -> ThrowRecord:
@@ -361,6 +361,12 @@ def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, fl
 # --- the table ---------------------------------------------------------------------------------
 
 
+def _mean(values: list[float]) -> float:
+    """The mean of the finite values (NaN, quietly, when there are none)."""
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan
+
+
 def _rms(values: list[float]) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if values else math.nan
 
@@ -442,7 +448,7 @@ def summarize(records: list[ThrowRecord]) -> list[Row]:
                 within_datasheet=sum(bool(r.within_datasheet) for r in throws),
                 errors=sum(r.error is not None for r in throws),
                 mean_plan_time_s=float(np.mean([r.plan_time for r in targets.values()])) if targets else math.nan,
-                mean_sim_time_s=float(np.nanmean([r.sim_time for r in throws])) if throws else math.nan,
+                mean_sim_time_s=_mean([r.sim_time for r in throws]),
             ))
     return rows
 

@@ -275,7 +275,7 @@ class RobustRecord:
 
 
 def _target(values: list[float]) -> str:
-    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+    return "(" + ", ".join(f"{round(v, 2) + 0.0:.2f}" for v in values) + ")"
 
 
 def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], tuple[str, ...], int]

@@ -57,7 +57,7 @@ class Scenario:
 
 
 def _point(values: tuple[float, ...]) -> str:
-    return "(" + ", ".join(f"{v + 0.0:.2f}" for v in values) + ")"
+    return "(" + ", ".join(f"{round(v, 2) + 0.0:.2f}" for v in values) + ")"
 
 
 def _approach(request: float | tuple[float, float] | None) -> str:

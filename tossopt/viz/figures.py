@@ -186,7 +186,7 @@ class CostGrid:
 
     def __repr__(self) -> str:
         lam, tau = self.minimum
-        target = ", ".join(f"{float(v) + 0.0:g}" for v in self.target)
+        target = ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in self.target)
         return (f"CostGrid(target ({target}) m, {len(self.release_fractions)} λ × {len(self.throw_times)} τ, "
                 f"minimum {float(np.min(self.cost)):.3g} at λ = {lam:.3f}, τ = {tau:.3f} s)")
 
@@ -311,7 +311,7 @@ def reach_map(headings: Any, heights: Any, max_distances: Any, *, path: str | Pa
     closed = np.append(order, order[:1])
     for i, height in enumerate(heights):
         polar.plot(headings[closed], shown[i, closed], marker="o", markersize=3, color=f"C{i % 10}",
-                   label=f"z = {height + 0.0:+.2f} m")
+                   label=f"z = {round(height, 2) + 0.0:+.2f} m")
     if extra is not None:
         extra_shown = np.where(extra > 0, extra, np.nan)
         for i in range(len(heights)):

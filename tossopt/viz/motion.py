@@ -110,7 +110,7 @@ class ThrowMotion:
 
     def __repr__(self) -> str:
         kind = "simulated" if self.simulated else "planned"
-        target = ", ".join(f"{float(v) + 0.0:.2f}" for v in self.target)
+        target = ", ".join(f"{round(float(v), 2) + 0.0:.2f}" for v in self.target)
         return (f"ThrowMotion({self.robot.name}, {kind}, {len(self.times)} samples over {self.duration:.2f} s, "
                 f"release at {self.release_time:.3f} s, target ({target}) m)")
 
