@@ -226,7 +226,7 @@ def test_eval_checks_its_output_paths_before_the_first_target(tmp_path, monkeypa
         main(args)
 
 
-def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch):
+def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch, capsys):
     from tossopt import robustness
     from tossopt.robustness import RobustRecord
 
@@ -240,6 +240,7 @@ def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch)
                               perturb="mass x2", closed_loop=False, perturb_seed=0)
     assert main(args) == 0
     assert (tmp_path / "bars.png").read_bytes()[:4] == b"\x89PNG"
+    assert "closed loop" not in capsys.readouterr().out  # not run, so not explained
 
 
 def test_scenarios_say_their_approach_in_degrees_and_an_unknown_one_is_a_typed_error():

@@ -12,7 +12,15 @@ import pytest
 from tossopt import Plan, Planner, load_robot
 from tossopt.ballistics import descending_crossing
 from tossopt.robot import Robot
-from tossopt.sim import GraspMotion, SimResult, build_scene, measure_opening_delay, measure_release, simulate
+from tossopt.sim import (
+    GraspMotion,
+    SimResult,
+    build_scene,
+    grasp_motion,
+    measure_opening_delay,
+    measure_release,
+    simulate,
+)
 from tossopt.sim.gripper import Gripper
 from tossopt.sim.scene import SceneOptions
 from tossopt.trajectory import ThrowTrajectory
@@ -395,6 +403,8 @@ def test_equal_perturbations_have_equal_reprs_and_different_ones_differ() -> Non
     (lambda: GraspMotion(load=[1.0, 2.0]), ["load", "3 numbers"]),
     (lambda: GraspMotion(load=[1.0, math.nan, 0.0]), ["load", "finite"]),
     (lambda: build_scene("iiwa7"), ["build_scene", "Robot"]),
+    (lambda: grasp_motion(load_robot(), np.zeros(6), np.zeros(7), np.zeros(7)), ["q must be 7 joint values"]),
+    (lambda: grasp_motion(load_robot(), np.zeros(7), np.full(7, math.nan), np.zeros(7)), ["dq", "finite"]),
 ])
 def test_simulation_settings_are_checked_with_a_typed_error(make, words) -> None:
     import tossopt

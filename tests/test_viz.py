@@ -504,3 +504,20 @@ def test_import_tossopt_viz_output_loads_neither_meshcat_nor_matplotlib():
             "print('play' in dir(tossopt.viz))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split("\n")[:2] == ["[]", "True"]
+
+
+@pytest.mark.parametrize(("call", "words"), [
+    (lambda robot: Camera(position=(1.0, 2.0), target=(0.0, 0.0, 0.0)), ["camera position", "three numbers"]),
+    (lambda robot: Camera(position=(1.0, 2.0, 3.0), target=(0.0, math.nan, 0.0)), ["camera target", "finite"]),
+    (lambda robot: figures.seed_cost(robot, (-3.0, 3.0, 0.0), 0.5, 0.0), ["throw_time", "positive"]),
+    (lambda robot: figures.seed_stroke((1.0, 2.0)), ["target", "three numbers"]),
+    (lambda robot: figures.seed_cost_grid((-3.0, 3.0, 0.0), robot=robot, throw_times=[0.5, -1.0]),
+     ["throw_times", "positive"]),
+])
+def test_the_viewer_and_figure_helpers_check_their_input_with_a_typed_error(robot, call, words):
+    from tossopt.errors import InvalidRequest
+
+    with pytest.raises(InvalidRequest) as refused:
+        call(robot)
+    for word in words:
+        assert word in str(refused.value)

@@ -440,14 +440,14 @@ def _add_request(p: argparse.ArgumentParser) -> None:
                    help="exact approach angle at the target [deg], between -90 and 0 (negative = descending); "
                         "default: any descending angle, the planner chooses")
     p.add_argument("--approach-min-deg", type=_approach_bound, default=None, metavar="DEG",
-                   help=f"steepest allowed approach [deg] (default {STEEPEST_DEG:g})")
+                   help=f"a range instead: the steepest approach allowed [deg] (default {STEEPEST_DEG:g})")
     p.add_argument("--approach-max-deg", type=_approach_bound, default=None, metavar="DEG",
-                   help="shallowest allowed approach [deg] (default 0)")
+                   help="a range instead: the shallowest approach allowed [deg] (default 0)")
     _add_robot(p)
     _add_stroke(p)
-    p.add_argument("--budget", type=_budget, default="default",
-                   help="solver iterations the search may spend: a number, 'none' (no bound: seconds at the edge "
-                        "of the reach), or 'default' (well under a second)")
+    p.add_argument("--budget", type=_budget, default="default", metavar="N",
+                   help="solver iterations the search may spend: a number, 'none' (no bound: slower at the edge "
+                        "of the reach), or 'default' (the planner's own bound)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -476,13 +476,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="spacing of the headings from 0 [deg], above 0 and at most 360 (default 45: 8 headings)")
     p.add_argument("--quick", action="store_true",
                    help="only the reach problem's optimum, without planning throws to verify it (seconds faster)")
-    p.add_argument("--png", default=None, help="also save the reach map as this PNG file")
+    p.add_argument("--png", default=None, metavar="FILE", help="also save the reach map as this PNG file")
     p.set_defaults(func=cmd_reach)
 
     p = sub.add_parser("throw", help="plan a throw, simulate it in MuJoCo, optionally write an HTML playback",
                        description="Plan a throw, simulate it in MuJoCo and print where the ball lands.")
     _add_request(p)
-    p.add_argument("--html", default=None, help="also write a self-contained HTML playback to this file")
+    p.add_argument("--html", default=None, metavar="FILE",
+                   help="also write a self-contained HTML playback to this file")
     p.set_defaults(func=cmd_throw)
 
     p = sub.add_parser("play", help="plan, simulate and play a throw in a local meshcat viewer",
@@ -494,26 +495,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="plan and simulate a grid of targets; print the error table",
                        description="Plan and simulate every target of a grid and print the seed paper's error "
-                                   "table (XY in cm, angles in degrees).")
+                                   "table (XY in cm, angles in degrees). A full grid takes minutes; --small runs "
+                                   "6 targets.")
     p.add_argument("--grid", default="seed", choices=("seed", "reach"),
                    help="'seed': the seed paper's 175 targets (default); 'reach': 168 targets the real iiwa 7 "
                         "reaches")
     _add_robot(p)
     p.add_argument("--method", default="tossopt", choices=("tossopt", "seed", "both"),
                    help="'tossopt' (default), 'seed' (the rebuilt seed method) or 'both'")
-    p.add_argument("--json", default=None, help="write the results as JSON to this file (SI units)")
-    p.add_argument("--markdown", default=None, help="write the table as Markdown to this file")
-    p.add_argument("--png", default=None, help="write the XY error map (or, with --perturb, the error bars) "
-                                               "to this PNG file")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON to this file (SI units)")
+    p.add_argument("--markdown", default=None, metavar="FILE", help="write the table as Markdown to this file")
+    p.add_argument("--png", default=None, metavar="FILE",
+                   help="write the XY error map (or, with --perturb, the error bars) to this PNG file")
     p.add_argument("--small", action="store_true", help="a 6-target grid (for CI and notebooks)")
-    p.add_argument("--workers", type=_positive_int, default=2, help="processes to run targets in (default 2)")
-    p.add_argument("--perturb", default=None,
+    p.add_argument("--workers", type=_positive_int, default=2, metavar="N",
+                   help="processes to run targets in (default 2)")
+    p.add_argument("--perturb", default=None, metavar="KIND",
                    help="throw under perturbations: 'random' (one per target), 'none', one kind at an end of "
                         "the studied range ('delay -20 ms', 'delay +20 ms', 'mass x0.5', 'mass x2', "
                         "'offset 1 cm', 'friction 0.3', 'friction 1.0', 'sensor noise') or 'all'")
     p.add_argument("--closed-loop", action="store_true",
                    help="with --perturb: also re-plan once for the target minus the observed miss and throw again")
-    p.add_argument("--perturb-seed", type=_seed, default=0, help="seed of the random perturbations (default 0)")
+    p.add_argument("--perturb-seed", type=_seed, default=0, metavar="N",
+                   help="seed of the random perturbations (default 0)")
     p.set_defaults(func=cmd_eval)
     return parser
 

@@ -651,11 +651,12 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
                              closed_loop=bool(args.closed_loop), seed=getattr(args, "perturb_seed", 0),
                              workers=workers, progress=sys.stderr.isatty())
     rows = summarize_robustness(records)
+    closed = ("; \"closed loop\": compensated, re-planned once for the target minus the first throw's miss"
+              if args.closed_loop else "")
     text = (f"# tossopt eval: {args.grid} grid{' (small)' if args.small else ''} under perturbations, "
             f"{args.robot}, {args.limits} limits\n\nApproach request {_approach_text(approach)}; XY error to the "
             f"target over the landed throws; \"seed\": the seed's launch-angle release (0°, 20 Hz gripper) on the "
-            f"same plans; \"closed loop\": compensated, re-planned once for the target minus the first throw's "
-            f"miss. Wall time {time.perf_counter() - started:.0f} s on {workers} worker(s).\n\n"
+            f"same plans{closed}. Wall time {time.perf_counter() - started:.0f} s on {workers} worker(s).\n\n"
             f"{robustness_table(rows)}\n")
     print(text)
     if outputs["json"] is not None:

@@ -107,9 +107,11 @@ def grasp_motion(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -
     relative velocity is zero then, so there is no Coriolis term). x is the finger normal, y
     points out of the palm.
     """
+    if not isinstance(robot, Robot):
+        raise InvalidRequest(f"grasp_motion() takes a tossopt.Robot, got {type(robot).__name__}")
     model = robot.model
     data = model.createData()
-    q, dq, ddq = (np.asarray(a, dtype=float) for a in (q, dq, ddq))
+    q, dq, ddq = (_joints(a, name, model.nq) for a, name in ((q, "q"), (dq, "dq"), (ddq, "ddq")))
     pin.forwardKinematics(model, data, q, dq, ddq)
     pin.updateFramePlacements(model, data)
     frame = robot.object_frame_id
@@ -149,6 +151,16 @@ def _pair(value: Any, name: str) -> tuple[float, float]:
                              f"got {value!r}")
     before, after = (_number(v, f"{name}[{k}]", "[s]", 0.0, MAX_WINDOW) for k, v in enumerate(value))
     return before, after
+
+
+def _joints(value: Any, name: str, n: int) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float).reshape(n)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"{name} must be {n} joint values, got {value!r}") from exc
+    if not np.all(np.isfinite(array)):
+        raise InvalidRequest(f"{name} must be finite, got {array.tolist()}")
+    return array
 
 
 def _schedule(t0: float, t_end: float, dt: float, window: tuple[float, float] | None, h: float) -> np.ndarray:

@@ -127,13 +127,24 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
 # --- the seed's Fig. 4 cost landscape ---------------------------------------------------------
 
 
+def _target(target: Any) -> np.ndarray:
+    """A (3,) finite target [m], or :class:`InvalidRequest`."""
+    try:
+        point = np.asarray(target, dtype=float).reshape(3)
+    except (TypeError, ValueError) as exc:
+        raise InvalidRequest(f"target must be three numbers (x, y, z) [m], got {target!r}") from exc
+    if not np.all(np.isfinite(point)):
+        raise InvalidRequest(f"target must be finite, got {point.tolist()}")
+    return point
+
+
 def seed_stroke(target: Any) -> tuple[np.ndarray, np.ndarray]:
     """The seed's fixed throw stroke toward ``target`` [m]: ``(q_pre, q_post)`` [rad].
 
     ``q_pre = (φ', 0, 0, 1.9, 0, −1.9, 0)`` and ``q_post = (φ', 0, 0, 0.4, 0, −0.4, 0)`` with
     ``φ'`` the target's heading from the base minus π, wrapped to [−π, π).
     """
-    target = np.asarray(target, dtype=float)
+    target = _target(target)
     heading = math.atan2(target[1], target[0])
     base = (heading - math.pi + math.pi) % (2 * math.pi) - math.pi
     q_pre = np.array([base, 0.0, 0.0, 1.9, 0.0, -1.9, 0.0])
@@ -157,7 +168,9 @@ def seed_cost(robot: Robot, target: Any, release_fraction: float, throw_time: fl
     Returns:
         The cost [m² + rad²].
     """
-    target = np.asarray(target, dtype=float)
+    target = _target(target)
+    if not (isinstance(throw_time, (int, float, np.floating, np.integer)) and 0 < throw_time < math.inf):
+        raise InvalidRequest(f"throw_time must be a positive number of seconds, got {throw_time!r}")
     q_pre, q_post = seed_stroke(target)
     q = q_pre + release_fraction * (q_post - q_pre)
     position, velocity = robot.object_state(q, (q_post - q_pre) / throw_time)
@@ -212,9 +225,14 @@ def seed_cost_grid(target: Any = SEED_TARGET, *, robot: Robot | None = None,
         throw_times: τ grid [s], default 300 values over [1e-3, 3].
     """
     robot = robot or load_robot("iiwa7")
-    target = np.asarray(target, dtype=float)
+    target = _target(target)
     lams = np.linspace(0.1, 0.9, 161) if release_fractions is None else np.asarray(release_fractions, float)
     taus = np.linspace(1e-3, 3.0, 300) if throw_times is None else np.asarray(throw_times, float)
+    if lams.ndim != 1 or taus.ndim != 1 or not (lams.size and taus.size):
+        raise InvalidRequest(f"release_fractions and throw_times must be non-empty 1-D grids, got shapes "
+                             f"{lams.shape} and {taus.shape}")
+    if not (np.all(np.isfinite(lams)) and np.all(np.isfinite(taus)) and np.all(taus > 0)):
+        raise InvalidRequest("release_fractions must be finite and throw_times finite and positive [s]")
     q_pre, q_post = seed_stroke(target)
     stroke = q_post - q_pre
     cost = np.empty((len(taus), len(lams)))

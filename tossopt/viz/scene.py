@@ -48,6 +48,17 @@ class Camera:
     position: tuple[float, float, float]
     target: tuple[float, float, float]
 
+    def __post_init__(self) -> None:
+        for name in ("position", "target"):
+            value = getattr(self, name)
+            try:
+                point = np.asarray(value, dtype=float).reshape(3)
+            except (TypeError, ValueError) as exc:
+                raise InvalidRequest(f"camera {name} must be three numbers (x, y, z) [m], got {value!r}") from exc
+            if not np.all(np.isfinite(point)):
+                raise InvalidRequest(f"camera {name} must be finite, got {point.tolist()}")
+            object.__setattr__(self, name, tuple(float(v) for v in point))
+
     def apply(self, vis: meshcat.Visualizer) -> None:
         """Point meshcat's default camera at ``target`` from ``position``.
 
