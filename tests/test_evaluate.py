@@ -147,6 +147,7 @@ def test_eval_command_writes_json_markdown_and_figures_for_the_small_reach_grid(
     assert main(args) == 0
     data = json.loads((tmp_path / "r.json").read_text())
     assert len(data["throws"]) == len(reach_grid(True)) and data["workers"] == 2
+    assert "_deg is in degrees" in data["units"]
     (row,) = data["rows"]
     assert row["planned"] + len(data["refused"]) == row["targets"] == 6
     assert row["landed"] > 0 and row["rms_xy_cm"] < 20  # a sanity bound; the figures are in benchmarks/

@@ -378,6 +378,11 @@ def test_the_simulation_parts_have_short_readable_reprs(plan: _Plan) -> None:
     assert texts[0] == "Scene(iiwa7, datasheet limits, step 1 ms, grip lock on, torques clipped)"
     assert "3.00 ms" in texts[4]
     assert texts[-2:] == ["Perturbation()", "Perturbation(mass_factor=2.0)"]
+    from tossopt.sim import JointSensor
+
+    assert repr(JointSensor(None)) == "JointSensor(exact)"
+    assert repr(JointSensor(Perturbation(position_noise=1e-4, velocity_noise=0.01))) == \
+        "JointSensor(noise 0.1 mrad, 0.01 rad/s)"
 
 
 def test_equal_perturbations_have_equal_reprs_and_different_ones_differ() -> None:

@@ -444,7 +444,9 @@ def test_reference_motion_of_a_sim_result_follows_its_recorded_references(sim_re
 # --- reprs, lazy imports and input checks ----------------------------------------------------------
 
 
-def test_a_motion_and_a_cost_grid_have_short_readable_reprs(plan, sim_result):
+def test_a_motion_a_camera_and_a_cost_grid_have_short_readable_reprs(plan, sim_result):
+    assert repr(Camera(position=(1.23456, -1e-9, 2.0), target=(0, 0, 0.5))) == \
+        "Camera(position=(1.235, 0, 2), target=(0, 0, 0.5))"
     text = repr(motion_of(plan))
     assert text.startswith("ThrowMotion(iiwa7, planned, ") and "release at" in text and len(text) < 150
     assert repr(motion_of(sim_result, plan)).startswith("ThrowMotion(iiwa7, simulated, ")

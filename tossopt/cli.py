@@ -139,13 +139,14 @@ def _approach(text: str) -> float:
 
 
 def _approach_bound(text: str) -> float:
-    """An end of an approach range [deg]: in (-90, 0]."""
+    """An end of an approach range [deg]: in [-89, 0] (the library starts its ranges at -89)."""
     value = _finite(text)
     if value > 0.0:
         raise argparse.ArgumentTypeError(
             f"{text} degrees is rising: the ball must arrive descending, so a range lies at or below 0")
-    if value <= -90.0:
-        raise argparse.ArgumentTypeError(f"{text} degrees is not a throw: a range lies above -90 (straight down)")
+    if value < STEEPEST_DEG:
+        raise argparse.ArgumentTypeError(f"a range lies between {STEEPEST_DEG:g} and 0 degrees, got {text} (for "
+                                         f"a steeper angle, ask for it exactly with --approach-deg)")
     return value
 
 
@@ -162,7 +163,7 @@ def _angle_arg(args: argparse.Namespace) -> float | tuple[float, float] | None:
     if low_deg is None and high_deg is None:
         return None
     high = 0.0 if high_deg is None else high_deg
-    low = min(STEEPEST_DEG, high) if low_deg is None else low_deg
+    low = STEEPEST_DEG if low_deg is None else low_deg
     if low > high:
         raise InvalidRequest(f"--approach-min-deg {low:g} is above --approach-max-deg {high:g}: the minimum is the "
                              f"steepest angle, so it must be at or below the maximum (e.g. --approach-min-deg -60 "
@@ -230,8 +231,7 @@ def _plan_json(p: Any) -> dict[str, Any]:
     data = p.to_dict()
     data["approach_angle_deg"] = math.degrees(float(data["approach_angle"]))
     data["approach_angle_request_deg"] = [math.degrees(float(a)) for a in data["approach_angle_request"]]
-    data["units"] = {k: v for k, v in _JSON_UNITS.items()
-                     if k.split(".")[0] in data or k.startswith(("checks.", "solver."))}
+    data["units"] = dict(_JSON_UNITS)
     return data
 
 
@@ -303,9 +303,9 @@ def verified_reach(optimum: float, plans: Callable[[float], bool], *,
 
 
 def _reach(planner: Any, heading: float, height: float, angle: float) -> float:
-    """The reach problem's distance [m] (``Planner.max_reach`` gives it alone or with its solution)."""
-    found = planner.max_reach(heading, height, angle)
-    return float(found[0] if isinstance(found, tuple) else found)
+    """The reach problem's distance [m] at a heading [rad] and height [m] (0 if nothing was found)."""
+    distance, _ = planner.max_reach(heading, height, angle)
+    return float(distance)
 
 
 def _planned(planner: Any, heading: float, height: float, angle: float) -> Callable[[float], bool]:
@@ -440,9 +440,11 @@ def _add_request(p: argparse.ArgumentParser) -> None:
                    help="exact approach angle at the target [deg], between -90 and 0 (negative = descending); "
                         "default: any descending angle, the planner chooses")
     p.add_argument("--approach-min-deg", type=_approach_bound, default=None, metavar="DEG",
-                   help=f"a range instead: the steepest approach allowed [deg] (default {STEEPEST_DEG:g})")
+                   help=f"a range instead: the steepest approach allowed [deg], {STEEPEST_DEG:g} to 0 "
+                        f"(default {STEEPEST_DEG:g})")
     p.add_argument("--approach-max-deg", type=_approach_bound, default=None, metavar="DEG",
-                   help="a range instead: the shallowest approach allowed [deg] (default 0)")
+                   help=f"a range instead: the shallowest approach allowed [deg], {STEEPEST_DEG:g} to 0 "
+                        f"(default 0)")
     _add_robot(p)
     _add_stroke(p)
     p.add_argument("--budget", type=_budget, default="default", metavar="N",
@@ -475,7 +477,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heading-step", type=_heading_step, default=45.0, metavar="DEG",
                    help="spacing of the headings from 0 [deg], above 0 and at most 360 (default 45: 8 headings)")
     p.add_argument("--quick", action="store_true",
-                   help="only the reach problem's optimum, without planning throws to verify it (seconds faster)")
+                   help="only the reach problem's optimum, without planning throws to verify it (verifying takes "
+                        "a few plans per cell, a refused one up to a second or two)")
     p.add_argument("--png", default=None, metavar="FILE", help="also save the reach map as this PNG file")
     p.set_defaults(func=cmd_reach)
 

@@ -40,6 +40,11 @@ SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
 FAST_GRIPPER_PERIOD = 1e-3
 """Command period [s] of the extra seed row: its launch-angle release with the gripper taking
 commands every step instead of at the seed's 20 Hz (which alone costs it ~30 ms of release timing)."""
+JSON_UNITS = ("SI: lengths and errors [m] (targets, distances, xy_error, range_error, release_position_error, "
+              "near_distance), times [s], velocities [m/s], angles [rad]; a key ending in _deg is in degrees, _cm in "
+              "centimetres, _mm in millimetres, _ms in milliseconds, _mm_s in mm/s, _s in seconds; a *_ratio or "
+              "*_fraction is a share")
+"""What the ``units`` entry of ``tossopt eval --json`` says."""
 NEAR_DISTANCE = 3.0
 """Targets within this horizontal distance [m] of the base form the seed's "within 3 m" set."""
 RECONTACT = 1.5e-3
@@ -495,7 +500,7 @@ def report(records: list[ThrowRecord], *, grid: str, robot: str, limits: str, sm
     return _jsonable({
         "grid": grid, "robot": robot, "limits": limits, "small": small, "workers": workers,
         "approach_deg": np.degrees(approach).tolist(), "approach_text": _approach_text(approach),
-        "near_distance": NEAR_DISTANCE,
+        "near_distance": NEAR_DISTANCE, "units": JSON_UNITS,
         "wall_time_s": timings, "rows": [asdict(r) for r in summarize(records)],
         "refused": [{"target": r.target, "method": r.method, "reason": r.refusal} for r in refused],
         "throws": [asdict(r) for r in records],
@@ -661,7 +666,7 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
     print(text)
     if outputs["json"] is not None:
         data = {"grid": args.grid, "robot": args.robot, "limits": args.limits, "small": bool(args.small),
-                "scenarios": list(scenarios), "closed_loop": bool(args.closed_loop),
+                "scenarios": list(scenarios), "closed_loop": bool(args.closed_loop), "units": JSON_UNITS,
                 "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
         outputs["json"].write_text(json.dumps(_jsonable(data), indent=1))
         print(f"wrote {outputs['json']}", file=sys.stderr)

@@ -218,6 +218,11 @@ class JointSensor:
         self.position_noise, self.velocity_noise = p.position_noise, p.velocity_noise
         self._rng = np.random.default_rng(p.seed) if p.noisy else None
 
+    def __repr__(self) -> str:
+        if self._rng is None:
+            return "JointSensor(exact)"
+        return f"JointSensor(noise {self.position_noise * 1e3:g} mrad, {self.velocity_noise:g} rad/s)"
+
     def read(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Measured ``q`` [rad] and ``dq`` [rad/s] (7,) for the true ones (returned as they are without noise)."""
         if self._rng is None:

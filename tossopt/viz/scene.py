@@ -59,6 +59,12 @@ class Camera:
                 raise InvalidRequest(f"camera {name} must be finite, got {point.tolist()}")
             object.__setattr__(self, name, tuple(float(v) for v in point))
 
+    def __repr__(self) -> str:
+        def point(values: tuple[float, ...]) -> str:
+            return "(" + ", ".join(f"{round(v, 3) + 0.0:g}" for v in values) + ")"
+
+        return f"Camera(position={point(self.position)}, target={point(self.target)})"
+
     def apply(self, vis: meshcat.Visualizer) -> None:
         """Point meshcat's default camera at ``target`` from ``position``.
 
