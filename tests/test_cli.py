@@ -125,6 +125,7 @@ def test_a_png_option_wants_a_png_file(tmp_path, capsys, no_work):
     (["throw", "1.5", "0.8", "0", "--stroke", "whip"], ["--stroke", "free"]),
     (["eval", "--grid", "moon"], ["--grid", "reach"]),
     (["eval", "--workers", "0"], ["--workers", "at least 1"]),
+    (["eval", "--workers", "100000"], ["--workers 100000", "per CPU"]),
     (["eval", "--perturb", "gravity x2"], ["--perturb", "'all'", "'sensor noise'"]),
     (["eval", "--perturb-seed", "-1"], ["--perturb-seed", "0 or more"]),
     (["eval", "--closed-loop"], ["--closed-loop", "--perturb"]),

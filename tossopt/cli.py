@@ -401,7 +401,12 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from .evaluate import main as eval_main
+    from .evaluate import max_workers
     from .robustness import SCENARIOS
+
+    if args.workers > max_workers():
+        raise InvalidRequest(f"--workers {args.workers} is too many: at most {max_workers()} (four per CPU here; each "
+                             f"worker loads its own planner and scene)")
 
     for name in ("json", "markdown"):
         _output(args, name)

@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import multiprocessing
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -107,10 +108,18 @@ def check_targets(targets: Any) -> np.ndarray:
     return array
 
 
+def max_workers() -> int:
+    """The most worker processes a run may start: four per CPU here (each loads its own planner and scene)."""
+    return 4 * (os.cpu_count() or 1)
+
+
 def check_workers(workers: Any) -> int:
-    """``workers`` as an int >= 1, or :class:`InvalidRequest`."""
+    """``workers`` as an int in ``[1, max_workers()]``, or :class:`InvalidRequest`."""
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise InvalidRequest(f"workers must be a whole number of processes >= 1, got {workers!r}")
+    if workers > max_workers():
+        raise InvalidRequest(f"workers must be at most {max_workers()} (four per CPU here: each worker loads its own "
+                             f"planner and scene), got {workers}")
     return int(workers)
 
 
@@ -334,7 +343,7 @@ def run_pool(function: Any, jobs: list[Any], *, workers: int = 2, label: str = "
                 _progress(len(results), len(jobs), started, label)
     else:
         # Spawned workers: each imports tossopt afresh and builds its own planner and scene.
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        with multiprocessing.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
             for records in pool.imap_unordered(function, jobs):
                 results[records[0].index] = records
                 if progress:
