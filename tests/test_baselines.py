@@ -106,14 +106,6 @@ def test_a1_is_wrapped_into_minus_pi_to_pi(target, a1):
     assert q_pre[0] == pytest.approx(a1) and q_post[0] == pytest.approx(a1)
 
 
-def test_the_stroke_constants_agree_with_the_problem_module():
-    from tossopt.problem import SEED_POST as PROBLEM_POST
-    from tossopt.problem import SEED_PRE as PROBLEM_PRE
-
-    np.testing.assert_array_equal(SEED_PRE, PROBLEM_PRE)
-    np.testing.assert_array_equal(SEED_POST, PROBLEM_POST)
-
-
 def test_the_evaluation_count_is_in_the_range_the_seed_observed(near_plan):
     # The seed's rerun took 1,212-1,950 evaluations; allow the same order of magnitude.
     assert 200 <= near_plan.evaluations <= 5000

@@ -4,13 +4,15 @@ import numpy as np
 import pytest
 
 import tossopt
+from tossopt.errors import InvalidRequest
+from tossopt.validation import check_target, parse_approach_angle
 
 
 @pytest.mark.parametrize(
     "target, match",
     [
         ((np.nan, 1.0, 0.0), "finite"),
-        ((1.0, 2.0), "shape"),
+        ((1.0, 2.0), "three numbers"),
         ("far away", "three numbers"),
         ((0.1, 0.1, 0.0), "at least"),
         ((2.0, 0.0, 50.0), "height"),
@@ -59,3 +61,27 @@ def test_the_cli_takes_a_budget_and_reports_a_spent_one_without_a_traceback(caps
     assert "budget" in err and "Traceback" not in err
     with pytest.raises(SystemExit):
         main(["plan", "2.2", "-0.4", "0.2", "--budget", "lots"])
+
+
+@pytest.mark.parametrize("target", [["1.8", "0.6", "0"], [True, True, False], (10**400, 0, 0), (1.0, 2.0), 5,
+                                    [[1.8], [0.6], [0.0]]])
+def test_a_target_that_is_not_three_real_numbers_is_an_invalid_request_with_a_short_message(target):
+    with pytest.raises(InvalidRequest) as info:
+        check_target(target)
+    assert len(str(info.value)) < 200
+
+
+def test_a_zero_dimensional_array_is_an_approach_angle():
+    assert parse_approach_angle(np.array(-0.78)).low == pytest.approx(-0.78)
+
+
+def test_a_horizontal_approach_is_called_horizontal_and_a_positive_one_rising():
+    with pytest.raises(InvalidRequest, match="horizontal"):
+        parse_approach_angle(0.0)
+    with pytest.raises(InvalidRequest, match="rising"):
+        parse_approach_angle(0.3)
+
+
+def test_a_range_wholly_below_the_steepest_planned_approach_is_refused_not_inverted():
+    with pytest.raises(InvalidRequest, match="below"):
+        parse_approach_angle((np.radians(-89.9), np.radians(-89.5)))

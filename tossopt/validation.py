@@ -10,8 +10,9 @@ import numpy as np
 
 from .errors import InvalidRequest
 
-MIN_TARGET_DISTANCE = 0.4
-"""Closest horizontal distance [m] of a target from the base axis: nearer is inside the arm."""
+MIN_TARGET_DISTANCE = 0.3
+"""Closest horizontal distance [m] of a target from the base axis: nearer is next to the arm's
+base, where a ball would land on it."""
 MAX_TARGET_HEIGHT = 20.0
 """Largest |z| [m] of a target: anything beyond is no throwing task for an arm on a table."""
 MAX_TARGET_DISTANCE = 100.0
@@ -55,12 +56,28 @@ class AngleRequest:
         return self.low if self.exact else (self.low, self.high)
 
 
+def _shown(value: Any) -> str:
+    """A short rendering of a user's value for a message (no 300-digit numbers)."""
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
+        try:
+            return f"{float(value):.6g}"
+        except OverflowError:
+            return f"{str(value)[:12]}... ({len(str(value))} digits)"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def finite_number(value: Any, what: str, *, expected: str = "a number") -> float:
     """``value`` as a float; :class:`InvalidRequest` naming ``what`` if it is not a real number
-    (``expected`` says what was asked for) or not finite."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InvalidRequest(f"{what} must be {expected}, got {value!r} ({type(value).__name__})")
-    number = float(value)
+    (``expected`` says what was asked for) or not finite. A 0-d NumPy array counts as its number."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidRequest(f"{what} must be {expected}, got {_shown(value)} ({type(value).__name__})")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise InvalidRequest(f"{what} must be finite, got {_shown(value)}") from None
     if not math.isfinite(number):
         raise InvalidRequest(f"{what} must be finite, got {number}")
     return number
@@ -84,6 +101,8 @@ def parse_approach_angle(value: Any) -> AngleRequest:
     """
     if value is None:
         return AngleRequest(_STEEPEST, 0.0)
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
     if isinstance(value, (tuple, list, np.ndarray)):
         if len(value) != 2:
             raise InvalidRequest(f"an approach-angle range must be (low, high) in radians, got {value!r}")
@@ -95,11 +114,17 @@ def parse_approach_angle(value: Any) -> AngleRequest:
                 f"approach_angle high = {math.degrees(high):.1f}° is ascending; the ball lands descending, "
                 "so the range must lie at or below 0"
             )
+        if high < _STEEPEST:
+            raise InvalidRequest(
+                f"approach_angle range ({math.degrees(low):.1f}°, {math.degrees(high):.1f}°) lies below "
+                f"{math.degrees(_STEEPEST):.0f}°, the steepest approach planned: give a range that reaches above it"
+            )
         return AngleRequest(max(low, _STEEPEST), high)
     angle = _angle(value, "approach_angle")
     if angle >= 0:
+        how = "is horizontal" if angle == 0 else "would arrive rising"
         raise InvalidRequest(
-            f"approach_angle = {math.degrees(angle):.1f}° would arrive rising; the ball lands descending, "
+            f"approach_angle = {math.degrees(angle):.1f}° {how}; the ball lands descending, "
             "so give a negative angle (e.g. np.radians(-45)), a (low, high) range, or None"
         )
     return AngleRequest(angle, angle)
@@ -107,10 +132,15 @@ def parse_approach_angle(value: Any) -> AngleRequest:
 
 def check_target(target: Any) -> np.ndarray:
     """A validated (3,) target [m]."""
+    values = target.tolist() if isinstance(target, np.ndarray) and target.dtype.kind in "biufc" else target
     try:
-        arr = np.asarray(target, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidRequest(f"target must be three numbers (x, y, z) in metres, got {target!r}") from exc
+        items = list(values)
+    except TypeError:
+        raise InvalidRequest(f"target must be three numbers (x, y, z) in metres, got {_shown(target)}") from None
+    if len(items) != 3:
+        raise InvalidRequest(f"target must be three numbers (x, y, z) in metres, got {len(items)} values")
+    arr = np.array([finite_number(v, f"target {axis}", expected="a number in metres")
+                    for v, axis in zip(items, "xyz")])
     if arr.shape != (3,):
         raise InvalidRequest(f"target must have shape (3,) (x, y, z in metres), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -119,7 +149,7 @@ def check_target(target: Any) -> np.ndarray:
     if distance < MIN_TARGET_DISTANCE:
         raise InvalidRequest(
             f"target ({arr[0]:.3f}, {arr[1]:.3f}, {arr[2]:.3f}) is {distance:.2f} m from the base axis: "
-            f"targets must be at least {MIN_TARGET_DISTANCE} m away horizontally (nearer is inside the arm)"
+            f"targets must be at least {MIN_TARGET_DISTANCE} m away horizontally (nearer, the ball lands on the arm's base)"
         )
     if distance > MAX_TARGET_DISTANCE:
         raise InvalidRequest(f"target is {distance:.1f} m away: at most {MAX_TARGET_DISTANCE} m is accepted")

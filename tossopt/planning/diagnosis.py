@@ -67,6 +67,9 @@ def diagnose(planner: Planner, record: Record) -> InfeasibleThrow:
         parts.append(f"Approach angles found to reach this target: {math.degrees(angles[0]):.1f}° to "
                      f"{math.degrees(angles[1]):.1f}°; try one in that range.")
     elif not record.budget_spent:
-        parts.append("No approach angle was found that reaches this target. Try a closer target.")
+        parts.append("No approach angle was found that reaches this target.")
+    if angles is None and not record.budget_spent:
+        relaxed = " or limits='seed' (relaxed, not physical)" if planner.robot.limits.name == "datasheet" else ""
+        parts.append(f"Try a closer target{relaxed}.")
     return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None, feasible_angles=angles,
                            budget_spent=record.budget_spent)

@@ -24,7 +24,7 @@ from ..collision import safety_checker
 from ..errors import InfeasibleThrow, InvalidRequest
 from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
-from ..robot import Limits, Robot, load_robot
+from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Limits, Robot, load_robot
 from ..trajectory import ThrowTrajectory
 from ..validation import check_budget, check_stroke, check_target, finite_number, parse_approach_angle
 from ..verify import verify_plan
@@ -45,6 +45,14 @@ def _collision_free_limits(robot: Robot) -> Limits:
     for joint, (low, high) in safety_checker(robot).joint_ranges().items():
         lower[joint], upper[joint] = max(lower[joint], low), min(upper[joint], high)
     return replace(robot.limits, position_lower=lower, position_upper=upper)
+
+
+def _relaxes(loose: Limits, strict: Limits) -> bool:
+    """Whether every limit of ``loose`` is at least that of ``strict``, on the same joint ranges."""
+    return bool(np.array_equal(loose.position_lower, strict.position_lower)
+                and np.array_equal(loose.position_upper, strict.position_upper)
+                and all(np.all(getattr(loose, k) >= getattr(strict, k)) for k in ("velocity", "acceleration", "jerk",
+                                                                                   "effort")))
 
 
 def _base_turns_throws(robot: Robot) -> bool:
@@ -102,6 +110,22 @@ class Planner:
         self._table_size = table_size
         self._table: ReleaseTable | None = None
         self._lock = threading.Lock()
+
+    def stricter(self) -> list[Planner]:
+        """The shared planners of this robot and stroke under the shipped limit profiles that
+        this one relaxes (every limit at least as loose, the same joint ranges): a throw found
+        under one of those is a throw here too, so the search tries them before refusing."""
+        if self.robot.name not in ROBOT_NAMES:
+            return []
+        mine = self.robot.limits
+        out = []
+        for profile in LIMIT_PROFILES:
+            if profile == mine.name:
+                continue
+            other = load_robot(self.robot.name, profile).limits
+            if _relaxes(mine, other):
+                out.append(get_planner(self.robot.name, profile, self.stroke))
+        return out
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the problem's and the checks' compiled code is in use (on a machine's first

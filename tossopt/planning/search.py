@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import PlanCheckFailed
+from ..errors import InfeasibleThrow, PlanCheckFailed
 from ..validation import AngleRequest, parse_approach_angle
 from .problem import Solution, parameters
 
@@ -151,7 +151,23 @@ def search(planner: Planner, record: Record, given: Iterable[Start]) -> Plan | N
     plan = run(planner, record, iter([*given, *table_starts(planner, record.target, record.request)]))
     if plan is not None or record.budget_spent:
         return plan
+    plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
+    if plan is not None:
+        return plan
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
+
+
+def stricter_starts(planner: Planner, record: Record) -> Iterator[Start]:
+    """Throws of the same request found under stricter limit profiles of the same robot (each a
+    throw under these limits too: a looser profile never refuses what a stricter one plans)."""
+    for other in planner.stricter():
+        try:
+            found = other.plan(record.target, record.request.as_argument(), diagnose=False)
+        except InfeasibleThrow:
+            continue
+        # Without its multipliers: the bounds active under the stricter limits are not active here.
+        yield Start(np.array(found.solution), f"throw under {other.robot.limits.name} limits",
+                    tightening=found.release_tightening)
 
 
 def run(planner: Planner, record: Record, starts: Iterator[Start], *, max_iter: int = MAX_ITER,
