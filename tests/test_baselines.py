@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tossopt.ballistics import GRAVITY, position
-from tossopt.baselines import SEED_POST, SEED_PRE, SeedPlan, seed_cost, seed_plan, seed_stroke
+from tossopt.baselines import SeedPlan, seed_cost, seed_plan, seed_stroke
 from tossopt.baselines.seed import AWAY_PENALTY
 from tossopt.errors import InvalidRequest
 from tossopt.robot import load_robot

@@ -149,7 +149,8 @@ def check_target(target: Any) -> np.ndarray:
     if distance < MIN_TARGET_DISTANCE:
         raise InvalidRequest(
             f"target ({arr[0]:.3f}, {arr[1]:.3f}, {arr[2]:.3f}) is {distance:.2f} m from the base axis: "
-            f"targets must be at least {MIN_TARGET_DISTANCE} m away horizontally (nearer, the ball lands on the arm's base)"
+            f"targets must be at least {MIN_TARGET_DISTANCE} m away horizontally (nearer, the ball lands on "
+            "the arm's base)"
         )
     if distance > MAX_TARGET_DISTANCE:
         raise InvalidRequest(f"target is {distance:.1f} m away: at most {MAX_TARGET_DISTANCE} m is accepted")
