@@ -20,17 +20,17 @@ from typing import Any
 import numpy as np
 
 from ..arrays import readonly
-from ..collision import safety_checker
+from ..checks import safety_checker, verify_plan
+from ..checks import wait_compiled as verify_compiled
 from ..errors import InfeasibleThrow, InvalidRequest
 from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
 from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Limits, Robot, load_robot
 from ..trajectory import ThrowTrajectory
-from ..validation import check_budget, check_stroke, check_target, finite_number, parse_approach_angle
-from ..verify import verify_plan
-from ..verify import wait_compiled as verify_compiled
-from . import diagnosis, search
+from ..validation import AngleRequest, check_budget, check_stroke, check_target, finite_number, parse_approach_angle
+from . import diagnosis, reach, search
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
+from .reach import Reach, ReachMap
 from .table import ReleaseTable
 
 SEARCH_BUDGET = 2000
@@ -110,6 +110,7 @@ class Planner:
         self._table_size = table_size
         self._table: ReleaseTable | None = None
         self._lock = threading.Lock()
+        self.reach_map = ReachMap(self)
 
     def stricter(self) -> list[Planner]:
         """The shared planners of this robot and stroke under the shipped limit profiles that
@@ -211,11 +212,18 @@ class Planner:
                     release_tightening=start.tightening)
 
     # -- what the robot can do ------------------------------------------------------------------
+    def reach_at(self, heading: float, height: float, request: AngleRequest) -> Reach:
+        """The reach problem at ``heading`` and ``height``, warm-started from the reach map's
+        farthest corner around them (from the table's throws where the map has none)."""
+        corner = search.nearest_corner(self, height, request)
+        return reach.solve(self, heading, height, request, warm=corner)
+
     def max_reach(self, heading: float, height: float,
                   approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
         """The farthest horizontal distance [m] from the base axis the robot throws to at
-        ``heading`` [rad] and ``height`` [m]: the reach problem solved from the release table's
-        farthest throws, so a local (lower) bound of the true reach.
+        ``heading`` [rad] and ``height`` [m]: the reach problem solved from the reach map's
+        nearest corner and from the release table's farthest throws, the farther of the two
+        (a local optimum, so the distance of a throw that exists).
 
         Returns:
             ``(distance, x)``: the distance (0.0 if nothing was found) and the reach problem's
@@ -223,7 +231,9 @@ class Planner:
         """
         heading = finite_number(heading, "heading", expected="a number in radians")
         height = finite_number(height, "height", expected="a number in metres")
-        found = search.reach(self, heading, height, parse_approach_angle(approach_angle))
+        request = parse_approach_angle(approach_angle)
+        found = max(self.reach_at(heading, height, request), reach.solve(self, heading, height, request),
+                    key=lambda r: r.distance)
         return found.distance, (found.solution if found.solution is not None else np.zeros(self.problem.size))
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:

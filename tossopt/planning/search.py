@@ -28,7 +28,9 @@ import numpy as np
 
 from ..errors import InfeasibleThrow, PlanCheckFailed
 from ..validation import AngleRequest, parse_approach_angle
+from . import reach
 from .problem import Solution, parameters
+from .reach import Reach
 
 if TYPE_CHECKING:
     from ..plans import Plan
@@ -43,11 +45,6 @@ SCORED_ANGLES = 7
 """Approach angles a range (or ``None``) is scored at, evenly spread over it."""
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
-REACH_PROBES = (0.75, 1.25, 1.75, 2.25, 2.75, 3.25, 4.0, 5.0, 6.5, 8.0)
-"""Distances [m] at which the table is asked for throws before the reach problem is solved
-from the farthest ones; 3 starts, each capped at :data:`REACH_ITER`."""
-REACH_ITER = 250
-"""IPOPT's iteration cap of one reach solve (it converges slowly; a feasible point counts)."""
 
 ANY_ANGLE = parse_approach_angle(None)
 STEEPEST = math.radians(-89.0)
@@ -89,15 +86,6 @@ class Start:
     source: str
     multipliers: dict[str, np.ndarray] | None = None
     tightening: float = 1.0
-
-
-@dataclass(frozen=True)
-class Reach:
-    """The farthest throw found at a heading, height and angle request: its distance [m] (0 if
-    none) and solution."""
-
-    distance: float
-    solution: np.ndarray | None
 
 
 def scored_angles(request: AngleRequest) -> np.ndarray:
@@ -148,6 +136,9 @@ def turned(planner: Planner, x: np.ndarray, from_heading: float, to_heading: flo
 def search(planner: Planner, record: Record, given: Iterable[Start]) -> Plan | None:
     """The plan of the first start that solves and passes the checks, in the order of the
     module's docstring; ``None`` with the evidence of a refusal in ``record``."""
+    given = list(given)
+    if not given and out_of_reach(planner, record):
+        return None
     plan = run(planner, record, iter([*given, *table_starts(planner, record.target, record.request)]))
     if plan is not None or record.budget_spent:
         return plan
@@ -224,55 +215,49 @@ def _tightened(planner: Planner, record: Record, solution: Solution, start: Star
 
 
 # -- evidence, tried as starts ----------------------------------------------------------------------
+def out_of_reach(planner: Planner, record: Record) -> bool:
+    """Whether the target is clearly beyond the reach map's corners around it, and then beyond
+    the reach solved at its own height and angle (put in ``record``, with the reach at any angle)."""
+    height = float(record.target[2])
+    corner = planner.reach_map.clearly_beyond(record.distance, height, record.request)
+    if corner is None:
+        return False
+    record.reach = reach.solve(planner, record.heading, height, record.request, warm=corner)
+    if record.distance <= record.reach.distance:
+        return False
+    if record.request.low > STEEPEST or record.request.high < 0.0:
+        # The farthest throw at the requested angle is a start of the farthest at any angle.
+        record.reach_any_angle = reach.solve(planner, record.heading, height, ANY_ANGLE, warm=record.reach,
+                                             warm_heading=record.heading)
+        if record.distance <= record.reach_any_angle.distance:
+            return False  # within reach at some other angle: the angle range is worth a search
+    return True
+
+
+def nearest_corner(planner: Planner, height: float, request: AngleRequest) -> Reach | None:
+    """The reach map's farthest corner around ``height`` for the request (a warm start)."""
+    corners = [c for c in planner.reach_map.corners(height, request) if c.solution is not None]
+    return max(corners, key=lambda c: c.distance) if corners else None
+
+
 def evidence_starts(planner: Planner, record: Record) -> Iterator[Start]:
     """Solve the refusal's evidence into ``record`` and yield each of its throws as a start."""
     layout = planner.problem.layout
     height = float(record.target[2])
-    record.reach = reach(planner, record.heading, height, record.request)
+    if record.reach is None:
+        record.reach = planner.reach_at(record.heading, height, record.request)
     if record.reach.solution is not None and record.reach.distance >= record.distance:
         x = record.reach.solution.copy()
         x[layout["reach"]] = 0.0
         yield Start(x, "farthest throw")
     if record.request.exact or record.request.low > STEEPEST or record.request.high < 0.0:
-        if record.distance > record.reach.distance:
-            record.reach_any_angle = reach(planner, record.heading, height, ANY_ANGLE)
-            if record.distance > record.reach_any_angle.distance:
-                return  # out of reach at any angle: no angle range to look for
+        if record.distance > record.reach.distance and record.reach_any_angle is None:
+            record.reach_any_angle = planner.reach_at(record.heading, height, ANY_ANGLE)
+        if record.reach_any_angle is not None and record.distance > record.reach_any_angle.distance:
+            return  # out of reach at any angle: no angle range to look for
         throws = angle_range(planner, record)
         for x, source in throws:
             yield Start(x, source)
-
-
-def reach(planner: Planner, heading: float, height: float, request: AngleRequest) -> Reach:
-    """The farthest throw [m from the base axis] at ``heading`` and ``height``: the reach problem
-    (IPOPT maximising the target's distance) from the table's best throws at the farthest of
-    :data:`REACH_PROBES` where it has some (and the next one out)."""
-    problem, layout = planner.problem, planner.problem.layout
-    angles = scored_angles(request)
-    feasible: list[tuple[float, np.ndarray]] = []
-    beyond: list[tuple[float, np.ndarray]] = []
-    for distance in REACH_PROBES:
-        scored = planner.table.score(distance, height, heading, angles, count=4)
-        if not len(scored):
-            break
-        throws = [(distance, start_vector(planner, scored, k)) for k in range(len(scored))]
-        if scored.violation[0] <= 0.0:
-            feasible = throws
-        else:
-            beyond = throws
-            break
-    starts = feasible[:2] + beyond[:1] if feasible else beyond[:3]
-    params = parameters(np.array([0.0, 0.0, height]), request.tan_low, request.tan_high, heading=heading,
-                        objective="reach", settings=problem.settings)
-    best = Reach(0.0, None)
-    for distance, x0 in starts:
-        x0[layout["reach"]] = distance
-        # The start's target is at ``distance`` along the heading from the base axis.
-        solution = problem.solve(x0, params, exact_angle=request.exact, free_reach=True, max_iter=REACH_ITER)
-        found = float(solution.x[layout["reach"]][0])
-        if (solution.success or solution.violation < 1e-8) and found > best.distance:
-            best = Reach(found, solution.x)
-    return best
 
 
 def angle_range(planner: Planner, record: Record) -> list[tuple[np.ndarray, str]]:
