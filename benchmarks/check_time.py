@@ -1,4 +1,4 @@
-"""Time of the plan checks (``tossopt.verify.verify_plan``) on a fixed set of planned throws.
+"""Time of the plan checks (``tossopt.checks.verify_plan``) on a fixed set of planned throws.
 
 Plans 20 throws of the iiwa 7 under datasheet limits (targets 1.4–2.6 m away, headings −60..60°,
 heights −0.3..0.3 m, approach angles −35..−60°, a seeded draw; refusals are skipped and more are
@@ -128,12 +128,16 @@ def main() -> None:
         return
 
     import tossopt
-    from tossopt import verify
+
+    try:
+        from tossopt.checks import verify_plan, wait_compiled
+    except ModuleNotFoundError:  # --compare with a source folder from before the checks became a package
+        from tossopt.verify import verify_plan, wait_compiled
 
     robot = tossopt.load_robot("iiwa7")
     # The checks read no problem settings; without a planner nothing else compiles while they are timed.
     settings = None
-    if not verify.wait_compiled(robot, 900):
+    if not wait_compiled(robot, 900):
         print("warning: the checks' compiled code is not in use (no compiler?): timing the uncompiled functions")
     found = loaded(json.loads(Path(args.load).read_text()), robot) if args.load else plans(args.n, args.seed)
     if args.save:
@@ -141,7 +145,7 @@ def main() -> None:
             json.dump(saved(found), out)
 
     def check(plan):  # noqa: ANN001, ANN202
-        return verify.verify_plan(robot, plan.trajectory, plan.target, plan.requested_angle, settings)
+        return verify_plan(robot, plan.trajectory, plan.target, plan.requested_angle, settings)
 
     medians = []
     for plan in found:

@@ -5,7 +5,7 @@ angle −30..−75°) with ``tossopt.plan`` (refusals are counted and skipped). 
 check itself, so every returned plan is safe; reported are how many solutions the check refused
 on the way (``plan.solver.rejected``: the planner then went on to its next start), by which
 pair, the returned plans' clearances, and the check's time, re-run on every returned plan
-(``tossopt.collision.check_motion``, best of 5 runs per plan, one process).
+(``tossopt.checks.check_motion``, best of 5 runs per plan, one process).
 
     python benchmarks/collision_survey.py --quick    # 20 targets
     python benchmarks/collision_survey.py            # 200 targets
@@ -52,7 +52,7 @@ def main() -> None:
     n = args.n or (20 if args.quick else 200)
     env = environment()
     import tossopt
-    from tossopt.collision import check_motion, safety_checker
+    from tossopt.checks import check_motion, safety_checker
 
     rng = np.random.default_rng(args.seed)
     targets = random_targets(rng, n, (0.8, 3.0), (-0.5, 0.5))

@@ -57,7 +57,7 @@ def request(k: int, seed: int) -> dict:
 def check(req: dict) -> dict:
     import tossopt
     from tossopt.ballistics import descending_crossing
-    from tossopt.collision import check_motion
+    from tossopt.checks import check_motion
 
     angle = tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
     out = {"k": req["k"], "outcome": "", "seconds": 0.0, "problem": ""}
@@ -113,7 +113,7 @@ def warm_up() -> None:
     import contextlib
 
     import tossopt
-    from tossopt.planner import get_planner
+    from tossopt.planning.planner import get_planner
 
     for robot in ("iiwa7", "iiwa14"):
         for limits in ("datasheet", "seed"):

@@ -138,7 +138,7 @@ def test_plan_saves_and_replays(tmp_path, plan):
 
 
 def test_torques_and_ball_heights_in_the_checks_equal_pinocchio_along_the_plan(plan):
-    from tossopt.dynamics import sampled_dynamics
+    from tossopt.checks import sampled_dynamics
 
     times = plan.trajectory.times(5e-3)
     q, dq, ddq, _ = plan.trajectory.sample(times)
@@ -158,7 +158,7 @@ def test_torques_and_ball_heights_in_the_checks_equal_pinocchio_along_the_plan(p
 
 
 def test_ball_leaves_the_grasp_without_touching_the_hand(plan):
-    from tossopt.verify import release_exit_margin
+    from tossopt.checks import release_exit_margin
 
     margin = release_exit_margin(plan.robot, plan.trajectory, plan.release.position, plan.release.velocity)
     assert margin >= 0
@@ -166,7 +166,7 @@ def test_ball_leaves_the_grasp_without_touching_the_hand(plan):
 
 
 def test_exit_check_sees_a_ball_thrown_into_a_finger(plan):
-    from tossopt.verify import release_exit_margin
+    from tossopt.checks import release_exit_margin
 
     # The same hand motion, but the ball launched sideways, along the fingers' closing axis.
     sideways = plan.robot.object_placement(plan.release.q).rotation[:, 0] * 2.0

@@ -17,7 +17,8 @@ import pinocchio as pin
 _AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]), "Z": np.array([0.0, 0.0, 1.0])}
 
 
-def _axis_and_kind(joint: pin.JointModel) -> tuple[np.ndarray, str]:
+def joint_axis_and_kind(joint: pin.JointModel) -> tuple[np.ndarray, str]:
+    """The unit axis of a 1-DOF joint in its own frame and its kind, ``"revolute"`` or ``"prismatic"``."""
     name = joint.shortname()
     if name in ("JointModelRX", "JointModelRY", "JointModelRZ"):
         return _AXES[name[-1]], "revolute"
@@ -30,7 +31,7 @@ def _axis_and_kind(joint: pin.JointModel) -> tuple[np.ndarray, str]:
     raise NotImplementedError(f"joint type {name} is not supported by tossopt.kinematics")
 
 
-def _rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
+def axis_rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
     """Rodrigues' formula for a unit ``axis`` and a symbolic ``angle``."""
     k = ca.DM(axis / np.linalg.norm(axis))
     kx = ca.skew(k)
@@ -44,10 +45,10 @@ def _through_joint(model: pin.Model, joint_id: int, rotation: ca.SX, translation
     translation = translation + rotation @ ca.DM(placement.translation)
     rotation = rotation @ ca.DM(placement.rotation)
     joint = model.joints[joint_id]
-    axis, kind = _axis_and_kind(joint)
+    axis, kind = joint_axis_and_kind(joint)
     angle = q[joint.idx_q]
     if kind == "revolute":
-        rotation = rotation @ _rotation(axis, angle)
+        rotation = rotation @ axis_rotation(axis, angle)
     else:
         translation = translation + rotation @ (ca.DM(axis) * angle)
     return rotation, translation
@@ -111,10 +112,10 @@ def frame_local_motion(model: pin.Model, frame: str, q: ca.SX, dq: ca.SX) -> tup
         placement = model.jointPlacements[joint_id]
         velocity, acceleration = carry(ca.DM(placement.translation))
         joint = model.joints[joint_id]
-        axis, kind = _axis_and_kind(joint)
+        axis, kind = joint_axis_and_kind(joint)
         turn: ca.DM | ca.SX = ca.DM(placement.rotation)
         if kind == "revolute":
-            turn = turn @ _rotation(axis, q[joint.idx_q])
+            turn = turn @ axis_rotation(axis, q[joint.idx_q])
         velocity, acceleration, omega, alpha = (turn.T @ w for w in (velocity, acceleration, omega, alpha))
         rate, local_axis = dq[joint.idx_v], ca.DM(axis)
         if kind == "revolute":

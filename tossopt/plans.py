@@ -18,10 +18,10 @@ import numpy as np
 from .arrays import readonly as _readonly
 
 if TYPE_CHECKING:
+    from .checks import PlanChecks
     from .robot import Robot
     from .trajectory import ThrowTrajectory
     from .validation import AngleRequest
-    from .verify import PlanChecks
 
 
 @dataclass(frozen=True)

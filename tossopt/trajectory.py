@@ -53,7 +53,7 @@ def ramp_distance(speed: float, acceleration: float, jerk: float) -> float:
     return speed**2 / (2 * acceleration) + speed * acceleration / (2 * jerk)
 
 
-class _Segment:
+class Segment:
     """One 1-DOF Ruckig trajectory of the path parameter, and its extrema from Ruckig's profile."""
 
     def __init__(self, start: tuple[float, float], end: tuple[float, float], limits: PathLimits,
@@ -111,6 +111,7 @@ class ThrowTrajectory:
         release_fraction: λ, the release point's share of the stroke.
         throw_time: τ [s]: the release joint velocity is ``(q_post − q_pre)/τ``.
         release_time: [s] from the start. duration: [s].
+        path_limits: the limits on ``s``. segments: the ramp to release and the stop after it.
     """
 
     q_pre: np.ndarray
@@ -118,7 +119,7 @@ class ThrowTrajectory:
     release_fraction: float
     throw_time: float
     path_limits: PathLimits
-    segments: tuple[_Segment, _Segment]
+    segments: tuple[Segment, Segment]
 
     @classmethod
     def build(cls, q_pre: np.ndarray, q_post: np.ndarray, release_fraction: float, throw_time: float,
@@ -129,8 +130,8 @@ class ThrowTrajectory:
         path = PathLimits.from_joint_limits(limits, q_post - q_pre)
         speed = 1.0 / throw_time
         lam = float(release_fraction)
-        ramp = _Segment((0.0, 0.0), (lam, speed), path, speed)
-        stop = _Segment((lam, speed), (1.0, 0.0), path, speed)
+        ramp = Segment((0.0, 0.0), (lam, speed), path, speed)
+        stop = Segment((lam, speed), (1.0, 0.0), path, speed)
         return cls(q_pre, q_post, lam, float(throw_time), path, (ramp, stop))
 
     @functools.cached_property
@@ -199,7 +200,7 @@ class ThrowTrajectory:
     @functools.cached_property
     def path_extrema(self) -> tuple[tuple[float, float], tuple[float, float, float]]:
         """The smallest and largest ``s``, and the largest ``|ṡ|``, ``|s̈|``, ``|s⃛|`` over the whole
-        motion, from Ruckig's extrema (:meth:`_Segment.extrema`), not from samples."""
+        motion, from Ruckig's extrema (:meth:`Segment.extrema`), not from samples."""
         ramp, stop = (segment.extrema() for segment in self.segments)
         return ((min(ramp[0], stop[0]), max(ramp[1], stop[1])),
                 (max(ramp[2], stop[2]), max(ramp[3], stop[3]), max(ramp[4], stop[4])))

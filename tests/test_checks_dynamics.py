@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tossopt.dynamics import BLOCK, LineSamples, SampledDynamics, sampled_dynamics
+from tossopt.checks.dynamics import BLOCK, LineSamples, SampledDynamics, sampled_dynamics
 from tossopt.robot import load_robot
 from tossopt.trajectory import ThrowTrajectory
 

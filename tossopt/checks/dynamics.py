@@ -8,7 +8,7 @@ joint's local frame, gravity as a base acceleration), is written once as a CasAD
 of the model's own joint placements and inertias, compiled with CasADi's code generation
 (:mod:`tossopt.codegen`), and evaluated over blocks of samples in one call. Tests hold it equal
 to ``pinocchio.rnea`` and to Pinocchio's frame placements to 1e-10;
-:func:`tossopt.verify.verify_plan` also re-evaluates the samples that bind with
+:func:`tossopt.checks.verify_plan` also re-evaluates the samples that bind with
 ``pinocchio.rnea`` itself. Every object here may be used from many threads at once.
 """
 
@@ -21,8 +21,8 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .codegen import CompiledFunction
-from .kinematics import _axis_and_kind, _rotation, frame_placement
+from ..codegen import CompiledFunction
+from ..kinematics import axis_rotation, frame_placement, joint_axis_and_kind
 
 BLOCK = 256
 """Samples evaluated per call of the compiled function."""
@@ -78,13 +78,13 @@ def rnea_expression(model: pin.Model, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> ca.SX:
     axes: list[tuple[np.ndarray, str]] = [(np.zeros(3), "")] * n
     for i in range(1, n):
         joint = model.joints[i]
-        axis, kind = _axis_and_kind(joint)
+        axis, kind = joint_axis_and_kind(joint)
         axes[i] = (axis, kind)
         placement = model.jointPlacements[i]
         k = joint.idx_v
         s_w, s_v = (ca.DM(axis), ca.DM.zeros(3)) if kind == "revolute" else (ca.DM.zeros(3), ca.DM(axis))
         if kind == "revolute":
-            rot[i] = ca.DM(placement.rotation) @ _rotation(axis, q[joint.idx_q])
+            rot[i] = ca.DM(placement.rotation) @ axis_rotation(axis, q[joint.idx_q])
             pos[i] = ca.SX(ca.DM(placement.translation))
         else:
             rot[i] = ca.SX(ca.DM(placement.rotation))
