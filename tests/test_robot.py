@@ -158,3 +158,31 @@ def test_threads_loading_a_robot_at_once_get_the_same_one():
     with ThreadPoolExecutor(8) as pool:
         robots = list(pool.map(lambda _: load_robot("iiwa14", "seed"), range(16)))
     assert all(robot is robots[0] for robot in robots)
+
+
+def _six_joint_limits(**changes):
+    values = {"position_lower": [-2.9] * 6, "position_upper": [2.9] * 6, "velocity": [2.0] * 6,
+              "acceleration": [10.0] * 6, "jerk": [500.0] * 6, "effort": [50.0] * 6}
+    return tossopt.Limits(**(values | changes))
+
+
+def test_limits_take_any_number_of_joints_one_value_per_joint_in_each():
+    limits = _six_joint_limits()
+    assert limits.n_joints == 6 and limits.velocity.shape == (6,) and not limits.velocity.flags.writeable
+    with pytest.raises(tossopt.InvalidRequest, match="one value per joint, got 6 for position_lower.* 7 for jerk"):
+        _six_joint_limits(jerk=[500.0] * 7)
+    for bad in ([], [[2.0] * 6], [2.0] * 5 + [math.nan]):
+        with pytest.raises(tossopt.InvalidRequest, match="velocity must be one finite number per joint"):
+            _six_joint_limits(velocity=bad)
+    with pytest.raises(tossopt.InvalidRequest, match=r"position_lower must lie below position_upper \(not at A3\)"):
+        _six_joint_limits(position_lower=[-2.9, -2.9, 3.0, -2.9, -2.9, -2.9])
+    with pytest.raises(tossopt.InvalidRequest, match="effort must be positive"):
+        _six_joint_limits(effort=[50.0] * 5 + [0.0])
+
+
+def test_a_robot_whose_limits_are_not_for_its_joints_is_refused():
+    from dataclasses import replace
+
+    robot = load_robot("iiwa7")
+    with pytest.raises(tossopt.InvalidRequest, match="give 6 values per joint, but robot 'iiwa7' has 7 joints"):
+        replace(robot, limits=_six_joint_limits())

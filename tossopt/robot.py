@@ -1,4 +1,4 @@
-"""Robot: a Pinocchio model of an iiwa with its gripper, its limits and its object frame."""
+"""Robot: a Pinocchio model of an arm with its gripper, its limits and its object frame."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from .arrays import readonly as _readonly
-from .errors import UnknownRobot
+from .errors import InvalidRequest, UnknownRobot
 
 ROBOT_NAMES = ("iiwa7", "iiwa14")
 LIMIT_PROFILES = ("datasheet", "seed")
@@ -39,13 +39,17 @@ def _facts() -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class Limits:
-    """Per-joint limits of the arm (7 values each, SI units).
+    """Per-joint limits of the arm (one value per joint in each, SI units; any number of joints).
 
     Attributes:
         position_lower, position_upper: joint range [rad].
         velocity: speed limit [rad/s]. acceleration: [rad/s^2]. jerk: [rad/s^3].
         effort: torque limit [N*m].
         name: the profile's name (``"datasheet"`` or ``"seed"``); note: its source.
+
+    Raises:
+        InvalidRequest: if an array is not one finite number per joint, the arrays differ in
+            length, a lower position is not below its upper one, or a rate or effort is not positive.
     """
 
     position_lower: np.ndarray
@@ -58,16 +62,27 @@ class Limits:
     note: str = ""
 
     def __post_init__(self) -> None:
-        for key in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "effort"):
+        keys = ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "effort")
+        for key in keys:
             value = _readonly(getattr(self, key))
-            if value.shape != (7,) or not np.all(np.isfinite(value)):
-                raise ValueError(f"limit {key} must be 7 finite numbers, got {value}")
+            if value.ndim != 1 or value.size == 0 or not np.all(np.isfinite(value)):
+                raise InvalidRequest(f"limit {key} must be one finite number per joint, got {value}")
             object.__setattr__(self, key, value)
+        sizes = {key: getattr(self, key).size for key in keys}
+        if len(set(sizes.values())) > 1:
+            raise InvalidRequest("every limit needs one value per joint, got "
+                                 + ", ".join(f"{n} for {key}" for key, n in sizes.items()))
         if np.any(self.position_lower >= self.position_upper):
-            raise ValueError("position_lower must lie below position_upper")
+            joints = ", ".join(f"A{j + 1}" for j in np.flatnonzero(self.position_lower >= self.position_upper))
+            raise InvalidRequest(f"position_lower must lie below position_upper (not at {joints})")
         for key in ("velocity", "acceleration", "jerk", "effort"):
             if np.any(getattr(self, key) <= 0):
-                raise ValueError(f"limit {key} must be positive")
+                raise InvalidRequest(f"limit {key} must be positive, got {getattr(self, key)}")
+
+    @property
+    def n_joints(self) -> int:
+        """The number of joints the limits are for."""
+        return int(self.velocity.size)
 
     @classmethod
     def load(cls, robot: str, profile: str) -> Limits:
@@ -95,18 +110,21 @@ class Ball:
 
 @dataclass(frozen=True, eq=False)
 class Robot:
-    """An iiwa arm with its gripper, ready for planning.
+    """An arm with its gripper, ready for planning.
 
     Attributes:
-        name: ``"iiwa7"`` or ``"iiwa14"``.
-        model: the 7-DOF ``pinocchio.Model`` used for planning: the arm with its fingers
+        name: the robot's name (``"iiwa7"``, ``"iiwa14"``).
+        model: the ``pinocchio.Model`` (``nq`` joints) used for planning: the arm with its fingers
             locked closed on the ball, the ball's mass added at the object frame.
         full_model: the model with the two finger joints (for playback and simulation).
         object_frame: name of the frame at the grasped ball's centre.
-        limits: the arm's joint limits.
+        limits: the arm's joint limits, one value per joint of ``model``.
         ball: the thrown object.
         urdf_path: the URDF the models were built from.
         gripper: gripper facts from ``limits.json`` (finger joint names, force, speed).
+
+    Raises:
+        InvalidRequest: if the limits are not for ``model``'s ``nq`` joints.
     """
 
     name: str
@@ -128,6 +146,10 @@ class Robot:
         return int(self.model.nq)
 
     def __post_init__(self) -> None:
+        if self.limits.n_joints != self.model.nq:
+            raise InvalidRequest(
+                f"limits {self.limits.name!r} give {self.limits.n_joints} values per joint, but robot "
+                f"{self.name!r} has {self.model.nq} joints: give one value per joint of the model")
         object.__setattr__(self, "_workspaces", threading.local())
 
     @property
@@ -151,7 +173,7 @@ class Robot:
         self.__post_init__()
 
     def object_placement(self, q: np.ndarray) -> pin.SE3:
-        """World placement of the object frame at configuration ``q`` (7,) [rad]."""
+        """World placement of the object frame at configuration ``q`` (nq,) [rad]."""
         data = self._data
         pin.forwardKinematics(self.model, data, np.asarray(q, dtype=float))
         return pin.updateFramePlacement(self.model, data, self.object_frame_id).copy()
@@ -215,7 +237,7 @@ def _load_robot(name: str, limits: str) -> Robot:
         closed[full.joints[jid].idx_q] = ball.radius
     model = pin.buildReducedModel(full, finger_ids, closed)
     frame = model.frames[model.getFrameId(entry["object_frame"])]
-    # The ball rides on link 7 until release: add its inertia at the object frame.
+    # The ball rides on the last link until release: add its inertia at the object frame.
     model.appendBodyToJoint(
         frame.parentJoint,
         pin.Inertia.FromSphere(ball.mass, ball.radius),
