@@ -3,7 +3,7 @@
     python benchmarks/eval_grids.py            # full grids (about 8 minutes on 2 cores)
     python benchmarks/eval_grids.py --small    # the CI subsets, written as eval_*_small.*
 
-Runs ``tossopt eval`` (``tossopt.evaluate.main``) on:
+Runs ``tossopt eval`` (``tossopt.eval.main``) on:
 
 * ``reach``: the reachable grid, datasheet limits, tossopt (contact gripper, compensated release);
 * ``seed``: the seed's 175 targets, seed limits, tossopt and the seed's own method side by side
@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tossopt.evaluate import main as eval_main
+from tossopt.eval import main as eval_main
 
 RESULTS = Path(__file__).parent / "results"
 RUNS = (("reach", "datasheet", "tossopt"), ("seed", "seed", "both"))

@@ -4,7 +4,7 @@
     python benchmarks/robustness.py --quick    # its 6-target CI subset, written as robustness_quick.*
 
 Every target of the reach grid (datasheet limits, approach −45°) is planned once and thrown in
-simulation under each scenario of :data:`tossopt.robustness.SCENARIOS`: ``none``; ``random``, one
+simulation under each scenario of :data:`tossopt.eval.robustness.SCENARIOS`: ``none``; ``random``, one
 random perturbation per target within the issue's ranges (gripper opening delay ±20 ms, ball
 mass ×0.5–×2 log-uniform, the ball grasped 1 cm off the expected point in a random direction of
 the pads' plane, friction 0.3–1.0, joint sensor noise 0.1 mrad and 0.01 rad/s), seeded; and each
@@ -25,8 +25,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from planner_common import RESULTS, Progress, environment, header, run_jobs, write_results  # noqa: E402
 
-from tossopt.evaluate import REACH_APPROACH, reach_grid  # noqa: E402
-from tossopt.robustness import (  # noqa: E402
+from tossopt.eval.grids import REACH_APPROACH, reach_grid  # noqa: E402
+from tossopt.eval.robustness import (  # noqa: E402
     CONTROLLERS,
     SCENARIOS,
     evaluate_robustness,

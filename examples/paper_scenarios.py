@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from tossopt.scenarios import outcome_table, run_scenarios
+from tossopt.eval import outcome_table, run_scenarios
 
 
 def main() -> None:

@@ -15,6 +15,7 @@ import pytest
 
 import tossopt
 from tossopt import cli
+from tossopt.cli import commands, reach, text
 from tossopt.errors import InfeasibleThrow
 
 
@@ -44,12 +45,12 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     def started(*args: object, **kwargs: object) -> None:
         raise AssertionError("the work started before the arguments were checked")
 
-    from tossopt import evaluate
+    from tossopt.eval import command
 
-    monkeypatch.setattr(cli, "_plan", started)
-    monkeypatch.setattr(cli, "_reach", started)
-    monkeypatch.setattr(evaluate, "run_grid", started)
-    monkeypatch.setattr(evaluate, "perturbed_main", started)
+    monkeypatch.setattr(commands, "plan_request", started)
+    monkeypatch.setattr(reach, "reach_optimum", started)
+    monkeypatch.setattr(command, "run_grid", started)
+    monkeypatch.setattr(command, "perturbed_main", started)
 
 
 def _bad_paths(tmp_path: Path) -> dict[str, str]:
@@ -158,9 +159,9 @@ def test_a_refused_throw_is_one_line_that_names_options_not_arguments(capsys):
 
 
 def test_printed_numbers_never_show_a_negative_zero():
-    assert cli._num(-1e-9, 4) == "0.0000" and cli._num(-0.00004, 4) == "0.0000"
-    assert cli._num(-0.00006, 4) == "-0.0001" and cli._num(-2.5, 1) == "-2.5"
-    assert cli._vec([3.2, -1e-12, -0.0], 4) == "(3.2000, 0.0000, 0.0000)"
+    assert text.number(-1e-9, 4) == "0.0000" and text.number(-0.00004, 4) == "0.0000"
+    assert text.number(-0.00006, 4) == "-0.0001" and text.number(-2.5, 1) == "-2.5"
+    assert text.vector([3.2, -1e-12, -0.0], 4) == "(3.2000, 0.0000, 0.0000)"
 
 
 def _stub_plan() -> SimpleNamespace:
@@ -182,9 +183,9 @@ def _stub_result() -> SimpleNamespace:
 
 
 def test_a_described_plan_and_simulation_show_no_negative_zero():
-    text = cli._describe(_stub_plan()) + "\n" + cli._describe_simulation(_stub_result())
-    assert "-0.0" not in text
-    assert "landing       (3.2000, 0.0000, 0.0000) m" in text
+    shown = text.describe_plan(_stub_plan()) + "\n" + text.describe_simulation(_stub_result())
+    assert "-0.0" not in shown
+    assert "landing       (3.2000, 0.0000, 0.0000) m" in shown
 
 
 def test_play_prints_the_simulated_landing_and_how_to_stop_once(monkeypatch, capsys):
@@ -206,7 +207,7 @@ def test_play_prints_the_simulated_landing_and_how_to_stop_once(monkeypatch, cap
 
     import tossopt.viz
 
-    monkeypatch.setattr(cli, "_plan", lambda args, request: _stub_plan())
+    monkeypatch.setattr(commands, "plan_request", lambda args, request: _stub_plan())
     monkeypatch.setattr(tossopt, "simulate", lambda plan: _stub_result())
     monkeypatch.setattr(tossopt.viz, "play", fake_play)
     code, out, err = run(["play", "3.2", "0", "0"], capsys)
@@ -226,6 +227,108 @@ def test_plan_json_names_its_units_and_gives_the_approach_in_degrees_too(capsys)
     assert data["approach_angle_request_deg"] == pytest.approx([-45.0, -45.0])
     assert data["units"]["approach_angle"] == "rad" and data["units"]["release.dq"] == "rad/s"
     assert data["units"]["target"] == "m"
+
+
+# --- the compiled-code cache --------------------------------------------------------------------
+
+
+@pytest.fixture
+def compiling(monkeypatch: pytest.MonkeyPatch):
+    """``codegen.compile_all`` stands in for compiles that take ``seconds`` (or until ``release`` is set)."""
+    import threading
+
+    from tossopt import codegen
+
+    state = SimpleNamespace(calls=0, seconds=0.0, release=threading.Event())
+
+    def compile_all(timeout: float | None = None) -> bool:
+        state.calls += 1
+        state.release.wait(state.seconds)
+        return True
+
+    monkeypatch.setattr(codegen, "compile_all", compile_all)
+    monkeypatch.setattr(cli, "NOTE_AFTER", 0.02)
+    monkeypatch.setattr(commands, "plan_request", lambda args, request: _stub_plan())
+    yield state
+    state.release.set()
+
+
+@pytest.mark.parametrize(("seconds", "terminal", "noted"), [(0.3, True, True), (0.3, False, False), (0.0, True, False)])
+def test_plan_waits_for_the_compiles_and_says_so_on_a_terminal_only_while_they_run(seconds, terminal, noted, compiling,
+                                                                                  capsys, monkeypatch):
+    compiling.seconds = seconds
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: terminal)
+    code, out, err = run(["plan", "3.2", "0", "0"], capsys)
+    assert code == 0 and compiling.calls == 1
+    assert "landing       (3.2000, 0.0000, 0.0000) m" in out and cli.COMPILING_NOTE not in out
+    assert err == (cli.COMPILING_NOTE + "\n" if noted else "")
+
+
+def test_a_refused_throw_still_leaves_the_cache_but_play_does_not_wait(compiling, capsys, monkeypatch):
+    def refuse(args: object, request: object) -> None:
+        raise InfeasibleThrow("cannot throw that far. Try limits='seed'.")
+
+    monkeypatch.setattr(commands, "plan_request", refuse)
+    code, _, err = run(["plan", "9", "0", "0"], capsys)
+    assert code == 2 and compiling.calls == 1 and err.count("\n") == 1
+    code, _, _ = run(["play", "9", "0", "0"], capsys)
+    assert code == 2 and compiling.calls == 1
+
+
+def test_ctrl_c_while_waiting_for_the_compiles_exits_130_without_a_traceback(compiling, capsys):
+    import _thread
+    import threading
+
+    compiling.seconds = 60.0
+    threading.Timer(0.2, _thread.interrupt_main).start()
+    code, out, err = run(["plan", "3.2", "0", "0"], capsys)
+    assert code == 130 and compiling.calls == 1
+    assert err == "tossopt: interrupted\n" and "landing" in out
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_real_compile_exits_130_and_leaves_only_whole_cache_entries(tmp_path):
+    import hashlib
+    import pty
+    import select
+    import shutil
+    import signal
+    import time
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc: nothing compiles")
+    cache = tmp_path / "cache"
+    master, child = pty.openpty()  # a terminal, so that the command says it is compiling
+    env = {**os.environ, "TOSSOPT_CACHE": str(cache)}
+    for name in ("TOSSOPT_COMPILE", "TOSSOPT_NO_COMPILE"):  # compile in the background, as by default
+        env.pop(name, None)
+    process = subprocess.Popen([sys.executable, "-m", "tossopt.cli", "plan", "1.5", "0.8", "0", "--approach-deg",
+                                "-45"], stdin=child, stdout=child, stderr=child, env=env, start_new_session=True)
+    os.close(child)
+    seen = b""
+    deadline = time.monotonic() + 120
+    while cli.COMPILING_NOTE.encode() not in seen and time.monotonic() < deadline and process.poll() is None:
+        if select.select([master], [], [], 0.5)[0]:
+            seen += os.read(master, 4096)
+    assert cli.COMPILING_NOTE.encode() in seen, seen.decode(errors="replace")
+    os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C does to the foreground process group
+    assert process.wait(60) == 130
+    while select.select([master], [], [], 0.5)[0]:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the other end is closed
+            break
+        if not chunk:
+            break
+        seen += chunk
+    os.close(master)
+    text = seen.decode(errors="replace")
+    assert "tossopt: interrupted" in text and "Traceback" not in text
+    entries = list(cache.iterdir()) if cache.exists() else []  # made by the first compile that finished
+    for library in (p for p in entries if p.suffix == ".so"):  # an interrupted compile leaves nothing
+        checksum = library.with_name(library.name + ".sha256")
+        assert checksum.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest()
+    assert not [p for p in entries if p.suffix not in (".so", ".sha256")]
 
 
 # --- reach -------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Tests of the grid evaluation (tossopt.evaluate) and the seed's method in the simulator."""
+"""Tests of the grid evaluation (tossopt.eval) and the seed's method in the simulator."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from tossopt import load_robot
 from tossopt.baselines import seed_plan
 from tossopt.baselines.seed_sim import SEED_THRESHOLDS_DEG, SeedStroke, SeedThrow, simulate_seed
 from tossopt.errors import InvalidRequest
-from tossopt.evaluate import (
+from tossopt.eval import (
     NEAR_DISTANCE,
     ThrowRecord,
     evaluate_target,
@@ -193,23 +193,23 @@ def test_records_and_rows_have_short_readable_reprs():
 
 
 @pytest.mark.parametrize(("call", "words"), [
-    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.zeros((2, 2)), "tossopt", -0.7),
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.zeros((2, 2)), "tossopt", -0.7),
      ["targets", "(N, 3)"]),
-    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "drake", -0.7),
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "drake", -0.7),
      ["method", "'tossopt'"]),
-    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
                                                                             robot="ur5"), ["robot", "'iiwa7'"]),
-    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", 0.7),
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", 0.7),
      ["approach_angle"]),
-    (lambda: __import__("tossopt.evaluate", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
                                                                             workers=0), ["workers", ">= 1"]),
-    (lambda: __import__("tossopt.evaluate", fromlist=["make_throw"]).make_throw(
+    (lambda: __import__("tossopt.eval", fromlist=["make_throw"]).make_throw(
         "both", np.ones(3), -0.7, "iiwa7", "datasheet"), ["method", "'seed'"]),
 ])
 def test_a_grid_run_checks_its_arguments_before_any_worker_starts(call, words, monkeypatch):
-    from tossopt import evaluate
+    from tossopt.eval import run
 
-    monkeypatch.setattr(evaluate, "run_pool", lambda *a, **k: pytest.fail("the run started"))
+    monkeypatch.setattr(run, "run_pool", lambda *a, **k: pytest.fail("the run started"))
     with pytest.raises(InvalidRequest) as refused:
         call()
     for word in words:
@@ -217,9 +217,9 @@ def test_a_grid_run_checks_its_arguments_before_any_worker_starts(call, words, m
 
 
 def test_eval_checks_its_output_paths_before_the_first_target(tmp_path, monkeypatch):
-    from tossopt import evaluate
+    from tossopt.eval import command
 
-    monkeypatch.setattr(evaluate, "run_grid", lambda *a, **k: pytest.fail("the evaluation started"))
+    monkeypatch.setattr(command, "run_grid", lambda *a, **k: pytest.fail("the evaluation started"))
     args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt",
                               json=str(tmp_path / "missing" / "r.json"), markdown=None, png=None, small=True,
                               workers=1)
@@ -228,14 +228,13 @@ def test_eval_checks_its_output_paths_before_the_first_target(tmp_path, monkeypa
 
 
 def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch, capsys):
-    from tossopt import robustness
-    from tossopt.robustness import RobustRecord
+    from tossopt.eval import RobustRecord, command
 
     def fake_run(targets, approach, scenarios, **options):
         return [RobustRecord(0, [1.2, 0.5, 0.0], 1.3, s, "", c, True, landed=True, xy_error=0.01 * (k + 1))
                 for s in scenarios for k, c in enumerate(("compensated", "seed"))]
 
-    monkeypatch.setattr(robustness, "run_robustness", fake_run)
+    monkeypatch.setattr(command, "run_robustness", fake_run)
     args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt", json=None,
                               markdown=None, png=str(tmp_path / "bars.png"), small=True, workers=1,
                               perturb="mass x2", closed_loop=False, perturb_seed=0)
@@ -246,7 +245,7 @@ def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch,
 
 def test_scenarios_say_their_approach_in_degrees_and_an_unknown_one_is_a_typed_error():
     from tossopt.errors import UnknownScenario
-    from tossopt.scenarios import ScenarioOutcome, run_scenario, scenario
+    from tossopt.eval import ScenarioOutcome, run_scenario, scenario
 
     assert repr(scenario("high goal")) == "Scenario('high goal', target (-1.00, 1.00, 4.00) m, approach -89.0° to " \
                                           "-45.0°)"
@@ -261,3 +260,11 @@ def test_scenarios_say_their_approach_in_degrees_and_an_unknown_one_is_a_typed_e
                               __import__("tossopt").InfeasibleThrow("long. Try x.", reason="too high"), None, None,
                               0.1)
     assert repr(outcome) == "ScenarioOutcome('high goal', datasheet limits: refused: too high)"
+
+
+
+def test_the_evaluation_imports_as_the_subpackage_tossopt_eval():
+    from tossopt import eval as evaluation
+    from tossopt.eval.run import run_grid
+
+    assert evaluation.__name__ == "tossopt.eval" and evaluation.run_grid is run_grid

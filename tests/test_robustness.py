@@ -1,4 +1,4 @@
-"""Tests of the perturbations (tossopt.sim.perturb) and the closed-loop correction (tossopt.robustness)."""
+"""Tests of the perturbations (tossopt.sim.perturb) and the closed-loop correction (tossopt.eval.correction)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import pytest
 
 import tossopt
 from tossopt.errors import InvalidRequest
-from tossopt.robustness import correct_once, scenario_perturbation
+from tossopt.eval.correction import correct_once
+from tossopt.eval.robustness import scenario_perturbation
 from tossopt.sim import Perturbation, SimResult, simulate
 from tossopt.sim.perturb import PERTURBATION_KINDS, JointSensor, extreme, offset_towards
 from tossopt.sim.scene import SceneOptions
@@ -163,7 +164,7 @@ def test_simulate_refuses_a_perturbation_that_is_not_one(plan) -> None:
 
 
 def test_a_corrected_throw_and_its_records_have_short_readable_reprs(plan) -> None:
-    from tossopt.robustness import CorrectedThrow, RobustRecord, RobustRow
+    from tossopt.eval import CorrectedThrow, RobustRecord, RobustRow
 
     corrected = correct_once(plan, Perturbation(opening_delay=0.01))
     text = repr(corrected)
@@ -184,9 +185,9 @@ def test_a_corrected_throw_and_its_records_have_short_readable_reprs(plan) -> No
     (lambda plan: correct_once(plan, release="seed", timing=True), ["timing fit", "compensated"]),
     (lambda plan: correct_once(plan, perturbation="delay +20 ms"), ["perturbation", "Perturbation"]),
     (lambda plan: correct_once("plan"), ["correct_once", "tossopt.plan"]),
-    (lambda plan: __import__("tossopt.robustness", fromlist=["timing_fit"]).timing_fit(plan, [0.01]),
+    (lambda plan: __import__("tossopt.eval", fromlist=["timing_fit"]).timing_fit(plan, [0.01]),
      ["miss", "(2,)"]),
-    (lambda plan: __import__("tossopt.robustness", fromlist=["timing_fit"]).timing_fit(plan, [0.01, 0.0],
+    (lambda plan: __import__("tossopt.eval", fromlist=["timing_fit"]).timing_fit(plan, [0.01, 0.0],
                                                                                         bound=-1.0),
      ["bound", "(0, 1]"]),
     (lambda plan: scenario_perturbation("none", 3), ["rng", "default_rng"]),
@@ -206,10 +207,9 @@ def test_the_robustness_calls_check_their_arguments_with_a_typed_error(plan, cal
     ({"targets": np.zeros((3, 2))}, ["targets", "(N, 3)"]),
 ])
 def test_a_robustness_run_checks_its_arguments_before_any_worker_starts(options, words, monkeypatch) -> None:
-    from tossopt import evaluate
-    from tossopt.robustness import run_robustness
+    from tossopt.eval import robustness, run_robustness
 
-    monkeypatch.setattr(evaluate, "run_pool", lambda *a, **k: pytest.fail("the run started"))
+    monkeypatch.setattr(robustness, "run_pool", lambda *a, **k: pytest.fail("the run started"))
     arguments = {"targets": np.array([[1.2, 0.5, 0.0]]), "approach": -0.7, "scenarios": ("none",), **options}
     with pytest.raises(InvalidRequest) as refused:
         run_robustness(arguments.pop("targets"), arguments.pop("approach"), arguments.pop("scenarios"), **arguments)

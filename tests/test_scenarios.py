@@ -1,4 +1,4 @@
-"""Tests of the paper's scenarios (tossopt.scenarios): seed-limit plans fly, datasheet refusals explain."""
+"""Tests of the paper's scenarios (tossopt.eval.scenarios): seed-limit plans fly, datasheet refusals explain."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import pytest
 
 from tossopt.errors import InfeasibleThrow
-from tossopt.scenarios import SCENARIOS, outcome_table, run_scenario, scenario
+from tossopt.eval.scenarios import SCENARIOS, outcome_table, run_scenario, scenario
 
 
 @pytest.fixture(scope="module")

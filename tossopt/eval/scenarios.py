@@ -22,11 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InfeasibleThrow, InvalidRequest, UnknownScenario
-from .robot import LIMIT_PROFILES
+from ..errors import InfeasibleThrow, InvalidRequest, UnknownScenario
+from ..robot import LIMIT_PROFILES
+from .grids import SEED_APPROACH
 
-SEED_APPROACH = (math.radians(-89.0), math.radians(-45.0))
-"""The seed's approach request: at most −45° [rad] (it bounded the angle, never targeted it)."""
 _DIAGONAL = math.sqrt(0.5)
 
 
@@ -157,27 +156,27 @@ def run_scenario(item: Scenario, limits: str = "seed", *, robot: str = "iiwa7", 
                              f"{type(item).__name__}")
     if limits not in LIMIT_PROFILES:
         raise InvalidRequest(f"limits must be one of {', '.join(repr(n) for n in LIMIT_PROFILES)}, got {limits!r}")
-    from .planning.planner import get_planner
+    from ..planning.planner import get_planner
 
     started = time.perf_counter()
     plan: Any = None
     refusal: InfeasibleThrow | None = None
     try:
-        # Offline, like an evaluation: no iteration budget (see tossopt.evaluate.make_throw).
+        # Offline, like an evaluation: no iteration budget (see tossopt.eval.make_throw).
         plan = get_planner(robot, limits).plan(item.target, item.approach, budget=None)
     except InfeasibleThrow as exc:
         refusal = exc
     plan_time = time.perf_counter() - started
     result = seed_result = None
     if simulate or seed_baseline:
-        from .sim import simulate as run
+        from ..sim import simulate as run
 
         if simulate and plan is not None:
             result = run(plan)
         if seed_baseline:
-            from .baselines.seed import seed_plan
-            from .baselines.seed_sim import SeedThrow
-            from .robot import load_robot
+            from ..baselines.seed import seed_plan
+            from ..baselines.seed_sim import SeedThrow
+            from ..robot import load_robot
 
             arm = load_robot(robot, limits)
             throw = SeedThrow.from_seed_plan(

@@ -1,0 +1,7 @@
+"""``python -m tossopt.cli``: the ``tossopt`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

@@ -1,0 +1,91 @@
+"""The commands that plan one throw: ``plan``, ``throw`` and ``play``; and ``eval``, which runs a grid.
+
+Each takes the parsed arguments (already checked by :mod:`tossopt.cli.arguments`), prints what it
+found and returns the exit status. A refused throw raises the library's typed error, which
+:func:`tossopt.cli.main` prints as one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from ..errors import InvalidRequest
+from .arguments import approach_request, output_path
+from .text import describe_plan, describe_simulation, plan_json
+
+
+def plan_request(args: argparse.Namespace, request: float | tuple[float, float] | None) -> Any:
+    """The plan of the target ``(args.x, args.y, args.z)`` for the approach ``request`` [rad]."""
+    from .. import plan
+
+    options: dict[str, Any] = {} if args.budget == "default" else {"budget": args.budget}
+    return plan((args.x, args.y, args.z), request, robot=args.robot, limits=args.limits, stroke=args.stroke,
+                **options)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """``tossopt plan``: plan a throw and print it (as JSON with ``--json``)."""
+    p = plan_request(args, approach_request(args))
+    print(json.dumps(plan_json(p), indent=2) if args.json else describe_plan(p))
+    return 0
+
+
+def cmd_throw(args: argparse.Namespace) -> int:
+    """``tossopt throw``: plan a throw, simulate it, and write its playback with ``--html``."""
+    request = approach_request(args)
+    html = output_path(args, "html")
+    p = plan_request(args, request)
+    print(describe_plan(p))
+    from .. import simulate
+
+    result = simulate(p)
+    print(describe_simulation(result))
+    if html is not None:
+        from ..viz import save_html
+
+        save_html(result, html, plan=p)
+        print(f"wrote {html}")
+    return 0
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    """``tossopt play``: plan and simulate a throw and play it in a local meshcat viewer until Ctrl-C."""
+    p = plan_request(args, approach_request(args))
+    print(describe_plan(p))
+    shown: Any = p
+    if not args.planned:
+        from .. import simulate
+
+        shown = simulate(p)
+        print(describe_simulation(shown))
+    from ..viz import play
+
+    with play(shown, plan=p) as playback:  # it prints the viewer's address and how to stop it
+        playback.wait()
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    """``tossopt eval``: :func:`tossopt.eval.main`, its options checked here first in the command's words."""
+    from ..eval import main as eval_main
+    from ..eval import max_workers
+    from ..eval.robustness import SCENARIOS
+
+    if args.workers > max_workers():
+        raise InvalidRequest(f"--workers {args.workers} is too many: at most {max_workers()} (four per CPU here; each "
+                             f"worker loads its own planner and scene)")
+
+    for name in ("json", "markdown"):
+        output_path(args, name)
+    output_path(args, "png", ".png")
+    if args.perturb is not None and args.perturb not in (*SCENARIOS, "all"):
+        raise InvalidRequest(f"--perturb must be one of {', '.join(repr(s) for s in SCENARIOS)} or 'all', "
+                             f"got {args.perturb!r}")
+    if args.closed_loop and args.perturb is None:
+        raise InvalidRequest("--closed-loop corrects perturbed throws: give --perturb too")
+    if args.perturb is not None and args.method != "tossopt":
+        raise InvalidRequest(f"--perturb runs tossopt's plans (with its and the seed's release), not --method "
+                             f"{args.method}: leave --method out")
+    return int(eval_main(args))

@@ -1,0 +1,146 @@
+"""Plan and simulate targets: one target's throws (:func:`evaluate_target`), and a grid of them.
+
+An evaluation is offline: tossopt searches without the interactive call's iteration budget
+(``budget=None``), so that a refusal means no start converged, not that time ran out. tossopt's
+plan is thrown once with its compensated release; the seed's method once per release threshold
+of its launch-angle controller, and once more with a gripper taking commands at every step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidRequest, TossoptError, UnknownRobot
+from .executors import check_workers, run_pool
+from .grids import check_targets
+from .metrics import ThrowRecord
+
+METHODS = ("tossopt", "seed", "both")
+SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
+FAST_GRIPPER_PERIOD = 1e-3
+"""Command period [s] of the extra seed row: its launch-angle release with the gripper taking
+commands every step instead of at the seed's 20 Hz (which alone costs it ~30 ms of release timing)."""
+
+
+def check_method(method: Any, allowed: tuple[str, ...]) -> None:
+    """Raise :class:`InvalidRequest` unless ``method`` is one of ``allowed``."""
+    if not isinstance(method, str) or method not in allowed:
+        raise InvalidRequest(f"method must be one of {', '.join(repr(m) for m in allowed)}, got {method!r}")
+
+
+def check_setup(robot: Any, limits: Any, approach: Any) -> None:
+    """Names and approach request of a grid run, checked before any worker starts.
+
+    Raises:
+        UnknownRobot: an unknown robot or limits profile.
+        InvalidRequest: a malformed approach request.
+    """
+    from ..robot import LIMIT_PROFILES, ROBOT_NAMES
+    from ..validation import parse_approach_angle
+
+    for value, names, what in ((robot, ROBOT_NAMES, "robot"), (limits, LIMIT_PROFILES, "limits profile")):
+        if not isinstance(value, str) or value not in names:
+            raise UnknownRobot(f"unknown {what} {value!r}: choose one of {', '.join(repr(n) for n in names)}")
+    parse_approach_angle(approach)
+
+
+def datasheet_speed_ratio(robot_name: str, dq: np.ndarray) -> float:
+    """The largest joint speed of ``dq`` [rad/s] over the real arm's (datasheet) velocity limit."""
+    from ..robot import load_robot
+
+    return float(np.max(np.abs(dq) / load_robot(robot_name, "datasheet").limits.velocity))
+
+
+def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, float], robot: str,
+               limits: str) -> Any:
+    """Plan one target: a ``tossopt.Plan`` or a :class:`~tossopt.baselines.seed_sim.SeedThrow`.
+
+    An evaluation is offline: tossopt searches without the interactive call's iteration budget
+    (``budget=None``), so that a refusal means no start converged, not that time ran out.
+
+    Raises:
+        InfeasibleThrow: tossopt refuses the target (without the slower diagnosis).
+        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``.
+    """
+    check_method(method, ("tossopt", "seed"))
+    if method == "tossopt":
+        from ..planning.planner import get_planner
+
+        return get_planner(robot, limits).plan(target, approach, diagnose=False, budget=None)
+    from ..baselines.seed import seed_plan
+    from ..baselines.seed_sim import SeedThrow
+    from ..robot import load_robot
+
+    arm = load_robot(robot, limits)
+    return SeedThrow.from_seed_plan(seed_plan(target, arm), arm)
+
+
+def simulate_throw(method: str, throw: Any, threshold_deg: float | None,
+                   gripper_period: float | None = None) -> Any:
+    """Simulate a throw the way its method releases: compensated (tossopt) or launch angle (seed).
+
+    Raises:
+        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``.
+    """
+    from ..sim import simulate
+
+    check_method(method, ("tossopt", "seed"))
+    if method == "tossopt":
+        return simulate(throw)
+    return simulate(throw, release="seed", threshold_deg=float(threshold_deg or 0.0), gripper_period=gripper_period)
+
+
+def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> list[ThrowRecord]:
+    """Plan and simulate one target: one record for tossopt, one per threshold for the seed.
+
+    Args:
+        job: ``(index, target, method, approach, robot, limits)``; ``method`` is ``"tossopt"``
+            or ``"seed"``.
+    """
+    index, target_t, method, approach, robot, limits = job
+    target = np.asarray(target_t, dtype=float)
+    distance = math.hypot(target[0], target[1])
+    variants: list[tuple[float | None, float | None]] = [(None, None)] if method == "tossopt" else [
+        *((t, None) for t in SEED_THRESHOLDS_DEG), (0.0, FAST_GRIPPER_PERIOD)]
+    start = time.perf_counter()
+    try:
+        throw = make_throw(method, target, approach, robot, limits)
+    except TossoptError as exc:
+        return [ThrowRecord(index, target.tolist(), distance, method, None, False, refusal=str(exc),
+                            plan_time=time.perf_counter() - start)]
+    plan_time = time.perf_counter() - start
+    within = datasheet_speed_ratio(robot, throw.release.dq) <= 1.0 + 1e-6
+    records = []
+    for threshold, period in variants:
+        record = ThrowRecord(index, target.tolist(), distance, method, threshold, True, gripper_period=period,
+                             plan_time=plan_time, planned_approach_deg=math.degrees(throw.approach_angle),
+                             within_datasheet=within)
+        try:
+            records.append(record.fill(simulate_throw(method, throw, threshold, period)))
+        except Exception as exc:  # noqa: BLE001 - one broken throw must not lose the grid; it is counted
+            record.error = f"{type(exc).__name__}: {exc}"
+            records.append(record)
+    return records
+
+
+def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, float], *, robot: str = "iiwa7",
+             limits: str = "datasheet", workers: int = 2, progress: bool = True) -> list[ThrowRecord]:
+    """Plan and simulate every target with one method, in a pool of ``workers`` processes.
+
+    Returns:
+        The records in target order (per target: one, or one per seed threshold).
+
+    Raises:
+        InvalidRequest: targets that are not (N, 3), an unknown method or names, a malformed
+            approach, or fewer than one worker.
+    """
+    targets = check_targets(targets)
+    check_method(method, ("tossopt", "seed"))
+    check_setup(robot, limits, approach)
+    workers = check_workers(workers)
+    jobs = [(i, tuple(map(float, t)), method, approach, robot, limits) for i, t in enumerate(targets)]
+    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress)
