@@ -133,7 +133,7 @@ def test_seed_limits_reach_the_seed_grid_far_corner_with_an_unbounded_search():
 def test_plan_saves_and_replays(tmp_path, plan):
     path = tmp_path / "plan.json"
     plan.save(path)
-    again = tossopt.Plan.load(path)
+    again = tossopt.load_plan(path)
     assert np.allclose(again.release.q, plan.release.q, atol=1e-6)
 
 
@@ -186,3 +186,24 @@ def test_a_spent_search_budget_is_a_refusal_that_says_so_and_budget_none_lifts_i
 def test_a_malformed_budget_is_an_invalid_request(budget):
     with pytest.raises(tossopt.InvalidRequest, match="budget"):
         tossopt.plan((1.8, 0.6, 0.0), np.radians(-45), budget=budget)
+
+
+def test_replaying_a_missing_or_malformed_file_is_an_invalid_request(tmp_path):
+    with pytest.raises(tossopt.InvalidRequest, match="cannot read"):
+        tossopt.load_plan(tmp_path / "missing.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"robot": "iiwa7"}')
+    with pytest.raises(tossopt.InvalidRequest, match="not a plan"):
+        tossopt.load_plan(bad)
+    bad.write_text("not json")
+    with pytest.raises(tossopt.InvalidRequest, match="not a plan"):
+        tossopt.load_plan(bad)
+
+
+def test_a_plan_and_its_parts_read_in_one_short_line_each(plan):
+    for part in (plan, plan.release, plan.solver, plan.checks, plan.trajectory, plan.robot):
+        text = repr(part)
+        assert len(text) < 250 and "\n" not in text and " at 0x" not in text, text
+    assert "1.800, 0.600, 0.000" in repr(plan)
+    lines = plan.summary().splitlines()
+    assert 3 <= len(lines) <= 8 and f"{plan.checks.max_speed_ratio:.0%}" in plan.summary()

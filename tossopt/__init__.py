@@ -22,8 +22,8 @@ from .robot import Limits, Robot, load_robot
 __version__ = "0.1.0"
 
 # The planner builds CasADi functions and MuJoCo is heavy: these load on first use.
-_LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "Plan": "plans", "Release": "plans",
-         "simulate": "sim"}
+_LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "load_plan": "planning.planner",
+         "Plan": "plans", "Release": "plans", "simulate": "sim"}
 
 __all__ = [
     "InfeasibleThrow",
@@ -38,6 +38,7 @@ __all__ = [
     "TossoptError",
     "UnknownRobot",
     "__version__",
+    "load_plan",
     "load_robot",
     "plan",
     "simulate",

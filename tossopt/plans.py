@@ -2,7 +2,7 @@
 
 A :class:`Plan` carries its own evidence (the independent checks' residuals, the solver's
 report, the solution and multipliers) and can be saved and replayed (:meth:`Plan.save`,
-:meth:`Plan.load`). Plans are made by :mod:`tossopt.planner`.
+:func:`tossopt.load_plan`). Plans are made by :mod:`tossopt.planning`.
 """
 
 from __future__ import annotations
@@ -57,6 +57,11 @@ class Release:
         """Ball speed at release [m/s]."""
         return float(np.linalg.norm(self.velocity))
 
+    def __repr__(self) -> str:
+        p = ", ".join(f"{v:.3f}" for v in self.position + 0.0)
+        return (f"Release(at {self.time:.3f} s, {self.fraction:.0%} of the stroke, ball at ({p}) m, "
+                f"{self.speed:.2f} m/s)")
+
 
 @dataclass(frozen=True)
 class SolverReport:
@@ -80,6 +85,10 @@ class SolverReport:
     total_time: float
     start: str = ""
     rejected: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        return (f"SolverReport({self.status}, {self.iterations} iterations, start {self.start!r} "
+                f"({self.starts_tried} tried), {self.total_time * 1e3:.1f} ms)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +130,27 @@ class Plan:
         """Heading of the target from the robot base [rad]."""
         return math.atan2(self.target[1], self.target[0])
 
+    def __repr__(self) -> str:
+        t = ", ".join(f"{v:.3f}" for v in self.target + 0.0)
+        return (f"Plan({self.robot.name}, {self.robot.limits.name} limits, {self.stroke} stroke: ({t}) m at "
+                f"{math.degrees(self.approach_angle):.1f}°, release {self.release.speed:.2f} m/s at "
+                f"{self.release.time:.3f} s, lands {self.checks.landing_error * 1e3:.3f} mm off)")
+
+    def summary(self) -> str:
+        """A few lines on the throw: where it goes, how it is released, how close to the limits."""
+        c, r = self.checks, self.release
+        t = ", ".join(f"{v:.3f}" for v in self.target + 0.0)
+        return "\n".join([
+            f"throw of {self.robot.name} ({self.robot.limits.name} limits, {self.stroke} stroke) to ({t}) m",
+            f"  approach {math.degrees(self.approach_angle):.2f}° (asked {self.requested_angle.describe()}), "
+            f"flight {self.flight_time:.3f} s, lands {c.landing_error * 1e3:.3f} mm off",
+            f"  release at {r.time:.3f} s of {self.trajectory.duration:.3f} s, ball {r.speed:.2f} m/s",
+            f"  peaks: joint speed {c.max_speed_ratio:.0%}, acceleration {c.max_acceleration_ratio:.0%}, "
+            f"torque {c.max_torque_ratio:.0%} of the limits",
+            f"  solved by {self.solver.status} in {self.solver.iterations} iterations "
+            f"({self.solver.total_time * 1e3:.1f} ms, start: {self.solver.start})",
+        ])
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready summary (SI units) that :meth:`load` can replay."""
         return {
@@ -152,18 +182,5 @@ class Plan:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write the plan as JSON, so that a case can be replayed with :meth:`load`."""
+        """Write the plan as JSON, so that a case can be replayed with :func:`tossopt.load_plan`."""
         Path(path).write_text(json.dumps(self.to_dict(), indent=2))
-
-    @staticmethod
-    def load(path: str | Path) -> Plan:
-        """Replay a saved plan: solve the same request again, warm-started from its solution."""
-        from .planning.planner import get_planner  # the planner imports this module
-
-        data = json.loads(Path(path).read_text())
-        planner = get_planner(data["robot"], data["limits"], data["stroke"])
-        low, high = data["approach_angle_request"]
-        request: float | tuple[float, float] = low if low == high else (low, high)
-        multipliers = {k: np.array(v, float) for k, v in data.get("multipliers", {}).items()} or None
-        return planner.plan(data["target"], request, initial_guess=np.array(data["solution"]),
-                            initial_multipliers=multipliers)

@@ -136,6 +136,10 @@ class Robot:
     urdf_path: Path
     gripper: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (f"Robot({self.name}, {self.nq} joints, {self.limits.name} limits, ball {self.ball.radius * 100:.0f} cm "
+                f"{self.ball.mass * 1e3:.0f} g)")
+
     @functools.cached_property
     def object_frame_id(self) -> int:
         """Index of :attr:`object_frame` in :attr:`model` (looked up once: the lookup compares names)."""

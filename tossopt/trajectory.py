@@ -121,6 +121,10 @@ class ThrowTrajectory:
     path_limits: PathLimits
     segments: tuple[Segment, Segment]
 
+    def __repr__(self) -> str:
+        return (f"ThrowTrajectory({self.q_pre.size} joints, {self.duration:.3f} s, release at "
+                f"{self.release_time:.3f} s, {self.release_fraction:.0%} of the stroke)")
+
     @classmethod
     def build(cls, q_pre: np.ndarray, q_post: np.ndarray, release_fraction: float, throw_time: float,
               limits: Limits) -> ThrowTrajectory:

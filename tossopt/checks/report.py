@@ -14,6 +14,7 @@ plane (:mod:`tossopt.checks.collision`, coal's distances).
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
@@ -68,6 +69,13 @@ class PlanChecks:
     ball_clearance: float
     floor_clearance: float
     samples: int
+
+    def __repr__(self) -> str:
+        return (f"PlanChecks(landing {self.landing_error * 1e3:.3f} mm off, "
+                f"angle {math.degrees(self.angle_error):.3f}° off, peaks: speed {self.max_speed_ratio:.0%}, "
+                f"torque {self.max_torque_ratio:.0%}; clearances: "
+                f"self {self.self_clearance * 1e3:.0f} mm, ball {self.ball_clearance * 1e3:.0f} mm, "
+                f"floor {self.floor_clearance * 1e3:.0f} mm; {self.samples} samples)")
 
     def to_dict(self) -> dict[str, float | int | list[float]]:
         out = asdict(self)
