@@ -14,8 +14,8 @@ from tossopt.eval.correction import correct_once
 from tossopt.eval.robustness import scenario_perturbation
 from tossopt.sim import Perturbation, SimResult, simulate
 from tossopt.sim.perturb import PERTURBATION_KINDS, JointSensor, extreme, offset_towards
+from tossopt.sim.rollout import scene_for
 from tossopt.sim.scene import SceneOptions
-from tossopt.sim.simulate import scene_for
 
 
 @pytest.fixture(scope="module")

@@ -304,7 +304,7 @@ def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     def started(*args: object, **kwargs: object) -> None:
         raise AssertionError("the simulation started with a setting it should have refused")
 
-    monkeypatch.setattr(module, "_simulate", started)
+    monkeypatch.setattr(module, "run_throw", started)
 
 
 @pytest.mark.parametrize(("options", "words"), [
@@ -364,8 +364,9 @@ def test_a_sim_result_has_a_short_readable_repr_and_summary(result: SimResult) -
 
 def test_the_simulation_parts_have_short_readable_reprs(plan: _Plan) -> None:
     from tossopt.sim import ArmController, Gripper, Perturbation
-    from tossopt.sim.gripper import ReleaseTiming, opening_delay
+    from tossopt.sim.delays import opening_delay
     from tossopt.sim.release import CompensatedRelease
+    from tossopt.sim.rig import ReleaseTiming
 
     scene = build_scene(plan.robot)
     motion = GraspMotion(load=[0.0, 9.81, 0.0])

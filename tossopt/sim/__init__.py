@@ -2,25 +2,27 @@
 
 ``simulate(plan)`` replays a plan with a contact gripper and a free ball and measures where the
 ball lands, the way the seed measured it. MuJoCo is imported only here, never by the planner.
+
+The parts: ``scene`` (the MuJoCo model), ``control`` (the arm), ``gripper`` (the fingers),
+``grasp`` (the grasp frame's motion at release), ``rig`` and ``delays`` (the release rig and the
+gripper delays measured in it), ``release`` (when to open), ``perturb`` (what the cell does
+differently), and ``simulate`` with its steps: ``settings``, ``rollout``, ``schedule``,
+``measure``, into a ``result``.
 """
 
 from __future__ import annotations
 
 from .control import ArmController, ArmGains
-from .gripper import (
-    GraspMotion,
-    Gripper,
-    GripperSettings,
-    OpeningDelay,
-    ReleaseTiming,
-    measure_opening_delay,
-    measure_release,
-)
+from .delays import OpeningDelay, measure_opening_delay, measure_release
+from .grasp import GraspMotion, grasp_motion, release_load
+from .gripper import Gripper, GripperSettings
 from .perturb import PERTURBATION_KINDS, JointSensor, Perturbation
 from .release import CompensatedRelease, LaunchAngleRelease
 from .result import SimResult
+from .rig import ReleaseTiming
 from .scene import Scene, SceneOptions, build_scene
-from .simulate import RELEASE_MODES, grasp_motion, release_load, simulate
+from .settings import RELEASE_MODES
+from .simulate import simulate
 
 __all__ = [
     "RELEASE_MODES",

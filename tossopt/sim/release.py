@@ -33,9 +33,9 @@ class CompensatedRelease:
 
     Args:
         release_time: planned release instant [s] from the start of the throw.
-        delay: the gripper's effective release delay [s] (from :func:`tossopt.sim.gripper.measure_release`);
+        delay: the gripper's effective release delay [s] (from :func:`tossopt.sim.measure_release`);
             negative when a learned correction says the ball leaves before the command's effect
-            (:func:`tossopt.robustness.correct_once`).
+            (:func:`tossopt.eval.correct_once`).
         timestep: the control step [s] around the open time; the command goes out on the step
             nearest it (:func:`tossopt.sim.simulate` puts a step exactly on it).
     """
