@@ -29,6 +29,7 @@ from PIL import Image
 from tossopt import ballistics, load_robot
 from tossopt.trajectory import ThrowTrajectory
 from tossopt.viz import Camera, default_camera, figures, meshcat_server, motion_of, play, playback, save_html
+from tossopt.viz import seed_cost as seed
 from tossopt.viz.motion import finger_opening, reference_motion
 from tossopt.viz.scene import DEFAULT_FPS
 
@@ -361,12 +362,12 @@ def test_joint_figure_of_a_sim_result_draws_planned_and_simulated_curves(sim_res
 
 
 def test_seed_cost_transform_maps_zero_to_one_and_clips_at_minus_five():
-    np.testing.assert_allclose(figures.transformed_cost(np.array([0.0, math.e - 1.0, 1e9])), [1.0, 0.0, -5.0])
+    np.testing.assert_allclose(seed.transformed_cost(np.array([0.0, math.e - 1.0, 1e9])), [1.0, 0.0, -5.0])
 
 
 def test_cost_landscape_minimum_lies_where_the_seed_cost_is_minimal(robot, tmp_path):
     lams, taus = np.linspace(0.1, 0.9, 33), np.linspace(1e-3, 3.0, 61)
-    grid = figures.seed_cost_grid(figures.SEED_TARGET, robot=robot, release_fractions=lams, throw_times=taus)
+    grid = seed.seed_cost_grid(seed.SEED_TARGET, robot=robot, release_fractions=lams, throw_times=taus)
     figure = figures.cost_landscape(grid=grid, path=tmp_path / "cost.png")
     assert (tmp_path / "cost.png").stat().st_size > 10_000
     assert len(figure.axes) == 2  # the landscape and its colour bar
@@ -374,8 +375,8 @@ def test_cost_landscape_minimum_lies_where_the_seed_cost_is_minimal(robot, tmp_p
     marked = (float(marker.get_xdata()[0]), float(marker.get_ydata()[0]))
 
     # Independent truth: the seed's cost from Pinocchio's frame Jacobian and eqs. 18-20 by hand.
-    target = np.array(figures.SEED_TARGET)
-    q_pre, q_post = figures.seed_stroke(target)
+    target = np.array(seed.SEED_TARGET)
+    q_pre, q_post = seed.seed_stroke(target)
     assert q_pre[0] == pytest.approx(math.atan2(3, -3) - math.pi)
     frame = robot.object_frame_id
     data = robot.model.createData()
@@ -450,7 +451,7 @@ def test_a_motion_a_camera_and_a_cost_grid_have_short_readable_reprs(plan, sim_r
     text = repr(motion_of(plan))
     assert text.startswith("ThrowMotion(iiwa7, planned, ") and "release at" in text and len(text) < 150
     assert repr(motion_of(sim_result, plan)).startswith("ThrowMotion(iiwa7, simulated, ")
-    grid = figures.seed_cost_grid(release_fractions=np.linspace(0.1, 0.9, 5), throw_times=np.linspace(0.1, 1, 4))
+    grid = seed.seed_cost_grid(release_fractions=np.linspace(0.1, 0.9, 5), throw_times=np.linspace(0.1, 1, 4))
     assert repr(grid).startswith("CostGrid(target (-3, 3, 0) m, 5 λ × 4 τ, minimum ") and "array(" not in repr(grid)
 
 
@@ -511,9 +512,9 @@ def test_import_tossopt_viz_output_loads_neither_meshcat_nor_matplotlib():
 @pytest.mark.parametrize(("call", "words"), [
     (lambda robot: Camera(position=(1.0, 2.0), target=(0.0, 0.0, 0.0)), ["camera position", "three numbers"]),
     (lambda robot: Camera(position=(1.0, 2.0, 3.0), target=(0.0, math.nan, 0.0)), ["camera target", "finite"]),
-    (lambda robot: figures.seed_cost(robot, (-3.0, 3.0, 0.0), 0.5, 0.0), ["throw_time", "positive"]),
-    (lambda robot: figures.seed_stroke((1.0, 2.0)), ["target", "three numbers"]),
-    (lambda robot: figures.seed_cost_grid((-3.0, 3.0, 0.0), robot=robot, throw_times=[0.5, -1.0]),
+    (lambda robot: seed.seed_cost(robot, (-3.0, 3.0, 0.0), 0.5, 0.0), ["throw_time", "positive"]),
+    (lambda robot: seed.seed_stroke((1.0, 2.0)), ["target", "three numbers"]),
+    (lambda robot: seed.seed_cost_grid((-3.0, 3.0, 0.0), robot=robot, throw_times=[0.5, -1.0]),
      ["throw_times", "positive"]),
 ])
 def test_the_viewer_and_figure_helpers_check_their_input_with_a_typed_error(robot, call, words):

@@ -3,7 +3,8 @@
 The only part of tossopt that imports meshcat and matplotlib; ``import tossopt`` never loads it.
 Playback: ``play(plan_or_result)`` and ``save_html(plan_or_result, path)``. Figures (in
 ``tossopt.viz.figures``): ``joint_trajectories``, ``cost_landscape``, ``reach_map``,
-``error_map``. Each name is loaded on first use (meshcat and matplotlib take a while to
+``error_map``, ``robustness_bars``; the seed's cost behind ``cost_landscape`` is
+``tossopt.viz.seed_cost``. Each name is loaded on first use (meshcat and matplotlib take a while to
 import), so ``tossopt.viz.output`` checks a path without loading either.
 """
 
@@ -26,10 +27,10 @@ _HOMES = {
     "error_map": "figures",
     "joint_trajectories": "figures",
     "reach_map": "figures",
-    "seed_cost_grid": "figures",
+    "seed_cost_grid": "seed_cost",
     "writable_file": "output",
 }
-_MODULES = ("figures", "motion", "output", "playback", "scene")
+_MODULES = ("figures", "motion", "output", "playback", "scene", "seed_cost")
 
 __all__ = [
     "Camera",
