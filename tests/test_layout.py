@@ -20,13 +20,7 @@ MAX_LINES = 400
 
 # Known offenders in modules that other changes are still moving, each named exactly so that the
 # test still fails on anything new. Remove an entry as soon as its module is fixed.
-KNOWN_CYCLES: set[frozenset[str]] = {
-    # tossopt/planning/, being reorganised separately: search imports reach at module level and
-    # reach imports search inside a function; diagnosis, reach and search name the planner's
-    # Planner under TYPE_CHECKING, which the planner imports.
-    frozenset({"tossopt.planning.diagnosis", "tossopt.planning.planner", "tossopt.planning.reach",
-               "tossopt.planning.search"}),
-}
+KNOWN_CYCLES: set[frozenset[str]] = set()
 """Import cycles, each as the set of its modules."""
 KNOWN_PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
 """Private names imported across modules, as (importer, module, name)."""

@@ -15,11 +15,11 @@ import numpy as np
 from ..errors import InfeasibleThrow
 
 if TYPE_CHECKING:
-    from .planner import Planner
     from .search import Record
+    from .starts import PlannerParts
 
 
-def binding_limits(planner: Planner, x: np.ndarray) -> str:
+def binding_limits(planner: PlannerParts, x: np.ndarray) -> str:
     """Which limits are at their bound in a solution, in words."""
     problem = planner.problem
     lim = problem.limits
@@ -38,7 +38,7 @@ def binding_limits(planner: Planner, x: np.ndarray) -> str:
     return "; ".join(words) or "the combination of limits"
 
 
-def diagnose(planner: Planner, record: Record) -> InfeasibleThrow:
+def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
     """The refusal of ``record``'s request, from the evidence the search put in it."""
     target, request = record.target, record.request
     distance = record.distance

@@ -21,9 +21,10 @@ import numpy as np
 
 from ..validation import AngleRequest
 from .problem import parameters
+from .starts import scored_angles, start_vector, turned
 
 if TYPE_CHECKING:
-    from .planner import Planner
+    from .starts import PlannerParts
 
 HEIGHT_STEP = 0.25
 """Height spacing [m] of the map's corners."""
@@ -49,13 +50,11 @@ class Reach:
     multipliers: dict[str, np.ndarray] | None = None
 
 
-def solve(planner: Planner, heading: float, height: float, request: AngleRequest, *,
+def solve(planner: PlannerParts, heading: float, height: float, request: AngleRequest, *,
           warm: Reach | None = None, warm_heading: float = 0.0) -> Reach:
     """The reach at ``heading`` [rad] and ``height`` [m]: from ``warm`` (a reach solved at
     ``warm_heading``, nearby) if given, else from the table's best throws at the farthest of
     :data:`PROBES` where it has some (and at the next one out)."""
-    from .search import scored_angles, start_vector, turned
-
     problem, layout = planner.problem, planner.problem.layout
     params = parameters(np.array([0.0, 0.0, height]), request.tan_low, request.tan_high, heading=heading,
                         objective="reach", settings=problem.settings)
@@ -94,7 +93,7 @@ def solve(planner: Planner, heading: float, height: float, request: AngleRequest
 class ReachMap:
     """The reach at the corners of height × approach-angle cells, each solved on first use."""
 
-    def __init__(self, planner: Planner) -> None:
+    def __init__(self, planner: PlannerParts) -> None:
         self._planner = planner
         self._corners: dict[tuple[int, int], Reach] = {}
         self._lock = threading.Lock()

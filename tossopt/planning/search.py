@@ -31,18 +31,17 @@ from ..validation import AngleRequest, parse_approach_angle
 from . import reach
 from .problem import Solution, parameters
 from .reach import Reach
+from .starts import STARTS, PlannerParts, Start, scored_angles, start_vector, table_starts, turned
 
 if TYPE_CHECKING:
     from ..plans import Plan
-    from .planner import Planner
     from .table import ReleaseTable
 
-STARTS = 8
-"""Table throws polished per request, best first (see the coverage benchmark)."""
+__all__ = ["STARTS", "Record", "Start", "exhaustive", "run", "scored_angles", "search", "start_vector", "table_starts",
+           "turned"]
+
 MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
-SCORED_ANGLES = 7
-"""Approach angles a range (or ``None``) is scored at, evenly spread over it."""
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
 
@@ -78,62 +77,8 @@ class Record:
         return None if self.budget is None else self.budget - self.iterations
 
 
-@dataclass(frozen=True)
-class Start:
-    """A start vector of the problem, its multipliers (a warm start) and where it came from."""
-
-    x: np.ndarray
-    source: str
-    multipliers: dict[str, np.ndarray] | None = None
-    tightening: float = 1.0
-
-
-def scored_angles(request: AngleRequest) -> np.ndarray:
-    """The approach angles [rad] the table scores a request at."""
-    if request.exact:
-        return np.array([request.low])
-    high = min(request.high, math.radians(-5.0))
-    low = max(request.low, math.radians(-85.0))
-    if high <= low:
-        return np.array([0.5 * (request.low + request.high)])
-    return np.linspace(low, high, SCORED_ANGLES)
-
-
-def table_starts(planner: Planner, target: np.ndarray, request: AngleRequest, count: int = STARTS) -> list[Start]:
-    """The table's best ``count`` throws for the request, from distinct configurations."""
-    distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count)
-    starts, seen = [], set()
-    for k in range(len(scored)):
-        row = int(scored.index[k])
-        if row in seen:
-            continue
-        seen.add(row)
-        starts.append(Start(start_vector(planner, scored, k), "table" if scored.violation[k] <= 0 else "table (rough)"))
-        if len(starts) == count:
-            break
-    return starts
-
-
-def start_vector(planner: Planner, scored: object, k: int) -> np.ndarray:
-    """The problem's variable vector of the ``k``-th throw of a :class:`.table.Scored`."""
-    layout = planner.problem.layout
-    x = np.zeros(planner.problem.size)
-    for name in ("q", "dq", "wind", "follow", "flight"):
-        x[layout[name]] = getattr(scored, name)[k]
-    return x
-
-
-def turned(planner: Planner, x: np.ndarray, from_heading: float, to_heading: float) -> np.ndarray:
-    """A solution turned about the base axis (the base joint only), to within half a turn of zero."""
-    x = np.array(x, float)
-    base = planner.problem.layout["q"].start
-    x[base] = math.remainder(x[base] + to_heading - from_heading, 2 * math.pi)
-    return x
-
-
 # -- the search -----------------------------------------------------------------------------------
-def search(planner: Planner, record: Record, given: Iterable[Start]) -> Plan | None:
+def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Plan | None:
     """The plan of the first start that solves and passes the checks, in the order of the
     module's docstring; ``None`` with the evidence of a refusal in ``record``."""
     given = list(given)
@@ -148,7 +93,7 @@ def search(planner: Planner, record: Record, given: Iterable[Start]) -> Plan | N
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
 
 
-def stricter_starts(planner: Planner, record: Record) -> Iterator[Start]:
+def stricter_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
     """Throws of the same request found under stricter limit profiles of the same robot (each a
     throw under these limits too: a looser profile never refuses what a stricter one plans)."""
     for other in planner.stricter():
@@ -161,7 +106,7 @@ def stricter_starts(planner: Planner, record: Record) -> Iterator[Start]:
                     tightening=found.release_tightening)
 
 
-def run(planner: Planner, record: Record, starts: Iterator[Start], *, max_iter: int = MAX_ITER,
+def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_iter: int = MAX_ITER,
         budgeted: bool = True) -> Plan | None:
     """The plan of the first of ``starts`` that solves and passes the checks (or ``None``);
     ``budgeted``: stop when the record's budget is spent (and say so)."""
@@ -195,7 +140,7 @@ def run(planner: Planner, record: Record, starts: Iterator[Start], *, max_iter: 
     return None
 
 
-def _tightened(planner: Planner, record: Record, solution: Solution, start: Start) -> Plan | None:
+def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with a tighter finger cone and drift bound (the ball grazed a finger)."""
     request, target = record.request, record.target
     x = solution.x
@@ -215,7 +160,7 @@ def _tightened(planner: Planner, record: Record, solution: Solution, start: Star
 
 
 # -- evidence, tried as starts ----------------------------------------------------------------------
-def out_of_reach(planner: Planner, record: Record) -> bool:
+def out_of_reach(planner: PlannerParts, record: Record) -> bool:
     """Whether the target is clearly beyond the reach map's corners around it, and then beyond
     the reach solved at its own height and angle (put in ``record``, with the reach at any angle)."""
     height = float(record.target[2])
@@ -234,13 +179,13 @@ def out_of_reach(planner: Planner, record: Record) -> bool:
     return True
 
 
-def nearest_corner(planner: Planner, height: float, request: AngleRequest) -> Reach | None:
+def nearest_corner(planner: PlannerParts, height: float, request: AngleRequest) -> Reach | None:
     """The reach map's farthest corner around ``height`` for the request (a warm start)."""
     corners = [c for c in planner.reach_map.corners(height, request) if c.solution is not None]
     return max(corners, key=lambda c: c.distance) if corners else None
 
 
-def evidence_starts(planner: Planner, record: Record) -> Iterator[Start]:
+def evidence_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
     """Solve the refusal's evidence into ``record`` and yield each of its throws as a start."""
     layout = planner.problem.layout
     height = float(record.target[2])
@@ -260,7 +205,7 @@ def evidence_starts(planner: Planner, record: Record) -> Iterator[Start]:
             yield Start(x, source)
 
 
-def angle_range(planner: Planner, record: Record) -> list[tuple[np.ndarray, str]]:
+def angle_range(planner: PlannerParts, record: Record) -> list[tuple[np.ndarray, str]]:
     """Throws to ``record.target`` at any approach angle: the first the table's starts give, pushed
     by IPOPT to the steepest and the shallowest angle; ``record.angles`` is set to the range
     they span (each end a solved, feasible throw). Returns the throws, ends first."""
@@ -286,7 +231,7 @@ def angle_range(planner: Planner, record: Record) -> list[tuple[np.ndarray, str]
     return throws
 
 
-def approach_of(planner: Planner, x: np.ndarray) -> float:
+def approach_of(planner: PlannerParts, x: np.ndarray) -> float:
     """The approach angle [rad] of a solution's throw."""
     _, _, vz_land, horizontal = planner.problem.release(x)
     return math.atan2(float(vz_land), float(horizontal))
@@ -297,7 +242,7 @@ REFERENCE_TABLE_SIZE = 2**15
 """Configurations of the reference search's own table (drawn apart from the planner's)."""
 
 
-def exhaustive(planner: Planner, target: np.ndarray, request: AngleRequest, *, starts: int = 64,
+def exhaustive(planner: PlannerParts, target: np.ndarray, request: AngleRequest, *, starts: int = 64,
                seed: int = 0) -> Plan | None:
     """A slow multi-start reference: IPOPT from ``starts`` throws of a table four times larger
     than the planner's and drawn apart from it (its best throws first, then ones drawn at
