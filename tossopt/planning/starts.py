@@ -23,8 +23,9 @@ if TYPE_CHECKING:
     from .table import ReleaseTable, Scored
 
 STARTS = 8
-"""Table throws polished per request, best first (``benchmarks/planner_constants.py`` measures
-at which start the first plan comes)."""
+"""Table throws polished per request, best first: ``benchmarks/planner_constants.py`` found the
+first plan within 1 start for 53 of 64 planned requests, within 4 for 63, within 8 for 63 and
+within 16 for 64."""
 SCORED_ANGLES = 7
 """Approach angles a range (or ``None``) is scored at, evenly spread over it."""
 

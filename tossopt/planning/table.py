@@ -39,9 +39,10 @@ from ..kinematics import FrameKinematics
 from ..robot import Limits
 from .problem import SMOOTH_NORM, ProblemSettings, Stroke
 
-TABLE_SIZE = 2**13
-"""Configurations drawn for a free-stroke table: 8,192 quasi-random ones (those whose ball is
-above the lowest height are kept; built in well under a second)."""
+TABLE_SIZE = 2**12
+"""Configurations drawn for a free-stroke table: 4,096 quasi-random ones, of which those with the
+ball above the lowest height are kept (about 3,400 for an iiwa). ``benchmarks/planner_constants.py``
+measured 64 of 90 requests planned with this size, 63 with 8,192 and with 16,384."""
 LINE_SIZE = 512
 """Release points along a fixed stroke line."""
 MIN_THROW = 0.1

@@ -1,0 +1,115 @@
+"""The measurements behind the search's constants: how many table starts a request needs, and
+what a smaller or larger release table would plan.
+
+For a seeded sample of requests (iiwa 7, datasheet limits, free stroke; distance 0.3–3.3 m, any
+heading, height ±1 m; a third exact angles −80°..−15°, a third ranges, a third ``None``), each
+table size is built and every request is tried from up to 16 table starts in order (IPOPT
+capped at ``search.MAX_ITER``): the table reports at which start the first plan came, so
+``STARTS`` can be read off (the share of plans found within the first k starts), and how many
+requests each size plans.
+
+    python benchmarks/planner_constants.py [--requests N] [--sizes 4096 8192 16384]
+
+Writes benchmarks/results/planner_constants.{json,md}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from tossopt.errors import PlanCheckFailed  # noqa: E402
+from tossopt.planning import search  # noqa: E402
+from tossopt.planning.planner import Planner  # noqa: E402
+from tossopt.planning.problem import parameters  # noqa: E402
+from tossopt.robot import load_robot  # noqa: E402
+from tossopt.validation import parse_approach_angle  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results"
+MOST_STARTS = 16
+
+
+def requests(count: int, seed: int = 5) -> list[tuple[np.ndarray, object]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        distance, heading, height = rng.uniform(0.3, 3.3), rng.uniform(-math.pi, math.pi), rng.uniform(-1.0, 1.0)
+        if i % 3 == 0:
+            angle: object = math.radians(rng.uniform(-80.0, -15.0))
+        elif i % 3 == 1:
+            width = rng.uniform(10.0, 40.0)
+            low = rng.uniform(-85.0, -5.0 - width)
+            angle = (math.radians(low), math.radians(low + width))
+        else:
+            angle = None
+        out.append((np.array([distance * math.cos(heading), distance * math.sin(heading), height]), angle))
+    return out
+
+
+def first_plan(planner: Planner, target: np.ndarray, angle: object) -> int | None:
+    """The 1-based index of the first of the table's starts that plans, or None."""
+    request = parse_approach_angle(angle)
+    params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings)
+    for k, start in enumerate(search.table_starts(planner, target, request, count=MOST_STARTS), 1):
+        solution = planner.problem.solve(start.x, params, exact_angle=request.exact, max_iter=search.MAX_ITER)
+        if not solution.success:
+            continue
+        try:
+            planner.finish(search.Record(request, target), solution, start)
+            return k
+        except PlanCheckFailed:
+            continue
+    return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--requests", type=int, default=150)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[4096, 8192, 16384])
+    args = parser.parse_args()
+    sample = requests(args.requests)
+    robot = load_robot("iiwa7", "datasheet")
+    rows, started = [], time.time()
+    for size in args.sizes:
+        planner = Planner(robot, table_size=size)
+        planner.wait_compiled(900)
+        t0 = time.perf_counter()
+        len(planner.table)
+        built = time.perf_counter() - t0
+        firsts = []
+        for i, (target, angle) in enumerate(sample):
+            firsts.append(first_plan(planner, target, angle))
+            if (i + 1) % max(len(sample) // 10, 1) == 0:
+                print(f"table {size}: {i + 1}/{len(sample)} requests", flush=True)
+        found = [k for k in firsts if k is not None]
+        within = {k: sum(f <= k for f in found) for k in (1, 2, 4, 8, 16)}
+        rows.append({"size": size, "rows": len(planner.table), "build_s": built, "planned": len(found),
+                     "within": within, "firsts": firsts})
+    md = ["# The search's constants, measured", "",
+          f"`python benchmarks/planner_constants.py --requests {args.requests}` — iiwa 7, datasheet limits, free "
+          f"stroke; {len(sample)} requests (distance 0.3–3.3 m, any heading, height ±1 m; exact angles, ranges, "
+          f"None); up to {MOST_STARTS} table starts each, IPOPT capped at {search.MAX_ITER} iterations. "
+          f"Total {(time.time() - started) / 60:.1f} min.", "",
+          "| table size | rows kept | build [s] | planned | within 1 start | 2 | 4 | 8 | 16 |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        w = r["within"]
+        md.append(f"| {r['size']} | {r['rows']} | {r['build_s']:.2f} | {r['planned']} | {w[1]} | {w[2]} | {w[4]} | "
+                  f"{w[8]} | {w[16]} |")
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "planner_constants.json").write_text(json.dumps(rows, indent=1))
+    (RESULTS / "planner_constants.md").write_text("\n".join(md) + "\n")
+    print("\n".join(md))
+
+
+if __name__ == "__main__":
+    main()
