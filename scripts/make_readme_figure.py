@@ -129,7 +129,7 @@ def draw(plan: tossopt.Plan, result: tossopt.sim.SimResult, out: Path) -> None:
     speeds.set_xlabel("time [s]")
     speeds.set_ylabel("|joint speed| / limit [%]")
     speeds.set_title(f"joint speeds: at most {plan.checks.max_speed_ratio:.0%} of a limit", fontsize="medium")
-    speeds.legend(ncol=4, fontsize="x-small", loc="upper left", bbox_to_anchor=(0.0, 0.88))
+    speeds.legend(fontsize="x-small", loc="center left", bbox_to_anchor=(1.0, 0.5))
     speeds.grid(alpha=0.3)
 
     out.parent.mkdir(parents=True, exist_ok=True)

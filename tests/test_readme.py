@@ -230,3 +230,27 @@ def test_every_attribute_in_the_api_table_belongs_to_its_name():
                 target = getattr(owner, name, None)
             if callable(target):
                 _check_call(target, match.group(2), span)
+
+
+# --- the design document the README links to --------------------------------------------------
+
+DESIGN = ROOT / "docs" / "design.md"
+
+
+def test_every_tuning_constant_the_design_document_quotes_has_that_value():
+    import ast
+
+    text = DESIGN.read_text(encoding="utf-8")
+    quoted = re.findall(r"`(\w+)\.([A-Z][A-Z_]+)` = (\([^)]*\)|[\d.]+)", text)
+    assert quoted, "docs/design.md quotes no constant"
+    for module, name, value in quoted:
+        actual = getattr(importlib.import_module(f"tossopt.planning.{module}"), name)
+        assert actual == ast.literal_eval(value), f"docs/design.md says {module}.{name} = {value}; it is {actual!r}"
+
+
+def test_every_module_the_design_document_names_exists():
+    text = DESIGN.read_text(encoding="utf-8")
+    modules = set(re.findall(r"`(tossopt(?:\.\w+)+)`", text))
+    assert modules
+    for dotted in modules:
+        _resolve(dotted)
