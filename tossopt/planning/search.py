@@ -117,6 +117,12 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
             record.budget_spent = True
             return None
         record.starts += 1
+        if start.as_is:
+            try:
+                return planner.finish(record, as_solved(planner, start.x), start)
+            except PlanCheckFailed as exc:
+                record.failures.append(f"{start.source}: check failed: {exc}")
+                continue
         cap = max_iter if left is None else min(max_iter, left)
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=start.tightening)
@@ -138,6 +144,13 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
         if plan is not None:
             return plan
     return None
+
+
+def as_solved(planner: PlannerParts, x: np.ndarray) -> Solution:
+    """A throw solved earlier (for other parameters) as the solution of this request."""
+    zeros = np.zeros(planner.problem.size)
+    return Solution(x=np.array(x), lam_x=zeros, lam_g=np.zeros(planner.problem.lbg.size), success=True,
+                    status="Solved_Earlier", iterations=0, violation=0.0)
 
 
 def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
@@ -201,31 +214,37 @@ def evidence_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
         if record.reach_any_angle is not None and record.distance > record.reach_any_angle.distance:
             return  # out of reach at any angle: no angle range to look for
         throws = angle_range(planner, record)
+        request = record.request
+        # A checked throw whose angle meets the request is a plan as it stands; the rest are starts.
+        inside = [t for t in throws if request.low - 1e-9 <= approach_of(planner, t[0]) <= request.high + 1e-9]
+        for x, source in inside:
+            yield Start(x, source, as_is=True)
         for x, source in throws:
             yield Start(x, source)
 
 
 def angle_range(planner: PlannerParts, record: Record) -> list[tuple[np.ndarray, str]]:
-    """Throws to ``record.target`` at any approach angle: the first the table's starts give, pushed
-    by IPOPT to the steepest and the shallowest angle; ``record.angles`` is set to the range
-    they span (each end a solved, feasible throw). Returns the throws, ends first."""
+    """Throws to ``record.target`` at any approach angle that pass every check: the first the
+    table's starts give, pushed by IPOPT to the steepest and the shallowest angle (an end that
+    fails the checks is left out); ``record.angles`` is set to the range they span. Returns the
+    throws, ends first."""
     problem, target = planner.problem, record.target
-    params = parameters(target, math.tan(STEEPEST), 0.0, settings=problem.settings)
-    found = None
-    for start in table_starts(planner, target, ANY_ANGLE):
-        solution = problem.solve(start.x, params, exact_angle=False, max_iter=MAX_ITER)
-        if solution.success:
-            found = solution.x
-            break
+    anywhere = Record(ANY_ANGLE, target)
+    found = run(planner, anywhere, iter(table_starts(planner, target, ANY_ANGLE)), budgeted=False)
     if found is None:
         return []
     throws = []
     for objective in ("steepest", "shallowest"):
-        pushed = problem.solve(found, parameters(target, math.tan(STEEPEST), 0.0, objective=objective,
-                                                 settings=problem.settings), exact_angle=False, max_iter=MAX_ITER)
-        if pushed.success or pushed.violation < 1e-8:
-            throws.append((pushed.x, f"{objective} throw"))
-    throws.append((found, "any-angle throw"))
+        params = parameters(target, math.tan(STEEPEST), 0.0, objective=objective, settings=problem.settings)
+        pushed = problem.solve(found.solution, params, exact_angle=False, max_iter=MAX_ITER)
+        if not (pushed.success or pushed.violation < 1e-8):
+            continue
+        try:
+            planner.finish(anywhere, pushed, Start(pushed.x, f"{objective} throw"))
+        except PlanCheckFailed:
+            continue
+        throws.append((pushed.x, f"{objective} throw"))
+    throws.append((np.array(found.solution), "any-angle throw"))
     angles = [approach_of(planner, x) for x, _ in throws]
     record.angles = (min(angles), max(angles))
     return throws

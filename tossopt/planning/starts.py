@@ -57,6 +57,8 @@ class Start:
     source: str
     multipliers: dict[str, np.ndarray] | None = None
     tightening: float = 1.0
+    as_is: bool = False
+    """A throw already solved under every constraint of this request: checked as it stands."""
 
 
 def scored_angles(request: AngleRequest) -> np.ndarray:
