@@ -211,8 +211,7 @@ def evidence_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
     if record.request.exact or record.request.low > STEEPEST or record.request.high < 0.0:
         if record.distance > record.reach.distance and record.reach_any_angle is None:
             record.reach_any_angle = planner.reach_at(record.heading, height, ANY_ANGLE)
-        if record.reach_any_angle is not None and record.distance > record.reach_any_angle.distance:
-            return  # out of reach at any angle: no angle range to look for
+        # Throws to the target itself decide, whatever the (local) reach at any angle says.
         throws = angle_range(planner, record)
         request = record.request
         # A checked throw whose angle meets the request is a plan as it stands; the rest are starts.
