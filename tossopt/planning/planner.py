@@ -10,6 +10,7 @@ robot, limits profile and stroke, and also answers how far the robot can throw
 from __future__ import annotations
 
 import functools
+import itertools
 import json
 import math
 import threading
@@ -168,7 +169,7 @@ class Planner:
                 raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
         given = list(self._given(record, warm_start, guess, initial_multipliers))
         if not diagnose:
-            result = search.run(self, record, iter([*given, *search.table_starts(self, target_arr, request)]))
+            result = search.run(self, record, itertools.chain(given, search.lazy_table_starts(self, record)))
             if result is None:
                 raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}",
                                       reason="no start converged", budget_spent=record.budget_spent)

@@ -5,7 +5,7 @@ maximised (IPOPT; a local optimum, so every figure is the distance of a throw th
 The base joint only turns a throw, so the reach does not depend on the heading (but for the
 base joint's range, which the solve at the request's heading respects). :class:`ReachMap`
 keeps the reach at the corners of cells of :data:`HEIGHT_STEP` × :data:`ANGLE_STEP`, each
-solved once, when a request first needs it; a target farther than every corner of its cell by
+solved once, by the first refusal that needs it; a target farther than every corner of its cell by
 :data:`BEYOND` is refused from the reach solved at its own height and angle, warm-started from
 the nearest corner, without trying the table's throws (which would all fail, slowly).
 """
@@ -109,20 +109,26 @@ class ReachMap:
                 found = self._corners.setdefault(key, found)
         return found
 
-    def corners(self, height: float, request: AngleRequest) -> list[Reach]:
+    def corners(self, height: float, request: AngleRequest, *, solve: bool = True) -> list[Reach] | None:
         """The corners of the cells around ``height`` whose angles lie in the request (the two
-        that bracket an exact angle)."""
+        that bracket an exact angle); with ``solve=False``, ``None`` unless all are known."""
         below = math.floor(height / HEIGHT_STEP)
         heights = (below, below + 1)
         top = round(math.radians(80.0) / ANGLE_STEP)
         position = (np.clip(np.array(request.bounds), math.radians(-85.0), math.radians(-5.0)) - math.radians(-85.0))
         low, high = math.floor(position[0] / ANGLE_STEP + 1e-9), math.ceil(position[1] / ANGLE_STEP - 1e-9)
         angles = range(max(low, 0), min(max(high, low + 1), top) + 1)
-        return [self.corner(h, a) for h in heights for a in angles]
+        keys = [(h, a) for h in heights for a in angles]
+        if not solve and any(key not in self._corners for key in keys):
+            return None
+        return [self.corner(h, a) for h, a in keys]
 
     def clearly_beyond(self, distance: float, height: float, request: AngleRequest) -> Reach | None:
-        """The farthest corner of the request's cells if ``distance`` is clearly beyond all of
-        them (see :data:`BEYOND`), else ``None``."""
-        corners = self.corners(height, request)
+        """The farthest corner of the request's cells if they are known (refusals near them
+        solve them) and ``distance`` is clearly beyond all of them (see :data:`BEYOND`), else
+        ``None``: a request that may plan never waits for the map."""
+        corners = self.corners(height, request, solve=False)
+        if corners is None:
+            return None
         farthest = max(corners, key=lambda r: r.distance)
         return farthest if distance > BEYOND * farthest.distance and farthest.solution is not None else None

@@ -19,6 +19,7 @@ The constants below are the whole of the search's tuning.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -84,13 +85,19 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
     given = list(given)
     if not given and out_of_reach(planner, record):
         return None
-    plan = run(planner, record, iter([*given, *table_starts(planner, record.target, record.request)]))
+    # The table is scored only if the given starts do not plan.
+    plan = run(planner, record, itertools.chain(given, lazy_table_starts(planner, record)))
     if plan is not None or record.budget_spent:
         return plan
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
     if plan is not None:
         return plan
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
+
+
+def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
+    """:func:`table_starts` of the record's request, scored when the first is asked for."""
+    yield from table_starts(planner, record.target, record.request)
 
 
 def stricter_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
@@ -194,7 +201,8 @@ def out_of_reach(planner: PlannerParts, record: Record) -> bool:
 
 def nearest_corner(planner: PlannerParts, height: float, request: AngleRequest) -> Reach | None:
     """The reach map's farthest corner around ``height`` for the request (a warm start)."""
-    corners = [c for c in planner.reach_map.corners(height, request) if c.solution is not None]
+    typical = AngleRequest(request.typical, request.typical)  # a range's corners at one angle: few solves
+    corners = [c for c in planner.reach_map.corners(height, typical) or [] if c.solution is not None]
     return max(corners, key=lambda c: c.distance) if corners else None
 
 
@@ -210,7 +218,10 @@ def evidence_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
         yield Start(x, "farthest throw")
     if record.request.exact or record.request.low > STEEPEST or record.request.high < 0.0:
         if record.distance > record.reach.distance and record.reach_any_angle is None:
-            record.reach_any_angle = planner.reach_at(record.heading, height, ANY_ANGLE)
+            # The farthest throw at the requested angle is a start of the farthest at any angle.
+            warm = record.reach if record.reach.solution is not None else None
+            record.reach_any_angle = reach.solve(planner, record.heading, height, ANY_ANGLE, warm=warm,
+                                                 warm_heading=record.heading)
         # Throws to the target itself decide, whatever the (local) reach at any angle says.
         throws = angle_range(planner, record)
         request = record.request
