@@ -30,7 +30,7 @@
 # the height change from release to target; angles are measured from the horizontal, positive
 # upwards, so a ball arriving from above has a *negative* approach angle. No air drag.
 #
-# Runs in a few seconds; nothing here needs the robot.
+# Nothing here needs the robot.
 
 # %%
 # %matplotlib inline
@@ -60,7 +60,8 @@ print(f"g = {GRAVITY} m/s²")
 release = np.array([0.0, 0.0, 1.1])
 target = np.array([2.5, 0.0, 0.0])
 dx, dy = ballistics.planar_displacement(release, target)
-print(f"dx = {dx:.2f} m, dy = {dy:.2f} m")
+line_of_sight = math.atan2(dy, dx)  # the angle of the straight line from release to target
+print(f"dx = {dx:.2f} m, dy = {dy:.2f} m, line of sight {math.degrees(line_of_sight):.2f}°")
 
 figure = Figure(figsize=(9, 4.5), layout="constrained")
 ax = figure.subplots()
@@ -87,11 +88,20 @@ print(f"{'launch [deg]':>12} {'speed [m/s]':>12} {'flight [s]':>11} {'approach [
 for launch_deg, speed, T, arrive in rows:
     print(f"{launch_deg:>12d} {speed:>12.2f} {T:>11.3f} {arrive:>15.1f}")
 
+# the cheapest arc: scan the launch angle finely, from just above the line of sight to vertical
+scan = np.radians(np.arange(math.degrees(line_of_sight) + 0.01, 90.0, 0.01))
+speeds = [np.linalg.norm(ballistics.release_velocity(release, target, theta)) for theta in scan]
+cheapest = float(scan[int(np.argmin(speeds))])
+print(f"\nleast speed {min(speeds):.3f} m/s, at launch {math.degrees(cheapest):.2f}° (0.01° scan); "
+      f"45° + line of sight / 2 = {45 + math.degrees(line_of_sight) / 2:.2f}°")
+
 # %% [markdown]
-# Each launch angle gives exactly one arc, and each arc arrives at its own angle. Flat launches
-# need the least speed here; steep ones arrive steeply but need more speed and time. So if you
-# want the ball to *arrive* at, say, −60° (into a bin, over a rim), you must choose the launch
-# angle that produces it. That is Appendix A.
+# Each launch angle gives exactly one arc, and each arc arrives at its own angle: the steeper the
+# launch, the steeper the arrival and the longer the flight. The speed is least neither for the
+# flattest nor for the steepest launch: it falls, then rises again. The scan finds the cheapest
+# launch where the classic result puts it, halfway between the line of sight and the vertical
+# (the last line above). So if you want the ball to *arrive* at, say, −60° (into a bin, over a
+# rim), you must choose the launch angle that produces it. That is Appendix A.
 #
 # ## Appendix A: the launch angle for a desired approach angle
 #
@@ -152,7 +162,6 @@ for i, launch_deg in enumerate(np.linspace(-15.0, 80.0, 20)):
 print(f"20 launch angles: worst |flown − f(launch)| or |f(f(θ)) − θ| = {worst:.1e} rad")
 assert worst < 1e-9
 
-line_of_sight = math.atan2(dy, dx)
 launch = ballistics.launch_angle_for_approach(dx, dy, math.radians(-60.0))
 mean_slope = (math.tan(launch) + math.tan(math.radians(-60.0))) / 2
 print(f"line of sight {math.degrees(line_of_sight):.3f}°, atan(mean slope of launch and approach) "
@@ -211,14 +220,17 @@ assert spread < 1e-9
 # ## When there is no arc
 #
 # A projectile always arrives *below* the line of sight from release to target (its path bends
-# down), so the approach must be steeper than that line. Here the line of sight is −23.7°; asking
-# for −20° has no answer, and `tossopt.ballistics` says so instead of returning a wrong angle:
+# down), so the approach must be steeper than that line. Ask for an arrival at −20°, shallower
+# than this target's line of sight (printed below): there is no such arc, and
+# `tossopt.ballistics` says so instead of returning a wrong angle:
 
 # %%
+print(f"line of sight {math.degrees(line_of_sight):.2f}°, requested approach -20.00°")
 try:
     ballistics.launch_angle_for_approach(dx, dy, math.radians(-20.0))
 except ValueError as err:
-    print("ValueError:", err)
+    refusal = str(err)
+    print("ValueError:", refusal)
 
 # %% [markdown]
 # The planner (`tossopt.plan`) uses the same geometry, but as constraints of an optimisation

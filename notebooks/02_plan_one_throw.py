@@ -18,10 +18,10 @@
 # 2. the joint motion against the limits (the figure), and the plan's independent checks;
 # 3. the same throw in MuJoCo physics, with a contact gripper and a real ball;
 # 4. a playback you can rotate, inline in this notebook (a self-contained meshcat HTML file);
-# 5. what you get for targets the robot cannot reach: an `InfeasibleThrow` that says why.
+# 5. what you get for targets the robot cannot reach: an `InfeasibleThrow` that says why;
+# 6. warm starts for neighbouring targets.
 #
-# About half a minute to run, most of it spent in step 5, which searches for the robot's reach.
-# Files are written to `_out/` next to where the notebook runs.
+# Each step prints how long it took. Files are written to `_out/` next to where the notebook runs.
 
 # %%
 # %matplotlib inline
@@ -51,10 +51,16 @@ OUT.mkdir(exist_ok=True)
 target = (1.8, 0.6, 0.0)
 started = time.perf_counter()
 plan = tossopt.plan(target, approach_angle=np.radians(-45))
-print(f"planned in {time.perf_counter() - started:.2f} s (the first call also builds the IPOPT problem)")
-print(plan.solver)
+print(f"planned in {time.perf_counter() - started:.2f} s (the first call also builds the planner: "
+      "its IPOPT problem and its table of release states)")
+solver = plan.solver
+print(f"IPOPT: {solver.status} after {solver.iterations} iterations, from the start '{solver.start}' "
+      f"({solver.starts_tried} start(s) tried)")
 
 # %% [markdown]
+# The planner scores a table of the arm's release states in closed form, and IPOPT polishes the
+# best of them into a throw; `plan.solver` says which start it was and how IPOPT did.
+#
 # ## The release state
 #
 # Everything after the release is projectile motion (notebook 1). The plan's `release` holds the
@@ -79,8 +85,9 @@ for j in range(7):
 
 # %%
 crossing = ballistics.descending_crossing(release.position, release.velocity, target[2])
-print(f"closed-form landing {np.round(crossing.position, 5)} m, {1e3 * np.linalg.norm(crossing.position - target):.3f} mm "
-      f"from the target, arriving at {math.degrees(crossing.approach_angle):.3f}°")
+planned_miss = float(np.linalg.norm(crossing.position - target))
+print(f"closed-form landing {np.round(crossing.position, 5)} m, {1e3 * planned_miss:.1e} mm "
+      f"from the target, arriving at {math.degrees(crossing.approach_angle):.4f}°")
 
 # %% [markdown]
 # ## The joint motion against the limits
@@ -105,15 +112,17 @@ for j in range(7):
     # the share of the limit on the side the joint moves to (the ranges straddle zero)
     used = np.maximum(q[:, j] / limits.position_upper[j], q[:, j] / limits.position_lower[j]).max()
     print(f"  A{j + 1}   {used:9.0%}   {np.abs(dq[:, j]).max() / limits.velocity[j]:10.0%}   "
-          f"{np.abs(ddq[:, j]).max() / limits.acceleration[j]:10.0%}   {np.abs(dddq[:, j]).max() / limits.jerk[j]:9.0%}")
+          f"{np.abs(ddq[:, j]).max() / limits.acceleration[j]:10.0%}   "
+          f"{np.abs(dddq[:, j]).max() / limits.jerk[j]:9.0%}")
 
 # %% [markdown]
 # ### The checks
 #
 # A plan is only returned once it passes checks that do not trust the optimiser: the release
 # state is re-read from the trajectory, the ball from Pinocchio's numeric kinematics, the landing
-# from the closed form, every limit at 1 ms samples and the joint torques from Pinocchio's inverse
-# dynamics (ball included). `plan.checks` keeps the residuals:
+# from the closed form, the joint limits over the whole motion, the joint torques from Pinocchio's
+# inverse dynamics (ball included) along the sampled motion, and the clearances between the links,
+# the ball and the floor from coal's distances. `plan.checks` keeps the residuals:
 
 # %%
 for key, value in plan.checks.to_dict().items():
@@ -132,14 +141,17 @@ for key, value in plan.checks.to_dict().items():
 started = time.perf_counter()
 result = tossopt.simulate(plan)
 print(f"simulated in {time.perf_counter() - started:.2f} s")
-print(f"landed at {np.round(result.landing, 3)} m: {100 * result.xy_error:.1f} cm from the target, "
-      f"approach error {math.degrees(result.angle_error):+.2f}°, heading error {math.degrees(result.heading_error):+.3f}°")
+print(f"landed at {np.round(result.landing, 3)} m: {1e3 * result.xy_error:.1f} mm from the target "
+      f"(the plan's closed form: {1e3 * planned_miss:.1e} mm), "
+      f"approach error {math.degrees(result.angle_error):+.2f}°, "
+      f"heading error {math.degrees(result.heading_error):+.3f}°")
 print(f"ball state at separation minus plan: {np.round(1e3 * result.release_position_error, 1)} mm, "
       f"{np.round(result.release_velocity_error, 3)} m/s")
 
 # %% [markdown]
-# A few centimetres, not the 1 mm of the plan: the fingers, the contact and the tracking of the
-# arm all differ slightly from the ideal release. Simulated (dashed) against planned (solid):
+# The simulated ball misses by more than the planned one (compare the two figures on the first
+# line): the fingers, the contact and the tracking of the arm all differ slightly from the ideal
+# release, as the last line shows. Simulated (dashed) against planned (solid):
 
 # %%
 display(figures.joint_trajectories(result, plan=plan, path=OUT / "joints_simulated.png"))
@@ -163,35 +175,47 @@ display(HTML(f'<div><iframe srcdoc="{html.escape(page.read_text())}" width="100%
 # %% [markdown]
 # ## Targets the robot cannot reach
 #
-# Under its real limits the iiwa 7 throws about 3 m at this height. Ask for 6 m and the planner
-# refuses with an `InfeasibleThrow`. Its message says which limits bind, how far the robot
-# can throw at that heading and height, and which approach angles would work. The same facts are
-# attributes, for programs. Finding that reach takes the planner several seconds of extra solves,
-# and it only does so when it has to refuse.
+# Ask for a throw 6 m along the floor and the planner refuses with an `InfeasibleThrow`. Its
+# message says which limits bind, how far the robot can throw at that heading and height, and
+# which approach angles would work. The same facts are attributes, for programs. Finding them
+# costs the planner extra solves (the time is printed), which it spends only when it has to refuse.
 
 # %%
 def explain(target, approach_angle, **options):
+    """Plan, and print the refusal's message and attributes; returns the plan or the refusal."""
     started = time.perf_counter()
     try:
-        tossopt.plan(target, approach_angle, **options)
-        print("planned: this one is reachable")
+        planned = tossopt.plan(target, approach_angle, **options)
     except tossopt.InfeasibleThrow as err:
         print(f"InfeasibleThrow (diagnosed in {time.perf_counter() - started:.1f} s):\n  {err}\n")
         print(f"  .reason          {err.reason!r}")
         print(f"  .max_distance    {err.max_distance}")
         angles = err.feasible_angles
-        print(f"  .feasible_angles {None if angles is None else tuple(round(math.degrees(a), 1) for a in angles)} (deg)")
+        in_degrees = None if angles is None else tuple(round(math.degrees(a), 1) for a in angles)
+        print(f"  .feasible_angles {in_degrees} (deg)")
+        return err
+    print("planned: this one is reachable")
+    return planned
 
 
-explain((6.0, 0.0, 0.0), np.radians(-45))
+far = explain((6.0, 0.0, 0.0), np.radians(-45))
 
 # %% [markdown]
 # The approach angle matters as much as the distance: steep arrivals need high, slow arcs, which
-# take more speed. At 2.55 m a −80° arrival is out of reach, and the error lists the angles that
-# would work there:
+# take more speed. A target closer than that reach, at (2.5, 0.5, 0) m, is refused at −80°, and
+# the error lists the approach angles that work there:
 
 # %%
-explain((2.5, 0.5, 0.0), np.radians(-80))
+steep = explain((2.5, 0.5, 0.0), np.radians(-80))
+
+# %% [markdown]
+# Take the error at its word: a throw at the middle of that range plans.
+
+# %%
+middle = sum(steep.feasible_angles) / 2
+middle_plan = tossopt.plan((2.5, 0.5, 0.0), middle)
+print(f"requested {math.degrees(middle):.1f}°: planned, arriving at {math.degrees(middle_plan.approach_angle):.2f}°, "
+      f"release speed {middle_plan.release.speed:.2f} m/s")
 
 # %% [markdown]
 # Malformed requests fail at once with an `InvalidRequest` that says what is allowed. The most
@@ -206,14 +230,22 @@ except tossopt.InvalidRequest as err:
 # %% [markdown]
 # ## Neighbouring throws: warm starts
 #
-# A plan can seed the next one: a target 10 cm away, warm-started from this plan, typically
-# solves in a few tens of milliseconds, against a few hundred cold.
+# A plan can seed the next one. Plan a target 10 cm away twice, from the planner's own starts
+# (cold) and warm-started from the plan above: the warm start begins next to a throw to the new
+# target, so IPOPT needs fewer iterations. The two may settle on different throws; both passed
+# every check.
 
 # %%
+neighbour_target = (1.9, 0.6, 0.0)
 started = time.perf_counter()
-neighbour = tossopt.plan((1.9, 0.6, 0.0), np.radians(-45), warm_start=plan)
-print(f"{(time.perf_counter() - started) * 1e3:.0f} ms, warm started: {neighbour.solver.warm_started}, "
-      f"IPOPT iterations {neighbour.solver.iterations}, release speed {neighbour.release.speed:.2f} m/s")
+cold = tossopt.plan(neighbour_target, np.radians(-45))
+cold_ms = (time.perf_counter() - started) * 1e3
+started = time.perf_counter()
+neighbour = tossopt.plan(neighbour_target, np.radians(-45), warm_start=plan)
+warm_ms = (time.perf_counter() - started) * 1e3
+for name, p, ms in (("cold", cold, cold_ms), ("warm", neighbour, warm_ms)):
+    print(f"{name}: {ms:4.0f} ms, start '{p.solver.start}', IPOPT iterations {p.solver.iterations:3d}, "
+          f"release speed {p.release.speed:.2f} m/s")
 
 # %% [markdown]
 # Next: **03_seed_comparison.ipynb** compares these throws with the seed project's method.

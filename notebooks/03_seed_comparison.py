@@ -35,15 +35,14 @@
 # 2. the seed's cost landscape (its Fig. 4);
 # 3. the joint speeds each method needs, against the real iiwa 7's limits.
 #
-# **Small mode.** With `TOSSOPT_NOTEBOOK_SMALL=1` in the environment (CI sets it) the grid
-# shrinks to 4 targets. The full grid (32 targets) takes about a minute.
+# **Small mode.** With `TOSSOPT_NOTEBOOK_SMALL=1` in the environment (the tests set it) the grid
+# shrinks to four of its targets. The cells print how long they took.
 
 # %%
 # %matplotlib inline
 import math
 import os
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -52,7 +51,8 @@ from matplotlib.figure import Figure
 
 import tossopt
 from tossopt.baselines import seed_plan
-from tossopt.planner import get_planner
+from tossopt.baselines.seed_sim import SeedThrow, simulate_seed
+from tossopt.planning.planner import get_planner
 from tossopt.viz import figures
 
 SMALL = os.environ.get("TOSSOPT_NOTEBOOK_SMALL") == "1"
@@ -66,14 +66,16 @@ print("small mode: 4 targets" if SMALL else "full mode")
 # The seed's best published figure is an RMS landing error of 0.187 m over the 28 targets of its
 # grid within 3 m of the base (horizontally), with its launch-angle threshold at +3°.
 # The full grid here is those 28 (heights −3 to +3 m) plus four farther targets at floor height.
-# The real iiwa 7 can throw only about 3 m, so tossopt should refuse those four.
+# The real iiwa 7 cannot throw that far (notebook 4 maps its reach): tossopt refuses a target
+# it finds no throw for instead of planning one the robot cannot make.
 #
 # Both methods get the seed's request: arrive at −45° or steeper.
 #
 # * **tossopt**: `limits="datasheet"`, its free stroke, simulated with its compensated release.
 # * **seed**: its planner on its stroke, and in simulation its velocity-step motion and
-#   launch-angle release at +3°. Its robot uses the `"seed"` limits profile (not physical: 20 rad/s,
-#   3000 N·m), since the seed enforced none. Its speeds are compared with the datasheet further down.
+#   launch-angle release at +3°. Its robot uses the `"seed"` limits profile, since the seed
+#   enforced none: limits far beyond the real arm's (printed below), not physical. Its speeds are
+#   compared with the datasheet further down.
 #
 # Both run in the same MuJoCo scene: the same arm, fingers, ball and 1 kHz computed-torque
 # control.
@@ -88,71 +90,28 @@ approach = (math.radians(-89.0), math.radians(-45.0))  # "at most −45°", the 
 print(f"{len(targets)} targets, horizontal distances "
       f"{np.hypot(targets[:, 0], targets[:, 1]).min():.2f}–{np.hypot(targets[:, 0], targets[:, 1]).max():.2f} m")
 
-# %% [markdown]
-# `tossopt.simulate` needs a plan-like object: a target, an approach angle, a release state, a
-# trajectory with `at(t)` / `sample(times)`, and a robot. The seed's motion is a constant
-# joint velocity over `[0, τ]`, a step from rest, so the reference acceleration is zero and the
-# controller's feedback has to absorb the steps at both ends (as Drake's inverse-dynamics
-# controller did for the seed). A dozen lines wrap a `SeedPlan` in those names:
-
-# %%
-@dataclass(frozen=True)
-class SeedStroke:
-    """The seed's velocity-step stroke (its eq. 13) as a trajectory ``tossopt.simulate`` can track."""
-
-    plan: object  # a tossopt.baselines.SeedPlan
-
-    @property
-    def duration(self) -> float:
-        return self.plan.tau
-
-    @property
-    def release_time(self) -> float:
-        return self.plan.lam * self.plan.tau
-
-    def sample(self, times):
-        q, dq = self.plan.velocity_step(np.asarray(times, dtype=float))
-        return q, dq, np.zeros_like(q), np.zeros_like(q)
-
-    def at(self, t):
-        q, dq, ddq, _ = self.sample(np.array([t]))
-        return q[0], dq[0], ddq[0]
-
-
-@dataclass(frozen=True)
-class SeedRelease:
-    position: np.ndarray
-    velocity: np.ndarray
-    time: float
-    dq: np.ndarray
-
-
-@dataclass(frozen=True)
-class SeedThrow:
-    """A SeedPlan under the names ``tossopt.simulate`` reads."""
-
-    target: np.ndarray
-    approach_angle: float
-    release: SeedRelease
-    trajectory: SeedStroke
-    robot: tossopt.Robot
-
-
-def seed_throw(target, robot):
-    sp = seed_plan(target, robot)
-    stroke = SeedStroke(sp)
-    release = SeedRelease(sp.release_position, sp.release_velocity, stroke.release_time, sp.release_dq)
-    return sp, SeedThrow(sp.target, sp.approach_angle, release, stroke, robot)
-
-# %% [markdown]
-# ## Throw at every target
-#
-# tossopt's planner is asked with `diagnose=False`, so a refusal comes back at once, without the
-# reach search that explains it (notebook 4 shows those explanations).
-
-# %%
 datasheet = tossopt.load_robot("iiwa7", "datasheet")
 seed_robot = tossopt.load_robot("iiwa7", "seed")
+for robot in (datasheet, seed_robot):
+    limits = robot.limits
+    print(f"{limits.name:>9} limits: joint speeds {np.degrees(limits.velocity.min()):.0f}–"
+          f"{np.degrees(limits.velocity.max()):.0f}°/s, "
+          f"torques {limits.effort.min():.0f}–{limits.effort.max():.0f} N·m")
+
+# %% [markdown]
+# `tossopt.simulate` reads a plan through a few names: a target, an approach angle, a release
+# state, a trajectory with `at(t)` / `sample(times)`, and a robot. `tossopt.baselines.seed_sim`
+# wraps a `SeedPlan` in those names (`SeedThrow.from_seed_plan`). The seed's motion is a constant
+# joint velocity over `[0, τ]`, a step from rest, so the reference acceleration is zero and the
+# controller's feedback has to absorb the steps at both ends, as Drake's inverse-dynamics
+# controller did for the seed. `simulate_seed` runs it with the seed's launch-angle release.
+#
+# ## Throw at every target
+#
+# tossopt's planner is asked as `tossopt.plan` would be: a refusal comes with its diagnosis,
+# which costs the planner a few extra solves (notebook 4 reads those explanations).
+
+# %%
 planner = get_planner("iiwa7", "datasheet")
 SEED_THRESHOLD_DEG = 3.0
 
@@ -160,8 +119,8 @@ rows = []
 started = time.perf_counter()
 for target in targets:
     row = {"target": target, "distance": math.hypot(target[0], target[1])}
-    sp, throw = seed_throw(target, seed_robot)
-    sim = tossopt.simulate(throw, release="seed", threshold_deg=SEED_THRESHOLD_DEG)
+    sp = seed_plan(target, seed_robot)
+    sim = simulate_seed(SeedThrow.from_seed_plan(sp, seed_robot), threshold_deg=SEED_THRESHOLD_DEG)
     row["seed"] = {
         "xy": sim.xy_error if sim.landed else math.nan,
         "angle": sim.angle_error if sim.landed else math.nan,
@@ -171,9 +130,9 @@ for target in targets:
         "dq": sp.release_dq,
     }
     try:
-        plan = planner.plan(target, approach, diagnose=False)
-    except tossopt.InfeasibleThrow:
-        row["tossopt"] = None
+        plan = planner.plan(target, approach)
+    except tossopt.InfeasibleThrow as err:
+        row["tossopt"], row["refusal"] = None, err.reason
     else:
         sim = tossopt.simulate(plan)
         row["tossopt"] = {
@@ -183,6 +142,7 @@ for target in targets:
             "speed": plan.release.speed,
             "speed_ratio": plan.checks.max_speed_ratio,
             "dq": plan.release.dq,
+            "plan": plan,
         }
     rows.append(row)
 print(f"{len(rows)} targets planned and simulated by both methods in {time.perf_counter() - started:.1f} s")
@@ -206,7 +166,7 @@ print("-" * len(header))
 for row in rows:
     s, t = row["seed"], row["tossopt"]
     ours = (f"{cell(t['xy'], 100, 1):>16} {cell(t['angle'], 180 / math.pi, 2):>9} {t['speed_ratio']:>11.0%}"
-            if t else f"{'refused (out of reach)':>38}")
+            if t else f"{'refused (reason below)':>38}")
     print(f"{str(tuple(int(v) for v in row['target'])):>16} {row['distance']:5.2f} | "
           f"{cell(s['xy'], 100, 1):>13} {cell(s['angle'], 180 / math.pi, 2):>9} {s['speed_ratio']:>11.0%} | {ours}")
 
@@ -226,8 +186,10 @@ print(f"  seed,    the {len(both):2d} tossopt planned: RMS XY {100 * rms([r['see
 print(f"  tossopt, the {len(both):2d} it planned:     RMS XY {100 * rms([r['tossopt']['xy'] for r in both]):5.1f} cm, "
       f"RMS angle {math.degrees(rms([r['tossopt']['angle'] for r in both])):5.2f}°")
 print("  (the seed paper, in Drake, +3° threshold: RMS XY 18.7 cm, RMS angle 7.29°)")
-refused = [tuple(int(v) for v in r["target"]) for r in rows if r["tossopt"] is None]
-print(f"tossopt refused {len(refused)}: {refused}")
+refused = [r for r in rows if r["tossopt"] is None]
+print(f"tossopt refused {len(refused)}:")
+for r in refused:
+    print(f"  {tuple(int(v) for v in r['target'])}: {r['refusal']}")
 print(f"the seed's plans stay within the real joint speed limits at {sum(r['seed']['speed_ratio'] <= 1 for r in rows)}"
       f" of {len(rows)} targets")
 
@@ -250,8 +212,9 @@ display(figures.error_map(targets[floor], xy_ours, path=OUT / "error_map_tossopt
 # For one target, the seed's cost is a function of just two numbers: the stroke time τ and the
 # release fraction λ. The figure shows it for the seed's example target (−3, 3, 0) m, transformed
 # as in the paper (`1 − min(6, log(1 + cost))`, so 1 is a perfect throw). The good throws lie
-# on a thin curved valley, which is why the seed used a global optimiser. Its planner picks the
-# *slowest* throw in that valley (largest τ).
+# on a thin curved valley, which is why the seed used a global optimiser. Once a throw works, the
+# seed's cost subtracts τ², so its planner prefers the slowest working throw it finds to the
+# lowest cost: compare its (λ, τ) with the grid's lowest cell below.
 
 # %%
 grid = figures.seed_cost_grid()
@@ -260,7 +223,8 @@ sp = seed_plan(figures.SEED_TARGET, seed_robot)
 lam, tau = grid.minimum
 print(f"grid minimum: λ = {lam:.3f}, τ = {tau:.3f} s; differential evolution: λ = {sp.lam:.3f}, τ = {sp.tau:.3f} s "
       f"(cost {sp.cost:.1e}, {sp.evaluations} evaluations, {sp.planning_time:.2f} s)")
-print(f"that throw moves A4 at {np.degrees(abs(sp.release_dq[3])):.0f}°/s and A6 at {np.degrees(abs(sp.release_dq[5])):.0f}°/s: "
+print(f"that throw moves A4 at {np.degrees(abs(sp.release_dq[3])):.0f}°/s and "
+      f"A6 at {np.degrees(abs(sp.release_dq[5])):.0f}°/s: "
       f"{np.max(np.abs(sp.release_dq) / datasheet.limits.velocity):.1f}× the iiwa 7's datasheet limit")
 
 # %% [markdown]
@@ -281,7 +245,8 @@ ax.bar(x + 0.2, [rows[i]["tossopt"]["speed_ratio"] if rows[i]["tossopt"] else 0.
 ax.axhline(1.0, color="k", linestyle="--", linewidth=1)
 ax.set_xticks(x, [f"{tuple(int(v) for v in rows[i]['target'])}" for i in order], rotation=70, fontsize="small")
 ax.set_ylabel("peak joint speed / datasheet limit")
-ax.set_title("Joint speed each throw needs (iiwa 7 datasheet: A4 130°/s, A6 180°/s)")
+ax.set_title(f"Joint speed each throw needs (iiwa 7 datasheet: A4 {np.degrees(datasheet.limits.velocity[3]):.0f}°/s, "
+             f"A6 {np.degrees(datasheet.limits.velocity[5]):.0f}°/s)")
 ax.legend()
 ax.grid(axis="y", alpha=0.3)
 display(figure)
@@ -292,20 +257,20 @@ print(f"seed: peak joint speed {seed_ratios.min():.1f}–{seed_ratios.max():.1f}
       f"(A4 up to {seed_a4a6[:, 0].max():.0f}°/s, A6 up to {seed_a4a6[:, 1].max():.0f}°/s)")
 ours = [r["tossopt"]["speed_ratio"] for r in rows if r["tossopt"]]
 print(f"tossopt: at most {max(ours):.0%} of the limit (and within acceleration, jerk and torque limits; "
-      f"notebook 2 shows those checks)")
+      f"notebook 2 shows those checks)" if ours else "tossopt planned none of these targets")
 
 # %% [markdown]
 # ## What this shows
 #
-# * Within its limits, tossopt lands within a few centimetres in simulation. The seed's method,
-#   simulated the same way, misses by decimetres, like its paper's 18.7 cm RMS. Its main error
-#   sources are the velocity step, which the arm cannot follow exactly, and a release triggered
-#   on a measured angle through a 20 Hz gripper.
+# * On the targets both planned, tossopt's simulated landings are much closer than the seed's
+#   method's, simulated the same way (the RMS lines above; the paper's own figure is printed
+#   beside them). The seed's error sources are its velocity step, which the arm cannot follow
+#   exactly, and a release triggered on a measured angle through a 20 Hz gripper.
 # * The seed "reaches" every target of its grid only because nothing stopped its joints: its
-#   throws need well over the iiwa 7's real joint speeds, even for near targets. tossopt refuses
-#   targets beyond the real robot's reach instead of planning throws it cannot make.
-# * The seed's method in this notebook is an adapter written here on the public API;
-#   `tossopt eval --grid seed` (`tossopt.evaluate`) runs the full 175-target table with all four
+#   throws need more than the iiwa 7's real joint speeds at every target here, the nearest
+#   included (the speed lines above). tossopt stays within the real limits and refuses, with
+#   its reason, the targets it finds no throw for.
+# * `tossopt eval --grid seed` runs the seed's whole grid this way, with all four of its
 #   release thresholds.
 #
 # Next: **04_goals_and_limits.ipynb**, the paper's showcase throws, and the real robot's reach.
