@@ -1,9 +1,10 @@
-"""Issue 5, part 4: the motion safety check on the planner's throws: clearances, cost, refusals.
+"""Collision survey: the motion safety check on the planner's throws: clearances, cost, refusals.
 
 Plans random targets (horizontal distance 0.8–3.0 m, any heading, height −0.5..0.5 m, approach
 angle −30..−75°) with ``tossopt.plan`` (refusals are counted and skipped). ``plan()`` runs the
 check itself, so every returned plan is safe; reported are how many solutions the check refused
-on the way (``plan.solver.rejected``: the planner then went on to its next start), by which
+on the way (the "unsafe motion" entries of ``plan.solver.rejected``, the starts that failed
+before the one returned: the planner then went on to its next start), by which
 pair, the returned plans' clearances, and the check's time, re-run on every returned plan
 (``tossopt.checks.check_motion``, best of 5 runs per plan, one process).
 
@@ -85,12 +86,11 @@ def main() -> None:
                       for p in r["rejected_unsafe"])
     times = [r["time"] * 1e3 for r in rows]
     closest = Counter(r["pair"] for r in rows)
-    commit = env.get("commit", "")[:10]
-    md = [header("Motion safety check on planned throws (issue 5, part 4)",
+    md = [header("Motion safety check on planned throws",
                  "python benchmarks/collision_survey.py" + (" --quick" if args.quick else ""), env)]
     md.append(f"{n} random targets (0.8–3.0 m, any heading, height −0.5..0.5 m, angle −30..−75°), seed "
               f"{args.seed}: **{len(rows)} planned**, {sum(refused.values())} refused by the planner "
-              f"({', '.join(f'{v} {k}' for k, v in refused.items()) or 'none'}). Commit `{commit}`.\n")
+              f"({', '.join(f'{v} {k}' for k, v in refused.items()) or 'none'}).\n")
     md.append(f"**Returned plans that fail the check when re-run: {len(unsafe)} of {len(rows)}.** "
               f"Plans for which the check refused an earlier solution (the planner then found this one): "
               f"{len(caught)} ({100 * len(caught) / max(len(rows), 1):.1f}%). Margins 5 mm; the certificate "
@@ -120,7 +120,7 @@ def main() -> None:
             "unsafe": len(unsafe), "caught": len(caught), "by_kind": dict(by_kind)}
     json_path, md_path = write_results("collision_survey", args.quick, data, "\n".join(md))
     print("\n".join(md))
-    print("wrote", json_path, md_path)
+    print("wrote", json_path.name, md_path.name)
 
 
 if __name__ == "__main__":

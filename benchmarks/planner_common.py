@@ -1,6 +1,6 @@
-"""Shared helpers of the planner benchmarks (issue 2): targets, tables, result files.
+"""Shared helpers of the benchmarks: the environment measured, targets, tables, result files.
 
-Not a public module: the ``benchmarks/planner_*.py`` scripts import it from their own folder.
+Not a public module: the scripts in ``benchmarks/`` import it from their own folder.
 """
 
 from __future__ import annotations
@@ -167,11 +167,3 @@ def run_jobs(function: Any, jobs: list[Any], workers: int, progress: Progress) -
             progress.step()
     return results
 
-
-def commit_and_time() -> tuple[str, str]:
-    """The checkout's short commit and the current UTC time, for a results file's header line."""
-    from datetime import datetime, timezone
-
-    commit = subprocess.run(["git", "rev-parse", "--short=10", "HEAD"], capture_output=True, text=True,
-                            cwd=HERE).stdout.strip()
-    return commit, datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

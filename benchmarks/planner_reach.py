@@ -1,216 +1,282 @@
-"""Issue 2, reach: how far the iiwa throws under datasheet limits, free stroke next to the seed's.
+"""Reach: the reach problem's optimum beside the farthest throw ``plan()`` actually plans.
 
-For every approach angle (−30°, −45°, −60°), height (−0.5, 0, 0.5 m) and heading (0°, 45°, 90°,
-135°, 180°), ``Planner.max_reach`` solves the reach problem. That figure is not trusted: it is
-verified by calling ``tossopt.plan`` at (reach − 1 cm) along the heading, which runs the full
-checks (1 ms limit samples, RNEA torques, landing and angle). If the plan fails there, the
-target backs off in 2 cm steps until a plan succeeds; the verified distance is what is reported
-(min / median / max over the headings). The same is done for ``stroke="seed"`` (the seed's A4/A6
-stroke, A1 for heading) under the same datasheet limits, and one row for the iiwa 14.
+One row per (robot, limits, stroke), height (−0.5, 0, 0.5 m) and approach angle (exact −30°,
+−45°, −60°, or ``None``: any descending angle), at heading 0°; the iiwa 7's figure under
+datasheet limits (free stroke, z = 0, −45°) also at headings 45°, 90°, 135° and 180°.
 
-When the first verification fails, two diagnostics are recorded: the full checks run directly
-on the reach problem's own solution (``Planner._finish``), and ``Planner.plan`` started from that
-solution (``initial_guess``), to tell "the reach problem overestimates" from "plan()'s starts
-miss".
+* **Reach problem**: ``Planner.max_reach(heading, height, angle)``, the reach problem's local
+  optimum (the throw problem with the target's distance set free and maximised). It leaves out
+  checks a plan must pass (the whole trajectory's limits and torques, collisions, the release's
+  finger clearance), so it is an estimate, not a figure to quote.
+* **Verified, cold**: the farthest distance along the heading at which
+  ``Planner.plan(target, angle)`` (default budget and diagnosis: what ``tossopt.plan`` does)
+  returns a plan, on a 1 cm grid: a plan there and a refusal 1 cm farther. Found from the reach
+  problem's optimum: if ``plan()`` plans there, stepping out 1, 2, 4, … cm to a refusal (the reach
+  problem is a local optimum: a farther throw may exist), else stepping in 1, 2, 4, … cm to a
+  plan; then halving the gap. Where the reach problem found nothing, the ladder 0.5, 1, 2, 4, …,
+  32 m brackets it instead. Refusals need not be monotone in the distance: the figure is a
+  distance that was planned, with a refusal 1 cm beyond it.
+* **Verified, from the reach solution**: the same search where each distance ``plan()`` refuses
+  cold is planned again with ``initial_guess=`` the reach problem's solution (its ``reach``
+  variable set to 0: a throw to the reach problem's optimum, this far along the heading), so a
+  throw the cold search misses near the reach problem's optimum is found. The table says which
+  start gave the plan at the verified distance.
 
-    python benchmarks/planner_reach.py --quick     # −45°, z = 0, headings 0° and 90°, < 60 s
-    python benchmarks/planner_reach.py             # the full grid, 2 processes
+    python benchmarks/planner_reach.py --quick     # the iiwa 7 datasheet figure and its seed stroke, ~2 min
+    python benchmarks/planner_reach.py             # every row, 2 processes
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import sys
 import time
-from multiprocessing import Pool
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_common import Progress, environment, header, markdown_table, write_results  # noqa: E402
+from planner_common import Progress, environment, header, markdown_table, run_jobs, write_results  # noqa: E402
 
-REQUIRED = 3.0  # m: iiwa 7, z = 0, −45°, free stroke
-FIRST_BACKOFF = 0.01
-STEP = 0.02
-MAX_STEPS = 30  # 60 cm of back-off at most
+REQUIRED = 3.1
+"""The figure's target [m]: iiwa 7, datasheet limits, free stroke, z = 0, −45°, verified cold."""
+GRID = 0.01
+"""The distance grid [m] the verified reach is searched on."""
+LADDER = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+"""Distances [m] tried when the reach problem found nothing."""
+OUTWARD_STEPS = 9
+"""How far the search steps out beyond the reach problem's optimum: 1, 2, …, 256 cm."""
+CONFIGS = tuple((robot, limits, stroke) for robot in ("iiwa7", "iiwa14") for limits in ("datasheet", "seed")
+                for stroke in ("free", "seed"))
+HEIGHTS = (-0.5, 0.0, 0.5)
+ANGLES = (-30.0, -45.0, -60.0, None)
+FIGURE = ("iiwa7", "datasheet", "free", 0.0, -45.0)
+FIGURE_HEADINGS = (0.0, 45.0, 90.0, 135.0, 180.0)
 
 
-def measure(job: tuple[str, str, float, float, float]) -> dict:
-    import tossopt
-    from tossopt import problem as pr
-    from tossopt.errors import PlanCheckFailed
-    from tossopt.planner import get_planner
-    from tossopt.validation import MIN_TARGET_DISTANCE, parse_approach_angle
+def on_grid(distance: float) -> float:
+    return round(math.floor(distance / GRID + 1e-9) * GRID, 9)
 
-    robot, stroke, angle_deg, height, heading_deg = job
-    angle = None if angle_deg is None else math.radians(angle_deg)
-    heading = math.radians(heading_deg)
-    P = get_planner(robot, "datasheet", stroke)
-    t0 = time.perf_counter()
-    reach, x = P.max_reach(heading, height, angle)
-    reach_time = time.perf_counter() - t0
-    out = {"robot": robot, "stroke": stroke, "angle_deg": angle_deg, "height": height,
-           "heading_deg": heading_deg, "reach_problem": reach, "reach_time": reach_time,
-           "verified": None, "backoff_steps": 0, "first_failure": None,
-           "reach_solution_check": None, "plan_from_reach_solution": None}
-    if reach <= 0:
-        out["verified"] = 0.0
-        out["note"] = "reach problem found no throw"
-        return out
-    direction = np.array([math.cos(heading), math.sin(heading), 0.0])
-    request = parse_approach_angle(angle)
-    # Diagnostic: the full checks on the reach problem's own solution, at its own target.
-    try:
-        P._finish(reach * direction + np.array([0, 0, height]), request, x, {})
-        out["reach_solution_check"] = "passed"
-    except PlanCheckFailed as exc:
-        out["reach_solution_check"] = f"failed: {exc}"
-    d = reach - FIRST_BACKOFF
-    t1 = time.perf_counter()
-    for step in range(MAX_STEPS + 1):
-        if d < MIN_TARGET_DISTANCE:
-            break
-        target = d * direction + np.array([0.0, 0.0, height])
+
+class Probe:
+    """``plan()`` along one heading and height, each distance asked once: cold, and (where the
+    cold call refuses and a reach solution is given) from the reach solution."""
+
+    def __init__(self, planner: Any, heading: float, height: float, angle: float | None,
+                 guess: np.ndarray | None) -> None:
+        self.planner, self.angle, self.guess = planner, angle, guess
+        self.direction = np.array([math.cos(heading), math.sin(heading), 0.0])
+        self.height = height
+        self.cold: dict[float, dict[str, Any]] = {}
+        self.warm: dict[float, dict[str, Any]] = {}
+        self.seconds = 0.0
+
+    def _call(self, distance: float, guess: np.ndarray | None) -> dict[str, Any]:
+        from tossopt.errors import InfeasibleThrow
+
+        target = distance * self.direction + np.array([0.0, 0.0, self.height])
+        t0 = time.perf_counter()
         try:
-            plan = tossopt.plan(target, angle, robot=robot, limits="datasheet", stroke=stroke)
-        except tossopt.InfeasibleThrow as exc:
-            if step == 0:
-                out["first_failure"] = exc.reason
-                guess = x.copy()
-                guess[pr.IDX_REACH] = 0.0  # a plan fixes the reach variable at 0
-                try:
-                    P.plan(target, angle, initial_guess=guess)
-                    out["plan_from_reach_solution"] = "succeeded"
-                except tossopt.InfeasibleThrow as exc2:
-                    out["plan_from_reach_solution"] = f"failed: {exc2.reason}"
-            d -= STEP
-            continue
-        out["verified"] = float(d)
-        out["backoff_steps"] = step
-        out["plan_checks"] = {"max_speed_ratio": plan.checks.max_speed_ratio,
-                              "max_torque_ratio": plan.checks.max_torque_ratio,
-                              "max_acceleration_ratio": plan.checks.max_acceleration_ratio,
-                              "release_speed": plan.release.speed,
-                              "release_height": float(plan.release.position[2])}
-        break
+            plan = self.planner.plan(target, None if self.angle is None else math.radians(self.angle),
+                                     initial_guess=guess)
+        except InfeasibleThrow as exc:
+            out = {"planned": False, "reason": exc.reason, "budget_spent": bool(exc.budget_spent),
+                   "max_distance": exc.max_distance}
+        else:
+            out = {"planned": True, "start": plan.solver.start, "release_speed": float(np.linalg.norm(
+                plan.release.velocity)), "max_speed_ratio": plan.checks.max_speed_ratio,
+                   "max_torque_ratio": plan.checks.max_torque_ratio}
+        out["seconds"] = time.perf_counter() - t0
+        self.seconds += out["seconds"]
+        return out
+
+    def cold_plans(self, distance: float) -> bool:
+        if distance not in self.cold:
+            self.cold[distance] = self._call(distance, None)
+        return self.cold[distance]["planned"]
+
+    def warm_plans(self, distance: float) -> bool:
+        """Cold, or else from the reach solution."""
+        if self.cold_plans(distance):
+            return True
+        if self.guess is None:
+            return False
+        if distance not in self.warm:
+            self.warm[distance] = self._call(distance, self.guess)
+        return self.warm[distance]["planned"]
+
+
+def farthest(optimum: float, plans: Any) -> tuple[float, int]:
+    """The farthest distance [m] on the grid that ``plans(distance)`` plans with a refusal one grid
+    step beyond it (NaN if none was found), and the number of distances asked."""
+    from tossopt.validation import MIN_TARGET_DISTANCE
+
+    asked: set[float] = set()
+
+    def ask(distance: float) -> bool:
+        asked.add(distance)
+        return plans(distance)
+
+    good, refused = math.nan, math.nan
+    if optimum >= MIN_TARGET_DISTANCE:
+        start = on_grid(optimum)
+        if ask(start):
+            good = start
+            for k in range(OUTWARD_STEPS):
+                candidate = round(start + GRID * 2**k, 9)
+                if not ask(candidate):
+                    refused = candidate
+                    break
+                good = candidate
+            else:
+                return good, len(asked)  # planned 2.56 m beyond the optimum: stop looking
+        else:
+            refused, step = start, GRID
+            while True:
+                candidate = round(start - step, 9)
+                if candidate < MIN_TARGET_DISTANCE:
+                    return math.nan, len(asked)
+                if ask(candidate):
+                    good = candidate
+                    break
+                refused, step = candidate, 2 * step
     else:
-        out["note"] = f"no plan within {MAX_STEPS * STEP * 100:.0f} cm below the reach figure"
-    if out["verified"] is None and "note" not in out:
-        out["note"] = "backed off below the closest allowed target"
-    out["verify_time"] = time.perf_counter() - t1
+        for distance in LADDER:
+            if ask(distance):
+                good = distance
+            elif math.isfinite(good):
+                refused = distance
+                break
+        if not math.isfinite(good) or not math.isfinite(refused):
+            return good, len(asked)
+    while refused - good > 1.5 * GRID:
+        middle = round(good + round((refused - good) / (2 * GRID)) * GRID, 9)
+        if ask(middle):
+            good = middle
+        else:
+            refused = middle
+    return good, len(asked)
+
+
+def measure(job: tuple[str, str, str, float, float | None, float]) -> dict[str, Any]:
+    from tossopt.planning.planner import get_planner
+
+    robot, limits, stroke, height, angle, heading_deg = job
+    planner = get_planner(robot, limits, stroke)
+    planner.table  # noqa: B018 - built here, not inside a timed call
+    heading = math.radians(heading_deg)
+    t0 = time.perf_counter()
+    optimum, solution = planner.max_reach(heading, height, None if angle is None else math.radians(angle))
+    reach_time = time.perf_counter() - t0
+    guess = None
+    if optimum > 0:
+        guess = np.array(solution, float)
+        guess[planner.problem.layout["reach"]] = 0.0
+    probe = Probe(planner, heading, height, angle, guess)
+    cold, cold_asked = farthest(optimum, probe.cold_plans)
+    warm, warm_asked = farthest(optimum, probe.warm_plans) if guess is not None else (cold, 0)
+    out: dict[str, Any] = {"robot": robot, "limits": limits, "stroke": stroke, "height": height, "angle": angle,
+                           "heading": heading_deg, "reach_problem": optimum, "reach_time": reach_time,
+                           "cold": cold, "warm": warm, "cold_asked": cold_asked, "warm_asked": warm_asked,
+                           "plan_seconds": probe.seconds,
+                           "calls": len(probe.cold) + len(probe.warm)}
+    if math.isfinite(cold):
+        out["cold_plan"] = probe.cold[cold]
+        beyond = probe.cold.get(round(cold + GRID, 9))
+        out["cold_beyond"] = beyond
+    if math.isfinite(warm):
+        out["warm_plan"] = probe.cold[warm] if probe.cold[warm]["planned"] else probe.warm[warm]
+        out["warm_by"] = "cold" if probe.cold[warm]["planned"] else "from the reach solution"
+    out["probes"] = {"cold": {str(k): v for k, v in sorted(probe.cold.items())},
+                     "from the reach solution": {str(k): v for k, v in sorted(probe.warm.items())}}
     return out
 
 
-def _angle(a: float | None) -> str:
-    return "any" if a is None else f"{a:.0f}"
+def metres(value: float) -> str:
+    return f"{value:.2f}" if math.isfinite(value) else "none"
 
 
-def _stats(values: list[float | None]) -> tuple[float, float, float]:
-    vals = [v if v is not None else 0.0 for v in values]
-    if not vals:
-        return (math.nan,) * 3
-    return min(vals), statistics.median(vals), max(vals)
+def angle_name(angle: float | None) -> str:
+    return "any" if angle is None else f"{angle:.0f}"
+
+
+def row_of(r: dict[str, Any]) -> list[Any]:
+    beyond = r.get("cold_beyond") or {}
+    said = beyond.get("reason", "")
+    if beyond.get("budget_spent"):
+        said += " (budget spent)"
+    return [f"{r['robot']}/{r['limits']}/{r['stroke']}", f"{r['height']:+.1f}", angle_name(r["angle"]),
+            f"{r['heading']:.0f}", f"{r['reach_problem']:.3f}", metres(r["cold"]),
+            (r.get("cold_plan") or {}).get("start", ""), metres(r["warm"]), r.get("warm_by", ""),
+            said.replace("|", "\\|"), r["calls"], f"{r['reach_time']:.1f}", f"{r['plan_seconds']:.1f}"]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="−45°, z = 0, headings 0° and 90° (CI)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default 2, quick 1)")
-    parser.add_argument("--no-iiwa14", action="store_true", help="skip the iiwa 14 row")
+    parser.add_argument("--quick", action="store_true", help="the iiwa 7 datasheet figure and its seed stroke")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     args = parser.parse_args()
-    workers = args.workers or (1 if args.quick else 2)
     if args.quick:
-        angles, heights, headings = [-45.0, None], [0.0], [0.0, 90.0]
+        jobs = [("iiwa7", "datasheet", "free", 0.0, -45.0, 0.0), ("iiwa7", "datasheet", "free", 0.0, -45.0, 90.0),
+                ("iiwa7", "datasheet", "seed", 0.0, -45.0, 0.0)]
     else:
-        angles = [-30.0, -45.0, -60.0, None]
-        heights, headings = [-0.5, 0.0, 0.5], [0.0, 45.0, 90.0, 135.0, 180.0]
-    jobs = [("iiwa7", s, a, h, hd) for s in ("free", "seed") for a in angles for h in heights
-            for hd in headings]
-    if not args.quick and not args.no_iiwa14:
-        jobs += [("iiwa14", "free", -45.0, 0.0, hd) for hd in headings]
+        jobs = [(*config, height, angle, 0.0) for config in CONFIGS for height in HEIGHTS for angle in ANGLES]
+        jobs += [(*FIGURE[:3], FIGURE[3], FIGURE[4], heading) for heading in FIGURE_HEADINGS[1:]]
     env = environment()
-    print(f"planner reach: {len(jobs)} (robot, stroke, angle, height, heading) cases, "
-          f"{workers} process(es)", flush=True)
+    print(f"planner reach: {len(jobs)} rows, {args.workers} process(es)", flush=True)
     start = time.perf_counter()
-    progress = Progress(len(jobs), "reach", every=15.0)
-    results = []
-    if workers > 1:
-        with Pool(workers) as pool:
-            for r in pool.imap_unordered(measure, jobs):
-                results.append(r)
-                progress.step(f"({r['stroke']} {_angle(r['angle_deg'])}° z={r['height']:+.1f} "
-                              f"{r['heading_deg']:.0f}°: {r['verified']})")
-    else:
-        for job in jobs:
-            r = measure(job)
-            results.append(r)
-            progress.step()
+    results = run_jobs(measure, jobs, args.workers, Progress(len(jobs), "reach", every=30.0))
     wall = time.perf_counter() - start
-    key = lambda r: (r["robot"], r["stroke"], 999 if r["angle_deg"] is None else -r["angle_deg"],  # noqa: E731
-                     r["height"], r["heading_deg"])
-    results.sort(key=key)
+    order = {job: k for k, job in enumerate(jobs)}
+    results.sort(key=lambda r: order[(r["robot"], r["limits"], r["stroke"], r["height"], r["angle"], r["heading"])])
 
-    def group(robot: str, stroke: str, a: float, h: float) -> list[dict]:
-        return [r for r in results if r["robot"] == robot and r["stroke"] == stroke
-                and r["angle_deg"] == a and r["height"] == h]
-
-    rows = []
-    for a in angles:
-        for h in heights:
-            row: list = [_angle(a), f"{h:+.1f}"]
-            for stroke in ("free", "seed"):
-                g = group("iiwa7", stroke, a, h)
-                lo, med, hi = _stats([r["verified"] for r in g])
-                raw = statistics.median(r["reach_problem"] for r in g)
-                row += [f"{lo:.2f} / {med:.2f} / {hi:.2f}", f"{raw:.2f}"]
-            rows.append(row)
-    table = markdown_table(
-        ["approach [°]", "height [m]", "free: verified min / median / max [m]", "free: reach problem median [m]",
-         "seed stroke: verified min / median / max [m]", "seed stroke: reach problem median [m]"], rows)
-    heading_rows = []
-    for r in results:
-        heading_rows.append([r["robot"], r["stroke"], _angle(r['angle_deg']), f"{r['height']:+.1f}",
-                             f"{r['heading_deg']:.0f}", f"{r['reach_problem']:.3f}",
-                             "–" if r["verified"] is None else f"{r['verified']:.2f}", r["backoff_steps"],
-                             r.get("reach_solution_check") or "–",
-                             r.get("first_failure") or "", r.get("plan_from_reach_solution") or ""])
-    detail = markdown_table(["robot", "stroke", "approach [°]", "z [m]", "heading [°]", "reach problem [m]",
-                             "verified [m]", "2 cm back-offs", "full checks on reach solution",
-                             "plan() failure at reach − 1 cm", "plan() from reach solution"],
-                            heading_rows)
-    req = group("iiwa7", "free", -45.0, 0.0)
-    req_min = _stats([r["verified"] for r in req])[0] if req else math.nan
-    req_med = _stats([r["verified"] for r in req])[1] if req else math.nan
-    met = req_min >= REQUIRED
-    iiwa14 = [r for r in results if r["robot"] == "iiwa14"]
+    figure = [r for r in results if (r["robot"], r["limits"], r["stroke"], r["height"], r["angle"]) == FIGURE]
+    figure_cold = min((r["cold"] if math.isfinite(r["cold"]) else 0.0) for r in figure)
+    figure_warm = min((r["warm"] if math.isfinite(r["warm"]) else 0.0) for r in figure)
+    met = figure_cold >= REQUIRED
+    beyond_optimum = [r for r in results if math.isfinite(r["cold"]) and r["cold"] > r["reach_problem"] + GRID]
+    none_found = [r for r in results if r["reach_problem"] <= 0 and math.isfinite(r["cold"])]
+    headers = ["robot/limits/stroke", "z [m]", "approach [°]", "heading [°]", "reach problem [m]",
+               "verified, cold [m]", "start of that plan", "verified, from the reach solution [m]",
+               "planned there by", "plan() 1 cm beyond the cold figure said", "plan() calls",
+               "reach problem [s]", "plan() calls [s]"]
     command = "python benchmarks/planner_reach.py" + (" --quick" if args.quick else "")
-    md = header("Planner reach under datasheet limits (issue 2)", command, env)
-    md += (f"\nHorizontal distance [m] from the base axis. 'Reach problem' is `Planner.max_reach`; "
-           f"'verified' is the farthest distance at which `tossopt.plan` (full checks) succeeded, "
-           f"starting at reach − 1 cm and backing off in 2 cm steps. Statistics over headings "
-           f"{', '.join(f'{h:.0f}°' for h in headings)}; a heading where nothing was verified counts "
-           f"as 0. Approach 'any' is `approach_angle=None` (any descending angle, the planner chooses). "
-           f"iiwa 7, datasheet limits. Wall time {wall:.0f} s with {workers} process(es).\n\n")
-    md += table + "\n\n"
-    md += (f"Requirement (iiwa 7, z = 0, −45°, free stroke, ≥ {REQUIRED:.1f} m): min over headings "
-           f"{req_min:.2f} m, median {req_med:.2f} m — {'met' if met else 'NOT met'}.\n")
-    if iiwa14:
-        lo, med, hi = _stats([r["verified"] for r in iiwa14])
-        md += (f"\niiwa 14, datasheet limits, free stroke, −45°, z = 0: verified {lo:.2f} / {med:.2f} / "
-               f"{hi:.2f} m (min / median / max over headings); reach problem median "
-               f"{statistics.median(r['reach_problem'] for r in iiwa14):.2f} m.\n")
-    md += "\nPer heading:\n\n" + detail + "\n"
+    md = header("Reach: the reach problem beside the farthest throw plan() plans", command, env)
+    md += ("\nHorizontal distance [m] from the base axis. 'Reach problem' is `Planner.max_reach(heading, height, "
+           "angle)` (a local optimum; 0 where it found no throw). 'Verified, cold' is the farthest distance on a "
+           f"{GRID * 100:g} cm grid at which `Planner.plan(target, angle)` (default budget, with its diagnosis: what "
+           "`tossopt.plan` does) plans, with a refusal 1 cm beyond; it is searched from the reach problem's optimum "
+           "(out while it plans, in while it refuses, then bisected) or, where that is 0, from the ladder "
+           f"{', '.join(f'{d:g}' for d in LADDER)} m. 'Verified, from the reach solution': the same search where "
+           "each distance refused cold is planned again with `initial_guess=` the reach problem's solution. "
+           "Approach 'any' is `approach_angle=None`. 'none': nothing planned. Times are wall clock on a shared "
+           f"machine. Wall time {wall / 60:.1f} min on {args.workers} process(es).\n\n")
+    headings = ", ".join(f"{r['heading']:.0f}°" for r in figure)
+    md += (f"**iiwa 7, datasheet limits, free stroke, z = 0, −45°: verified cold {figure_cold:.2f} m (the least "
+           f"over headings {headings}; from the reach solution "
+           f"{figure_warm:.2f} m; reach problem {max(r['reach_problem'] for r in figure):.3f} m); target ≥ "
+           f"{REQUIRED:g} m: {'met' if met else 'NOT met'}.**\n\n")
+    md += markdown_table(headers, [row_of(r) for r in results]) + "\n"
+    if beyond_optimum:
+        md += (f"\nRows where plan() plans beyond the reach problem's optimum ({len(beyond_optimum)}: the reach "
+               "problem is a local optimum): " + "; ".join(
+                   f"{r['robot']}/{r['limits']}/{r['stroke']} z {r['height']:+.1f} {angle_name(r['angle'])}°: "
+                   f"{r['reach_problem']:.2f} → {r['cold']:.2f} m" for r in beyond_optimum) + ".\n")
+    if none_found:
+        md += (f"\nRows where the reach problem found no throw but plan() plans ({len(none_found)}): " + "; ".join(
+            f"{r['robot']}/{r['limits']}/{r['stroke']} z {r['height']:+.1f} {angle_name(r['angle'])}°: "
+            f"{r['cold']:.2f} m" for r in none_found) + ".\n")
     print()
     print(md)
-    data = {"benchmark": "planner_reach", "quick": args.quick, "workers": workers, "wall_time": wall,
-            "environment": env, "requirement": {"min_m": REQUIRED, "measured_min": req_min,
-                                                "measured_median": req_med, "met": met},
+    data = {"benchmark": "planner_reach", "quick": args.quick, "workers": args.workers, "wall_time": wall,
+            "environment": env, "grid_m": GRID,
+            "figure": {"required_m": REQUIRED, "verified_cold_m": figure_cold, "verified_warm_m": figure_warm,
+                       "met": met},
             "results": results}
     paths = write_results("planner_reach", args.quick, data, md)
-    print("wrote", *paths)
+    print("wrote", *(p.name for p in paths))
 
 
 if __name__ == "__main__":

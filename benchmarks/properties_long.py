@@ -1,21 +1,30 @@
-"""Issue 5's long run: many random requests, each a checked plan or a typed error, never another.
+"""The long property run: many random requests, each a checked plan or a typed error, never another.
 
-Random targets (0.3–8 m out, any heading, heights −3..3 m, sometimes malformed), random approach
-requests (exact, ranges, None, sometimes out of range), random robot and limits names. Every
-returned plan is re-checked independently (numeric Pinocchio and closed-form ballistics for the
-landing and angle; 1 ms samples for joint limits; ``pinocchio.rnea`` torques at every sample; the
-motion safety check re-run); every refusal must be a
-``TossoptError``; the same request is planned twice and must give the same plan; the time of every
-call is recorded (each worker first builds its planners: construction is not a call). Refusals
-because the search budget was spent are counted apart, and a sample of them is planned again
-without a budget, to show what the bound costs. Writes ``benchmarks/results/properties_long.{md,json}``.
-Usage: ``python benchmarks/properties_long.py [-n 10000] [--workers 2] [--seed 5]``.
+Random requests (seeded, each from its own index): targets 0.3–8 m out, any heading, heights
+−3..3 m, sometimes malformed (a NaN, two coordinates); approach requests exact (−89°..−1°),
+ranges, ``None``, sometimes out of range; robot iiwa7 or iiwa14, limits datasheet or seed,
+stroke free or seed. Each goes through ``tossopt.plan`` (default budget).
+
+* Every returned plan is re-checked independently: the landing from numeric Pinocchio's release
+  state and the closed-form descending crossing (within 1 mm; the approach angle within 0.1° of
+  an exact request, inside a range's bounds, descending for ``None``); joint positions, speeds,
+  accelerations and jerks at 1 ms samples; ``pinocchio.rnea`` torques at every sample; the motion
+  safety check re-run; and the same request planned again must give the same plan. A plan failing
+  any of these is a *wrong plan*.
+* Every refusal must be a ``TossoptError``; anything else is an *untyped exception*.
+* A refusal whose ``InfeasibleThrow.budget_spent`` is set is a *budget-spent* refusal (target: at
+  most 1 % of the requests); those (up to ``--unbounded-sample``) are planned again with
+  ``budget=None``, to show what the bound costs.
+* The time of every call is recorded (each worker first builds its planners and waits for their
+  compiled code: construction is not a call).
+
+    python benchmarks/properties_long.py --quick      # 300 requests
+    python benchmarks/properties_long.py              # 10,000 requests, 2 processes
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -27,10 +36,17 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from planner_common import commit_and_time  # noqa: E402
+from planner_common import environment, header, markdown_table, write_results  # noqa: E402
+
+LANDING_TOL = 1e-3  # m
+ANGLE_TOL = math.radians(0.1)
+BUDGET_REQUIRED = 0.01
+"""Largest share of the requests a budget-spent refusal may answer."""
+ROBOTS, LIMITS, STROKES = ("iiwa7", "iiwa14"), ("datasheet", "seed"), ("free", "seed")
 
 
 def request(k: int, seed: int) -> dict:
+    """The ``k``-th request of the run seeded ``seed`` (the same whatever the number of requests)."""
     rng = np.random.default_rng([seed, k])
     kind = rng.random()
     distance, heading = rng.uniform(0.3, 8.0), rng.uniform(-math.pi, math.pi)
@@ -51,161 +67,238 @@ def request(k: int, seed: int) -> dict:
         angle = float(rng.uniform(-3, 3))
     limits = "seed" if rng.random() < 0.2 else "datasheet"
     robot = "iiwa14" if rng.random() < 0.1 else "iiwa7"
-    return {"k": k, "target": target, "angle": angle, "limits": limits, "robot": robot}
+    stroke = "seed" if rng.random() < 0.2 else "free"
+    return {"k": k, "target": target, "angle": angle, "limits": limits, "robot": robot, "stroke": stroke}
 
 
-def check(req: dict) -> dict:
+def _angle(req: dict) -> object:
+    return tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
+
+
+def _plan(req: dict, **options: object) -> object:
     import tossopt
+
+    return tossopt.plan(req["target"], _angle(req), robot=req["robot"], limits=req["limits"],
+                        stroke=req["stroke"], **options)
+
+
+def problems_of(plan: object, req: dict) -> list[str]:
+    """What an independent re-check finds wrong with a returned plan (empty if nothing)."""
     from tossopt.ballistics import descending_crossing
     from tossopt.checks import check_motion
 
-    angle = tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
-    out = {"k": req["k"], "outcome": "", "seconds": 0.0, "problem": ""}
-    t0 = time.perf_counter()
-    try:
-        plan = tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"])
-    except tossopt.TossoptError as err:
-        out["seconds"] = time.perf_counter() - t0
-        out["outcome"] = type(err).__name__
-        if getattr(err, "budget_spent", False):
-            out["outcome"] += " (search budget spent)"
-        return out
-    except Exception:  # noqa: BLE001 - counting exactly these is the point of this benchmark
-        out["outcome"] = "untyped exception"
-        out["problem"] = traceback.format_exc(limit=3)
-        out["seconds"] = time.perf_counter() - t0
-        return out
-    out["seconds"] = time.perf_counter() - t0
-    out["outcome"] = "plan"
+    angle = _angle(req)
     target = np.asarray(req["target"], float)
     p, v = plan.robot.object_state(plan.release.q, plan.release.dq)
     crossing = descending_crossing(p, v, target[2])
     problems = []
-    if crossing is None or np.linalg.norm(crossing.position - target) > 1e-3:
-        problems.append("landing")
-    elif isinstance(angle, float) and abs(crossing.approach_angle - angle) > math.radians(0.1):
-        problems.append("angle")
+    if crossing is None:
+        problems.append("the ball never comes down through the target's height")
+    else:
+        miss = float(np.linalg.norm(crossing.position - target))
+        if not miss <= LANDING_TOL:
+            problems.append(f"lands {miss * 1e3:.3g} mm from the target")
+        arrives = crossing.approach_angle
+        if isinstance(angle, float):
+            low = high = angle
+        elif isinstance(angle, tuple):
+            low, high = angle
+        else:
+            low, high = -math.pi / 2, 0.0
+        if not low - ANGLE_TOL <= arrives <= high + ANGLE_TOL:
+            problems.append(f"arrives at {math.degrees(arrives):.3f}°")
     times = plan.trajectory.times(1e-3)
-    q, dq, ddq, _ = plan.trajectory.sample(times)
+    q, dq, ddq, dddq = plan.trajectory.sample(times)
     lim = plan.robot.limits
-    if np.any(np.abs(dq) > lim.velocity * (1 + 1e-6)) or np.any(q < lim.position_lower - 1e-9) or np.any(
-            q > lim.position_upper + 1e-9) or np.any(np.abs(ddq) > lim.acceleration * (1 + 1e-6)):
-        problems.append("joint limits")
+    if np.any(q < lim.position_lower - 1e-9) or np.any(q > lim.position_upper + 1e-9):
+        problems.append("joint range")
+    for name, values, bound in (("joint speed", dq, lim.velocity), ("joint acceleration", ddq, lim.acceleration),
+                                ("joint jerk", dddq, lim.jerk)):
+        if np.any(np.abs(values) > bound * (1 + 1e-6)):
+            problems.append(name)
     if np.any(np.abs(plan.robot.torques(q, dq, ddq)) > lim.effort * (1 + 1e-9)):
         problems.append("torque")
     if not check_motion(plan.robot, plan.trajectory, p, v).safe:
         problems.append("unsafe motion")
-    again = tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"])
-    if not np.allclose(again.solution, plan.solution, atol=1e-9, rtol=0):
-        problems.append("not repeatable")
-    out["problem"] = ", ".join(problems)
+    import tossopt
+
+    try:
+        again = _plan(req)
+    except tossopt.TossoptError as err:
+        problems.append(f"not repeatable: the same request refused the second time ({type(err).__name__})")
+    else:
+        if not np.allclose(again.solution, plan.solution, atol=1e-9, rtol=0):
+            problems.append("not repeatable: a different plan the second time")
+    return problems
+
+
+def check(req: dict) -> dict:
+    import tossopt
+
+    out = {"k": req["k"], "outcome": "", "seconds": 0.0, "problem": "", "budget_spent": False}
+    t0 = time.perf_counter()
+    try:
+        plan = _plan(req)
+    except tossopt.TossoptError as err:
+        out["seconds"] = time.perf_counter() - t0
+        out["outcome"] = type(err).__name__
+        out["budget_spent"] = bool(getattr(err, "budget_spent", False))
+        return out
+    except Exception:  # noqa: BLE001 - counting exactly these is the point of this benchmark
+        out["seconds"] = time.perf_counter() - t0
+        out["outcome"] = "untyped exception"
+        out["problem"] = traceback.format_exc(limit=3)
+        return out
+    out["seconds"] = time.perf_counter() - t0
+    out["outcome"] = "plan"
+    try:
+        problems = problems_of(plan, req)
+    except Exception:  # noqa: BLE001 - a re-check or a re-plan that raises is a finding too
+        problems = ["re-check raised: " + traceback.format_exc(limit=3)]
+    out["problem"] = "; ".join(problems)
     if problems:
         out["outcome"] = "wrong plan"
     return out
 
 
 def warm_up() -> None:
-    """Each worker builds its planners (and their solvers) before it is timed: the one-off cost
-    of construction is reported by ``planner_speed.py``, not counted as a call here. On a
-    machine's first run the compiled code is built in the background meanwhile: it waits for
-    it, as ``planner_speed.py`` does, so that the calls are timed as every later process runs
-    them (from the cache)."""
+    """Each worker builds its planners (and their tables) and waits for their compiled code before
+    any call is timed, so that calls are timed as every later process runs them (from the cache)."""
     import contextlib
 
     import tossopt
     from tossopt.planning.planner import get_planner
 
-    for robot in ("iiwa7", "iiwa14"):
-        for limits in ("datasheet", "seed"):
-            for target, angle in (((1.5, 0.3, 0.0), -0.7), ((6.0, 0.0, 0.0), -0.7), ((1.0, 0.0, 2.5), -1.2)):
+    for robot in ROBOTS:
+        for limits in LIMITS:
+            for stroke in STROKES:
+                planner = get_planner(robot, limits, stroke)
+                planner.table  # noqa: B018 - built here, not inside a timed call
                 with contextlib.suppress(tossopt.TossoptError):
-                    tossopt.plan(target, angle, robot=robot, limits=limits)
-            if not get_planner(robot, limits).wait_compiled(900):
-                print(f"warning: {robot}, {limits} runs without compiled code (no C compiler?)", flush=True)
+                    planner.plan((1.5, 0.3, 0.0), -0.7)
+                if not planner.wait_compiled(900):
+                    print(f"warning: {robot}, {limits}, {stroke} runs without compiled code (no C compiler?)",
+                          flush=True)
 
 
 def unbounded(req: dict) -> dict:
     """The same request with no search budget: was a throw there?"""
     import tossopt
 
-    angle = tuple(req["angle"]) if isinstance(req["angle"], list) else req["angle"]
     t0 = time.perf_counter()
     try:
-        tossopt.plan(req["target"], angle, robot=req["robot"], limits=req["limits"], budget=None)
+        _plan(req, budget=None)
         found = True
     except tossopt.TossoptError:
         found = False
     return {"k": req["k"], "found": found, "seconds": time.perf_counter() - t0}
 
 
+def describe(req: dict) -> str:
+    target = req["target"]
+    shown = "(" + ", ".join(f"{v:.4f}" for v in target) + ")"
+    angle = _angle(req)
+    if isinstance(angle, tuple):
+        angle_text = f"({math.degrees(angle[0]):.2f}°, {math.degrees(angle[1]):.2f}°)"
+    else:
+        angle_text = "None" if angle is None else f"{math.degrees(angle):.2f}°"
+    return f"{req['robot']}/{req['limits']}/{req['stroke']} target {shown} angle {angle_text}"
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("-n", type=int, default=10000)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="300 requests")
+    parser.add_argument("-n", type=int, default=None, help="requests (default 10,000, quick 300)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--unbounded-sample", type=int, default=100,
-                        help="budget-spent refusals re-planned without a budget (the first ones by index)")
+                        help="budget-spent refusals planned again without a budget (the first ones by index)")
     args = parser.parse_args()
-    reqs = [request(k, args.seed) for k in range(args.n)]
+    n = args.n or (300 if args.quick else 10000)
+    env = environment()
+    reqs = [request(k, args.seed) for k in range(n)]
     results = []
-    started = time.perf_counter()
+    print(f"property run: {n} requests, {args.workers} process(es); each worker builds its planners first",
+          flush=True)
     with get_context("spawn").Pool(args.workers, initializer=warm_up) as pool:
+        started = time.perf_counter()
         for i, res in enumerate(pool.imap_unordered(check, reqs, chunksize=4), 1):
             results.append(res)
-            print(f"\r  {i}/{args.n}", end="", file=sys.stderr, flush=True)
-        print(file=sys.stderr)
+            if i % max(n // 20, 1) == 0 or i == n:
+                print(f"  {i}/{n} after {time.perf_counter() - started:.0f} s", flush=True)
         wall = time.perf_counter() - started
         results.sort(key=lambda r: r["k"])
-        spent = [reqs[r["k"]] for r in results if "budget spent" in r["outcome"]][:args.unbounded_sample]
-        rechecked = list(pool.imap(unbounded, spent, chunksize=2))
+        spent = [reqs[r["k"]] for r in results if r["budget_spent"]][:args.unbounded_sample]
+        rechecked = list(pool.imap(unbounded, spent, chunksize=1))
     outcomes: dict[str, int] = {}
     for r in results:
-        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+        name = r["outcome"] + (" (budget spent)" if r["budget_spent"] else "")
+        outcomes[name] = outcomes.get(name, 0) + 1
     seconds = np.array([r["seconds"] for r in results])
-    slow = int(np.sum(seconds > 1.0))
-    commit, stamp = commit_and_time()
-    lines = [
-        "# Long property run (issue 5)",
-        "",
-        f"`python benchmarks/properties_long.py -n {args.n}` — commit `{commit}`, {stamp}, "
-        f"{args.workers} processes, {wall:.0f} s. Issue 5 asks for 0 wrong plans and 0 untyped exceptions "
-        "over 10,000 requests, and no call over a second.",
-        "",
-        "| quantity | value |",
-        "|---|---|",
-        f"| requests | {args.n} |",
-    ]
-    lines += [f"| {name} | {count} |" for name, count in sorted(outcomes.items())]
-    lines += [
-        f"| wrong plans | {outcomes.get('wrong plan', 0)} |",
-        f"| untyped exceptions | {outcomes.get('untyped exception', 0)} |",
-        f"| median call [s] | {np.median(seconds):.3f} |",
-        f"| calls over 1 s | {slow} ({slow / args.n:.1%}) |",
-        f"| slowest call [s] | {seconds.max():.2f} |",
-        f"| budget-spent refusals re-planned with `budget=None` | {len(rechecked)} (the first by index) |",
-        f"| ... of which a throw was found | {sum(r['found'] for r in rechecked)} |",
-        f"| ... their median time with `budget=None` [s] | "
-        f"{np.median([r['seconds'] for r in rechecked]) if rechecked else float('nan'):.2f} |",
-    ]
-    profiles = sorted({(q["robot"], q["limits"]) for q in reqs})
-    kinds = sorted(outcomes)
-    lines += ["", "Outcomes per robot and limits profile:", "",
-              "| robot, limits | " + " | ".join(kinds) + " | calls over 1 s |",
-              "|---|" + "---|" * (len(kinds) + 1)]
-    for robot, limits in profiles:
-        mine = [r for r in results if (reqs[r["k"]]["robot"], reqs[r["k"]]["limits"]) == (robot, limits)]
-        counts = [sum(r["outcome"] == kind for r in mine) for kind in kinds]
-        lines.append(f"| {robot}, {limits} | " + " | ".join(str(c) for c in counts)
-                     + f" | {sum(r['seconds'] > 1.0 for r in mine)} |")
+    wrong = [r for r in results if r["outcome"] == "wrong plan"]
+    untyped = [r for r in results if r["outcome"] == "untyped exception"]
+    budget = sum(r["budget_spent"] for r in results)
+    plans = sum(r["outcome"] in ("plan", "wrong plan") for r in results)
     slowest = sorted(results, key=lambda r: -r["seconds"])[:5]
-    lines += ["", "Slowest calls (request index, outcome, seconds): "
-              + "; ".join(f"{r['k']}, {r['outcome']}, {r['seconds']:.2f}" for r in slowest) + "."]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    (HERE / "results" / "properties_long.md").write_text(text)
-    (HERE / "results" / "properties_long.json").write_text(json.dumps(
-        {"commit": commit, "time": stamp, "n": args.n, "seed": args.seed, "results": results,
-         "unbounded": rechecked}, indent=1))
+    command = "python benchmarks/properties_long.py" + (" --quick" if args.quick else "") + (
+        f" -n {n}" if args.n else "") + (f" --seed {args.seed}" if args.seed != 5 else "")
+    md = header("Long property run", command, env)
+    md += (f"\n{n} random requests (seed {args.seed}; see the script's docstring), {args.workers} processes, "
+           f"{wall:.0f} s. Wanted: no wrong plans, no untyped exceptions, budget-spent refusals at most "
+           f"{BUDGET_REQUIRED:.0%} of the requests. Times are wall clock on a shared machine.\n\n")
+    summary = [
+        ["requests", n, ""],
+        ["plans found", plans, ""],
+        ["wrong plans (the independent re-check failed)", len(wrong), "0"],
+        ["untyped exceptions", len(untyped), "0"],
+        ["budget-spent refusals", f"{budget} ({100 * budget / n:.2f} % of the requests)",
+         f"≤ {BUDGET_REQUIRED:.0%}: {'met' if budget <= BUDGET_REQUIRED * n else 'NOT met'}"],
+        ["budget-spent refusals planned again with `budget=None`", len(rechecked), ""],
+        ["... of which a throw was found", sum(r["found"] for r in rechecked), ""],
+        ["... their median time with `budget=None` [s]",
+         float(np.median([r["seconds"] for r in rechecked])) if rechecked else math.nan, ""],
+        ["median call [s]", float(np.median(seconds)), ""],
+        ["calls over 1 s", f"{int(np.sum(seconds > 1.0))} ({np.mean(seconds > 1.0):.1%})", ""],
+        ["slowest call [s]", float(seconds.max()), ""],
+    ]
+    md += markdown_table(["quantity", "value", "wanted"], summary) + "\n\n"
+    md += "Outcomes:\n\n" + markdown_table(["outcome", "requests"], sorted(outcomes.items())) + "\n\n"
+    kinds = sorted(outcomes)
+    rows = []
+    for robot in ROBOTS:
+        for limits in LIMITS:
+            for stroke in STROKES:
+                mine = [r for r in results if (reqs[r["k"]]["robot"], reqs[r["k"]]["limits"],
+                                               reqs[r["k"]]["stroke"]) == (robot, limits, stroke)]
+                names = [r["outcome"] + (" (budget spent)" if r["budget_spent"] else "") for r in mine]
+                rows.append([f"{robot}/{limits}/{stroke}", *(names.count(kind) for kind in kinds),
+                             sum(r["seconds"] > 1.0 for r in mine),
+                             max((r["seconds"] for r in mine), default=math.nan)])
+    md += "Outcomes per robot, limits and stroke:\n\n" + markdown_table(
+        ["robot/limits/stroke", *kinds, "calls over 1 s", "slowest [s]"], rows) + "\n\n"
+    md += "Slowest calls:\n\n" + markdown_table(
+        ["#", "request", "outcome", "seconds"],
+        [[r["k"], describe(reqs[r["k"]]), r["outcome"] + (" (budget spent)" if r["budget_spent"] else ""),
+          r["seconds"]] for r in slowest]) + "\n"
+    if rechecked:
+        found = [r for r in rechecked if r["found"]]
+        md += (f"\nBudget-spent refusals that plan with `budget=None` ({len(found)} of {len(rechecked)} "
+               "re-planned):\n\n" + (markdown_table(["#", "request", "seconds with budget=None"],
+                                                     [[r["k"], describe(reqs[r["k"]]), r["seconds"]] for r in found])
+                                     if found else "None.") + "\n")
+    if wrong or untyped:
+        md += "\nWrong plans and untyped exceptions:\n\n"
+        for r in wrong + untyped:
+            md += f"- #{r['k']} {describe(reqs[r['k']])}: {r['outcome']}\n\n```\n{r['problem'].rstrip()}\n```\n"
+    print()
+    print(md)
+    data = {"benchmark": "properties_long", "quick": args.quick, "n": n, "seed": args.seed,
+            "workers": args.workers, "wall_time": wall, "environment": env,
+            "summary": {"plans": plans, "wrong_plans": len(wrong), "untyped": len(untyped),
+                        "budget_spent": budget, "budget_share": budget / n, "slowest_s": float(seconds.max())},
+            "results": results, "unbounded": rechecked}
+    paths = write_results("properties_long", args.quick, data, md)
+    print("wrote", *(p.name for p in paths))
 
 
 if __name__ == "__main__":

@@ -1,11 +1,11 @@
-"""Issue 5, part 5: landing error under perturbations, open loop and with a one-shot correction.
+"""Robustness: landing error under perturbations, open loop and with a one-shot correction.
 
     python benchmarks/robustness.py            # the reach grid, 168 targets (about 10 minutes on 2 cores)
     python benchmarks/robustness.py --quick    # its 6-target CI subset, written as robustness_quick.*
 
 Every target of the reach grid (datasheet limits, approach −45°) is planned once and thrown in
 simulation under each scenario of :data:`tossopt.eval.robustness.SCENARIOS`: ``none``; ``random``, one
-random perturbation per target within the issue's ranges (gripper opening delay ±20 ms, ball
+random perturbation per target within these ranges (gripper opening delay ±20 ms, ball
 mass ×0.5–×2 log-uniform, the ball grasped 1 cm off the expected point in a random direction of
 the pads' plane, friction 0.3–1.0, joint sensor noise 0.1 mrad and 0.01 rad/s), seeded; and each
 kind alone at an end of its range. Controllers: tossopt's compensated release and the seed's
@@ -36,7 +36,7 @@ from tossopt.eval.robustness import (  # noqa: E402
 from tossopt.sim.perturb import POSITION_NOISE, VELOCITY_NOISE  # noqa: E402
 
 TARGET_CM = 5.0
-"""The issue's bound on the closed loop's RMS XY error under random perturbations [cm]."""
+"""The bound wanted on the closed loop's RMS XY error under random perturbations [cm]."""
 
 
 def main() -> None:
@@ -63,13 +63,13 @@ def main() -> None:
     planned = by[("none", "compensated")].planned
     command = "python benchmarks/robustness.py" + (" --quick" if args.quick else "") + (
         f" --seed {args.seed}" if args.seed else "") + (" --timing-fit" if args.timing_fit else "")
-    md = header("Robustness in simulation (issue 5, part 5)", command, env)
+    md = header("Robustness in simulation", command, env)
     timing = ("; \"closed loop, timing fit\": the same, but the part of the miss a release-time error "
               "explains is put down to timing and the controller opens that much earlier") if args.timing_fit else ""
     md += (
         f"\nReach grid{' (small)' if args.quick else ''}: {len(targets)} targets, {planned} planned "
         f"(datasheet limits, approach −45°). Each planned target thrown under every scenario: "
-        f"\"random\" draws one perturbation per target (seed {args.seed}) within the issue's ranges — "
+        f"\"random\" draws one perturbation per target (seed {args.seed}) within these ranges — "
         f"extra gripper opening delay uniform ±20 ms (the compensated controller keeps its measured "
         f"belief), ball mass ×0.5–×2 log-uniform (the planner and arm controller keep 28 g), the ball "
         f"grasped 1 cm off the expected point in a random direction of the pads' plane, ball–pad "
@@ -80,7 +80,7 @@ def main() -> None:
         f"compensated, re-planned once for the target minus the first throw's horizontal miss and thrown "
         f"again in the same cell (fresh sensor noise){timing}. XY error to the original target over the landed "
         f"throws. Wall time {wall:.0f} s on {args.workers} process(es).\n\n"
-        f"**Random perturbations: RMS XY {closed.rms_xy_cm:.2f} cm closed loop (issue: ≤ {TARGET_CM:g} cm, "
+        f"**Random perturbations: RMS XY {closed.rms_xy_cm:.2f} cm closed loop (wanted: ≤ {TARGET_CM:g} cm, "
         f"{'met' if closed.rms_xy_cm <= TARGET_CM else 'NOT met'}); open loop "
         f"{by[('random', 'compensated')].rms_xy_cm:.2f} cm compensated, "
         f"{by[('random', 'seed')].rms_xy_cm:.2f} cm with the seed's release.**\n\n"
@@ -108,7 +108,7 @@ def main() -> None:
                         "target_cm": TARGET_CM, "met": closed.rms_xy_cm <= TARGET_CM},
             "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
     paths = write_results("robustness", args.quick, data, md)
-    print("wrote", *paths, png)
+    print("wrote", *(p.name for p in (*paths, png)))
 
 
 if __name__ == "__main__":

@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 import tossopt
-from tossopt.planner import Planner
-from tossopt.problem import ProblemSettings
+from tossopt.planning.planner import Planner
+from tossopt.planning.problem import ProblemSettings
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -176,12 +176,12 @@ def main() -> None:
     if env.get("snapshot"):
         dirty = " (exported snapshot of that commit)"
     lines = [
-        "# Simulated throws on the reachable grid (issue 3)", "",
+        "# Simulated throws on the reachable grid", "",
         f"`{command}` — commit `{env['commit'][:10]}`{dirty}, {env['date_utc']}, Python {env['python']}, "
         f"MuJoCo {env['mujoco']}.", "",
         f"Targets: radii {', '.join(str(r) for r in RADII)} m × {len(HEADINGS_DEG)} headings, z = 0, approach −45°, "
         f"iiwa7 datasheet limits, contact gripper, `{args.release}` release. "
-        "Issue 3 asks for RMS XY ≤ 2 cm, RMS angle ≤ 1°, φ ≤ 0.05°, no limit exceeded, ≤ 1 s per throw.", "",
+        "Required: RMS XY ≤ 2 cm, RMS angle ≤ 1°, φ ≤ 0.05°, no limit exceeded, ≤ 1 s per throw.", "",
         table(["simulated (refused)", "landed", "RMS XY [cm]", "worst XY [cm]", "RMS angle [°]", "RMS φ [°]",
                "worst φ [°]", "finger contact after separation", "limit violations", "wall mean / max [s]"],
               [[f"{summary['simulated']} ({summary['refused']})", summary["landed"], summary["rms_xy_error_cm"],
@@ -190,11 +190,11 @@ def main() -> None:
                 f"{summary['mean_wall_time_s']:.2f} / {summary['max_wall_time_s']:.2f}"]]),
         "", "## Per target", "",
         "Release Δt: separation minus planned release (the ball leaves contact after the effective release). "
-        "|Δv|: ball velocity at separation minus the plan's release velocity (timing included). "
-        "Arm |Δv|: grasp-frame velocity from the measured joints at separation minus the plan's at that instant.",
+        "‖Δv‖: ball velocity at separation minus the plan's release velocity (timing included). "
+        "Arm ‖Δv‖: grasp-frame velocity from the measured joints at separation minus the plan's at that instant.",
         "",
         table(["r [m]", "heading [°]", "XY [cm]", "angle [°]", "φ [°]", "release Δt [ms]", "delay [ms]",
-               "|Δv| [mm/s]", "arm |Δv| [mm/s]", "contact after sep. [ms]", "wall [s]"],
+               "‖Δv‖ [mm/s]", "arm ‖Δv‖ [mm/s]", "contact after sep. [ms]", "wall [s]"],
               [[r["radius"], r["heading_deg"], r.get("refused", "")] if "refused" in r else
                [r["radius"], r["heading_deg"], 100 * r["xy_error"], deg(r["angle_error"]), deg(r["heading_error"]),
                 1e3 * r["release_time_error"], 1e3 * r["opening_delay"], 1e3 * r["release_velocity_error"],

@@ -1,4 +1,4 @@
-"""Issue 4's playback numbers: size and write time of the self-contained HTML playback.
+"""Playback export: size and write time of the self-contained HTML playback.
 
 Plans, simulates and exports one throw (the README's, (1.8, 0.6, 0) at −45°) several times and
 reports the HTML size and the time ``tossopt.viz.save_html`` takes (server start included), for
@@ -22,7 +22,7 @@ from tossopt.viz import save_html
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from planner_common import commit_and_time  # noqa: E402
+from planner_common import environment, header  # noqa: E402
 
 TARGET = (1.8, 0.6, 0.0)
 
@@ -31,6 +31,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
+    env = environment()
     plan = tossopt.plan(TARGET, math.radians(-45))
     result = tossopt.simulate(plan)
     rows = []
@@ -45,12 +46,10 @@ def main() -> None:
                 sizes.append(path.stat().st_size)
             rows.append({"input": name, "size_mb": max(sizes) / 1e6, "median_s": statistics.median(times),
                          "max_s": max(times)})
-    commit, stamp = commit_and_time()
+    command = "python benchmarks/viz_export.py" + (f" --repeats {args.repeats}" if args.repeats != 5 else "")
     lines = [
-        "# Playback export (issue 4)",
-        "",
-        f"`python benchmarks/viz_export.py` — commit `{commit}`, {stamp}; throw to {TARGET} at −45°, "
-        f"{args.repeats} exports each. Issue 4 asks for ≤ 3 MB written in ≤ 2 s.",
+        header("Playback export", command, env),
+        f"Throw to {TARGET} at −45°, {args.repeats} exports each. Wanted: ≤ 3 MB written in ≤ 2 s.",
         "",
         "| input | HTML size [MB] | write time median [s] | write time max [s] | ≤ 3 MB and ≤ 2 s |",
         "|---|---|---|---|---|",
@@ -62,7 +61,7 @@ def main() -> None:
     print(text)
     out = HERE / "results"
     (out / "viz_export.md").write_text(text)
-    (out / "viz_export.json").write_text(json.dumps({"commit": commit, "time": stamp, "rows": rows}, indent=2))
+    (out / "viz_export.json").write_text(json.dumps({"environment": env, "command": command, "rows": rows}, indent=2))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,151 @@
+"""Write ``docs/results.md`` from the benchmarks' results files, ``benchmarks/results/*.md``.
+
+One section per full run's results file (the ``*_quick`` and ``*_small`` files are the smoke
+runs' and stay out), in the order of :data:`SECTIONS` and then any other file by name. Each
+section is the file as its script wrote it, under its own title, opening with the command that
+produced it and the commit it ran at (read from the file; the section says so where the file
+names no commit). Headings inside a file move one level down and its relative links are pointed at
+``benchmarks/results/``. A benchmark of :data:`SECTIONS` with no full run yet is listed with its
+command. ``tests/test_results_doc.py`` fails when ``docs/results.md`` differs from what this
+script writes, so the page cannot go stale.
+
+    python scripts/update_results.py            # rewrite docs/results.md
+    python scripts/update_results.py --check    # exit 1 if docs/results.md is not what it would write
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+DOC = ROOT / "docs" / "results.md"
+
+SECTIONS = (
+    ("planner_domain", "python benchmarks/planner_domain.py"),
+    ("planner_accuracy", "python benchmarks/planner_accuracy.py"),
+    ("planner_reach", "python benchmarks/planner_reach.py"),
+    ("planner_threads", "python benchmarks/planner_threads.py"),
+    ("properties_long", "python benchmarks/properties_long.py"),
+    ("collision_survey", "python benchmarks/collision_survey.py"),
+    ("sim_throws", "python benchmarks/sim_throws.py"),
+    ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
+    ("eval_seed_seed", "python benchmarks/eval_grids.py"),
+    ("eval_scenarios", "python examples/paper_scenarios.py --seed"),
+    ("robustness", "python benchmarks/robustness.py"),
+    ("viz_export", "python benchmarks/viz_export.py"),
+)
+"""The results files in the page's order, each with the command that writes it."""
+
+_HEADER = re.compile(r"^`(?P<command>python [^`]+)` — commit `(?P<commit>[0-9a-f]{7,40})`", re.M)
+"""The header line of :func:`benchmarks.planner_common.header` and of the scripts that follow it."""
+_TITLE_RUN = re.compile(r"\((?P<command>python [^,()]+), at (?P<commit>[0-9a-f]{7,40})\)")
+"""A run named in a title instead: ``# Title (python script.py --flag, at abc1234)``."""
+_COMMAND = re.compile(r"^`(?P<command>python [^`]+)`", re.M)
+"""A header line that names the command but no commit."""
+_LINK = re.compile(r"(!?\[[^\]]*\])\((?!https?:|#|/|mailto:)([^)\s]+)\)")
+
+
+def full_runs() -> list[Path]:
+    """The full runs' results files, in the page's order."""
+    files = {p.stem: p for p in RESULTS.glob("*.md") if not p.stem.endswith(("_quick", "_small"))}
+    known = [files.pop(stem) for stem, _ in SECTIONS if stem in files]
+    return known + [files[stem] for stem in sorted(files)]
+
+
+def run_of(path: Path, text: str) -> tuple[str, str, bool]:
+    """The command and commit a results file names (``""`` for what it does not name), and
+    whether the file's own text opens with them (then the section adds no line of its own)."""
+    match = _HEADER.search(text)
+    if match is not None:
+        return match["command"], match["commit"], True
+    lines = text.splitlines()
+    match = _TITLE_RUN.search(lines[0] if lines else "")
+    if match is not None:
+        return match["command"].strip(), match["commit"], False
+    match = _COMMAND.search(text)
+    if match is not None:
+        return match["command"], "", True
+    return dict(SECTIONS).get(path.stem, ""), "", False
+
+
+def opening(command: str, commit: str, in_header: bool) -> str:
+    """The section's first line, where the file's own text does not open with its command and commit."""
+    if in_header and commit:
+        return ""
+    if commit:
+        return f"`{command}` — commit `{commit}`.\n\n"
+    if command:
+        return (f"**This file names no commit** (it was written before its script recorded one): rerun `{command}` "
+                "to measure a known commit.\n\n")
+    return "**This file names neither the command nor the commit that wrote it.**\n\n"
+
+
+def section(path: Path) -> str:
+    """One results file as a section of the page."""
+    text = path.read_text().strip()
+    command, commit, in_header = run_of(path, text)
+    lines = text.splitlines()
+    titled = bool(lines) and lines[0].startswith("#")
+    title = lines[0].lstrip("#").strip() if titled else path.stem
+    body = "\n".join(lines[1:] if titled else lines).strip()
+    body = re.sub(r"^(#+) ", r"#\1 ", body, flags=re.M)
+    body = _LINK.sub(lambda m: f"{m[1]}(../benchmarks/results/{m[2]})", body)
+    source = f"[`benchmarks/results/{path.name}`](../benchmarks/results/{path.name})"
+    return f"## {title}\n\n{opening(command, commit, in_header)}{body}\n\nFrom {source}.\n"
+
+
+def render() -> str:
+    """The whole of ``docs/results.md``."""
+    runs = full_runs()
+    present = {p.stem for p in runs}
+    missing = [(stem, command) for stem, command in SECTIONS if stem not in present]
+    parts = [
+        "# Results\n\n"
+        "Every table on this page is written by a script in `benchmarks/` (or `examples/`) into "
+        "`benchmarks/results/`, and copied here by `python scripts/update_results.py`; "
+        "`tests/test_results_doc.py` fails when this page differs from what that script writes. Each "
+        "section opens with the command that produced it and the commit it ran at: rerun the command to "
+        "check its figures. Times are wall clock on the machine named there, which is shared, so only "
+        "figures measured side by side in one run compare.\n",
+        "\n".join(f"- [{_title(p)}](#{_anchor(_title(p))})" for p in runs) + "\n",
+    ]
+    parts += [section(p) for p in runs]
+    if missing:
+        parts.append("## Not run yet at full size\n\n" + "\n".join(
+            f"- `{stem}`: `{command}`" for stem, command in missing) + "\n")
+    return "\n".join(parts)
+
+
+def _title(path: Path) -> str:
+    first = path.read_text().strip().splitlines()[0]
+    return first.lstrip("#").strip() if first.startswith("#") else path.stem
+
+
+def _anchor(title: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    kept = re.sub(r"[^\w\- ]", "", title.lower())
+    return kept.replace(" ", "-")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if docs/results.md is not what it would write")
+    args = parser.parse_args()
+    text = render()
+    if args.check:
+        if not DOC.is_file() or DOC.read_text() != text:
+            print(f"{DOC.relative_to(ROOT)} is stale: run python scripts/update_results.py", file=sys.stderr)
+            return 1
+        return 0
+    DOC.parent.mkdir(exist_ok=True)
+    DOC.write_text(text)
+    print(f"wrote {DOC.relative_to(ROOT)} ({len(text.splitlines())} lines)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
