@@ -189,10 +189,14 @@ def test_grip_lock_holds_the_ball_in_the_grasp_until_the_open_command(planned: t
 def test_release_window_steps_finely_and_hits_the_open_command(planned: tuple[Plan, SimResult]) -> None:
     _, result = planned
     steps = np.diff(result.joint_times)
-    assert steps.min() == pytest.approx(1e-4, rel=1e-6)
+    fine, coarse = np.isclose(steps, 1e-4, rtol=1e-6), np.isclose(steps, 1e-3, rtol=1e-6)
+    assert fine.sum() >= 10 and coarse.sum() >= 10
+    # Besides the two steps, only the coarse step that shortens to land on the window's start.
+    odd = steps[~(fine | coarse)]
+    assert odd.size <= 1 and np.all((odd > 0) & (odd < 1e-3))
     assert steps.max() == pytest.approx(1e-3, rel=1e-6)
     assert np.min(np.abs(result.times - result.open_command_time)) < 1e-9
-    near = np.abs(result.joint_times[:-1] - result.open_command_time) < 4e-3
+    near = np.abs(result.joint_times[:-1] - result.open_command_time) < 1e-3
     assert np.allclose(steps[near], 1e-4)
 
 
