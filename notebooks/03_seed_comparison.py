@@ -66,8 +66,8 @@ print("small mode: 4 targets" if SMALL else "full mode")
 # The seed's best published figure is an RMS landing error of 0.187 m over the 28 targets of its
 # grid within 3 m of the base (horizontally), with its launch-angle threshold at +3°.
 # The full grid here is those 28 (heights −3 to +3 m) plus four farther targets at floor height.
-# The real iiwa 7 cannot throw that far (notebook 4 maps its reach): tossopt refuses a target
-# it finds no throw for instead of planning one the robot cannot make.
+# Notebook 4 maps how far the real iiwa 7 can throw; tossopt refuses a target it finds no throw
+# for instead of planning one the robot cannot make.
 #
 # Both methods get the seed's request: arrive at −45° or steeper.
 #
@@ -266,10 +266,10 @@ print(f"tossopt: at most {max(ours):.0%} of the limit (and within acceleration, 
 #   method's, simulated the same way (the RMS lines above; the paper's own figure is printed
 #   beside them). The seed's error sources are its velocity step, which the arm cannot follow
 #   exactly, and a release triggered on a measured angle through a 20 Hz gripper.
-# * The seed "reaches" every target of its grid only because nothing stopped its joints: its
-#   throws need more than the iiwa 7's real joint speeds at every target here, the nearest
-#   included (the speed lines above). tossopt stays within the real limits and refuses, with
-#   its reason, the targets it finds no throw for.
+# * The seed "reaches" every target of its grid only because nothing stopped its joints: most
+#   of its throws need more than the iiwa 7's real joint speeds, near targets included (the
+#   count and the speed lines above). tossopt stays within the real limits and refuses, with its
+#   reason, the targets it finds no throw for.
 # * `tossopt eval --grid seed` runs the seed's whole grid this way, with all four of its
 #   release thresholds.
 #

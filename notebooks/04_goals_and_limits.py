@@ -228,7 +228,7 @@ started = time.perf_counter()
 optimum = np.array([[planner.max_reach(h, z, APPROACH)[0] for h in headings] for z in heights])
 print(f"{optimum.size} reach problems in {time.perf_counter() - started:.1f} s")
 started = time.perf_counter()
-verified = np.array([[verified_reach(optimum[i, j], planned_at(h, z)) for j, h in enumerate(headings)]
+verified = np.array([[verified_reach(optimum[i, j], planned_at(h, z), resolution=0.01) for j, h in enumerate(headings)]
                      for i, z in enumerate(heights)])
 print(f"verified by planning in {time.perf_counter() - started:.1f} s")
 for label, table in (("reach problem's optimum [m]", optimum), ("verified: planned by plan() [m]", verified)):
@@ -247,7 +247,8 @@ for angle, distance in seed_stroke_reach.items():
           + (f"{distance:.2f} m" if distance > 0 else "none (it found no throw)"))
 
 # %% [markdown]
-# The reach hardly depends on the heading, since joint A1 turns the whole arm; the verified
+# Joint A1 turns the whole arm, so the robot's reach should not depend on the heading: the spread
+# along a row of the tables is the local solves stopping at different optima. The verified
 # distance is at most the reach problem's optimum, where its search starts. What matters is the
 # height and the approach angle: steep arrivals need high, slow arcs, and shallow ones need speed
 # along the floor, so the reach is longest in between. Reach against the approach angle, at floor
