@@ -1,5 +1,6 @@
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -8,13 +9,16 @@ import pytest
 import tossopt
 from tossopt.robot import load_robot, robots_dir
 
+CHECKOUT = Path(__file__).resolve().parents[1]
+"""The source checkout these tests belong to (the package itself may be installed elsewhere)."""
+GENERATOR = CHECKOUT / "scripts" / "make_robots.py"
+
 
 def test_robot_files_are_what_the_generator_writes():
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("make_robots", robots_dir().parent / "scripts" / "make_robots.py")
-    if spec is None or not (robots_dir().parent / "scripts" / "make_robots.py").exists():
-        pytest.skip("generator not shipped with an installed package")
+    spec = importlib.util.spec_from_file_location("make_robots", GENERATOR)
+    assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     for name, text in module.render().items():
@@ -83,10 +87,8 @@ def test_gravity_torque_at_the_horizontal_arm_is_within_the_effort_limits():
 def test_gripper_geometry_in_limits_json_matches_the_urdf_generator():
     import importlib.util
 
-    path = robots_dir().parent / "scripts" / "make_robots.py"
-    if not path.exists():
-        pytest.skip("generator not shipped with an installed package")
-    spec = importlib.util.spec_from_file_location("make_robots", path)
+    spec = importlib.util.spec_from_file_location("make_robots", GENERATOR)
+    assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     gripper = load_robot().gripper
@@ -103,9 +105,7 @@ def test_an_installed_package_finds_its_robot_files(tmp_path):
     import subprocess
     import sys
 
-    root = robots_dir().parent
-    if not (root / "pyproject.toml").exists():
-        pytest.skip("not a source checkout")
+    root = CHECKOUT
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q",
                     "--target", str(target), str(root)], check=True, capture_output=True, timeout=300)

@@ -68,11 +68,12 @@ class SolverReport:
     """How the plan was found.
 
     Attributes:
-        status: the solver's status (IPOPT's, or ``Newton_Converged`` / ``Newton_Continuation``).
+        status: IPOPT's status of the solve that gave the plan (``Solved_Earlier`` for a throw solved
+            while the search gathered a refusal's evidence).
         iterations: of the successful solve. starts_tried: starts used, the successful one included.
         warm_started: whether the caller's ``warm_start`` plan was the successful start.
         solve_time, total_time: optimiser time and the whole call [s].
-        start: where the successful start came from (``"warm start"``, ``"library"``, ...).
+        start: where the successful start came from (``"warm start"``, ``"table"``, ``"farthest throw"``, ...).
         rejected: why each earlier start failed: the solver's status, or the check that refused
             its solution (``"check failed: ..."``).
     """

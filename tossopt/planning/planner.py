@@ -10,7 +10,6 @@ robot, limits profile and stroke, and also answers how far the robot can throw
 from __future__ import annotations
 
 import functools
-import itertools
 import json
 import math
 import threading
@@ -154,8 +153,8 @@ class Planner:
              ) -> Plan:
         """Plan a throw; see :func:`tossopt.plan`.
 
-        ``diagnose=False``: a refusal says only what the search tried (no reach or angle-range
-        solves). ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
+        ``diagnose=False``: the same search, but a refusal says only what the search tried.
+        ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
         planner's problem to try first (a saved plan's, to replay it)."""
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
@@ -168,16 +167,13 @@ class Planner:
             if guess.shape != (self.problem.size,):
                 raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
         given = list(self._given(record, warm_start, guess, initial_multipliers))
-        if not diagnose:
-            result = search.run(self, record, itertools.chain(given, search.lazy_table_starts(self, record)))
-            if result is None:
-                raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}",
-                                      reason="no start converged", budget_spent=record.budget_spent)
-            return result
         result = search.search(self, record, given)
-        if result is None:
-            raise diagnosis.diagnose(self, record)
-        return result
+        if result is not None:
+            return result
+        if not diagnose:
+            raise InfeasibleThrow(f"no throw found: {'; '.join(record.failures[-3:])}", reason="no throw found",
+                                  budget_spent=record.budget_spent)
+        raise diagnosis.diagnose(self, record)
 
     def _given(self, record: search.Record, warm_start: Plan | None, guess: np.ndarray | None,
                multipliers: dict[str, np.ndarray] | None) -> Iterator[search.Start]:
@@ -206,7 +202,7 @@ class Planner:
                           time=trajectory.release_time, fraction=lam, throw_time=tau)
         now = time.perf_counter()
         report = SolverReport(solution.status, solution.iterations, record.starts, start.source == "warm start",
-                              0.0, now - record.started_at, start.source, tuple(record.failures))
+                              record.solve_time, now - record.started_at, start.source, tuple(record.failures))
         flight = float(self.problem.part(solution.x, "flight"))
         return Plan(target=readonly(target), release=release, flight_time=flight,
                     approach_angle=checks.approach_angle, requested_angle=request, landing=readonly(checks.landing),

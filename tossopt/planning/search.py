@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -62,6 +63,8 @@ class Record:
     budget: int | None = None
     budget_spent: bool = False
     started_at: float = 0.0
+    solve_time: float = 0.0
+    """IPOPT's time over the record's starts [s]."""
     reach: Reach | None = None
     reach_any_angle: Reach | None = None
     angles: tuple[float, float] | None = None
@@ -133,8 +136,10 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
         cap = max_iter if left is None else min(max_iter, left)
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=start.tightening)
+        began = time.perf_counter()
         solution = planner.problem.solve(start.x, params, exact_angle=request.exact, max_iter=cap,
                                          multipliers=start.multipliers)
+        record.solve_time += time.perf_counter() - began
         record.iterations += solution.iterations
         if not solution.success:
             record.failures.append(f"{start.source}: {solution.status}")
