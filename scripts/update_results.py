@@ -9,7 +9,7 @@ names no commit). Headings inside a file move one level down and its relative li
 command. ``tests/test_results_doc.py`` fails when ``docs/results.md`` differs from what this
 script writes, so the page cannot go stale.
 
-    python scripts/update_results.py            # rewrite docs/results.md
+    python scripts/update_results.py            # rewrite docs/results.md and the README's headline block
     python scripts/update_results.py --check    # exit 1 if docs/results.md is not what it would write
 """
 
@@ -131,19 +131,82 @@ def _anchor(title: str) -> str:
     return kept.replace(" ", "-")
 
 
+README = ROOT / "README.md"
+_HEADLINE = re.compile(r"(<!-- headline -->\n)(.*?)(<!-- /headline -->)", re.S)
+
+
+def _load(stem: str) -> tuple[dict, str] | None:
+    """A benchmark's JSON results (the full run's, else the quick one's) and which it was."""
+    import json
+
+    for suffix, kind in (("", "full run"), ("_quick", "quick run")):
+        path = RESULTS / f"{stem}{suffix}.json"
+        if path.is_file():
+            return json.loads(path.read_text()), kind
+    return None
+
+
+def headline() -> str:
+    """The README's table of headline results, from the results files (the rows they hold)."""
+    rows, sources = [], []
+    domain = _load("planner_domain")
+    if domain is not None:
+        data, kind = domain
+        commit = data.get("environment", {}).get("commit", "")[:7]
+        sources.append(f"the planner's rows: the {kind} of `benchmarks/planner_domain.py` at `{commit}`")
+        for quantity, value, target, met in data["targets"]:
+            if target:
+                rows.append((quantity, value, f"{target}: {met}"))
+    reach = _load("planner_reach")
+    if reach is not None:
+        data, kind = reach
+        for row in data["results"]:
+            if (row["robot"], row["limits"], row["stroke"], row["height"], row["angle"]) == (
+                    "iiwa7", "datasheet", "free", 0.0, -45.0) and row.get("cold") is not None:
+                rows.append((f"verified reach of iiwa 7 at z = 0, −45° (heading {row['heading']:.0f}°)",
+                             f"{row['cold']:.2f} m", "≥ 3.1 m: " + ("met" if row["cold"] >= 3.1 else "NOT met")))
+                sources.append(f"the reach: the {kind} of `benchmarks/planner_reach.py`")
+                break
+    sim = _load("sim_throws")
+    if sim is not None:
+        summary = sim[0]["summary"]
+        rows.append(("simulated throws that land in MuJoCo",
+                     f"{summary['landed']}/{summary['targets']}, RMS {summary['rms_xy_error_cm']:.2f} cm", ""))
+        sources.append("the simulated throws: `benchmarks/sim_throws.py`")
+    threads = _load("planner_threads")
+    if threads is not None:
+        data, kind = threads
+        wrong = len(data["differ"]) + len(data["crashes"])
+        rows.append(("8 threads through one planner: answers that differ from one thread's, crashes",
+                     f"{len(data['differ'])}, {len(data['crashes'])}", "0: " + ("met" if not wrong else "NOT met")))
+        sources.append(f"the threads: the {kind} of `benchmarks/planner_threads.py`")
+    lines = ["| result | value | target |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    lines += ["", "From " + "; ".join(sources) + "."] if sources else []
+    return "\n".join(lines) + "\n"
+
+
+def readme_with_headline(text: str) -> str:
+    """The README's text with its headline block rewritten."""
+    return _HEADLINE.sub(lambda m: m[1] + headline() + m[3], text)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 if docs/results.md is not what it would write")
     args = parser.parse_args()
     text = render()
+    readme = README.read_text()
     if args.check:
-        if not DOC.is_file() or DOC.read_text() != text:
-            print(f"{DOC.relative_to(ROOT)} is stale: run python scripts/update_results.py", file=sys.stderr)
-            return 1
-        return 0
+        stale = [path for path, now, wanted in ((DOC, DOC.read_text() if DOC.is_file() else "", text),
+                                                 (README, readme, readme_with_headline(readme))) if now != wanted]
+        for path in stale:
+            print(f"{path.relative_to(ROOT)} is stale: run python scripts/update_results.py", file=sys.stderr)
+        return 1 if stale else 0
     DOC.parent.mkdir(exist_ok=True)
     DOC.write_text(text)
-    print(f"wrote {DOC.relative_to(ROOT)} ({len(text.splitlines())} lines)")
+    README.write_text(readme_with_headline(readme))
+    print(f"wrote {DOC.relative_to(ROOT)} ({len(text.splitlines())} lines) and the README's headline results")
     return 0
 
 

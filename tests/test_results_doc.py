@@ -54,3 +54,9 @@ def test_links_of_the_results_doc_point_at_files_that_exist():
     doc = ROOT / "docs" / "results.md"
     for target in re.findall(r"\]\((\.\./[^)\s]+)\)", doc.read_text()):
         assert (doc.parent / target).resolve().is_file(), target
+
+
+def test_the_readme_headline_block_is_what_the_script_writes_from_the_results_files_now():
+    readme = (ROOT / "README.md").read_text()
+    assert "<!-- headline -->" in readme and "<!-- /headline -->" in readme
+    assert _script().readme_with_headline(readme) == readme, "README headline is stale: run scripts/update_results.py"
