@@ -8,8 +8,8 @@ before the one returned: the planner then went on to its next start), by which
 pair, the returned plans' clearances, and the check's time, re-run on every returned plan
 (``tossopt.checks.check_motion``, best of 5 runs per plan, one process).
 
-    python benchmarks/collision_survey.py --quick    # 20 targets
-    python benchmarks/collision_survey.py            # 200 targets
+    python benchmarks/collision_survey.py --quick    # 20 targets, < 1 min
+    python benchmarks/collision_survey.py            # 200 targets (about 2 min)
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ from 0.4 m to 3.3 m (datasheet limits) or 6 m (seed limits), any heading, height
 The worst landing and angle errors over all of these are reported, per approach angle, distance
 and (robot, limits, stroke), with the requests refused.
 
-    python benchmarks/planner_accuracy.py --quick      # 24 requests, about 2 minutes
-    python benchmarks/planner_accuracy.py              # 400 requests, 2 processes
+    python benchmarks/planner_accuracy.py --quick      # 24 requests, < 1 min
+    python benchmarks/planner_accuracy.py              # 400 requests, 2 processes (about 10 min)
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ datasheet limits (free stroke, z = 0, −45°) also at headings 45°, 90°, 135�
   throw the cold search misses near the reach problem's optimum is found. The table says which
   start gave the plan at the verified distance.
 
-    python benchmarks/planner_reach.py --quick     # the iiwa 7 datasheet figure and its seed stroke, ~2 min
-    python benchmarks/planner_reach.py             # every row, 2 processes
+    python benchmarks/planner_reach.py --quick     # the iiwa 7 datasheet figure and its seed stroke, < 1 min
+    python benchmarks/planner_reach.py             # every row, 2 processes (about 15-30 min)
 """
 
 from __future__ import annotations

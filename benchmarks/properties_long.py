@@ -18,8 +18,8 @@ stroke free or seed. Each goes through ``tossopt.plan`` (default budget).
 * The time of every call is recorded (each worker first builds its planners and waits for their
   compiled code: construction is not a call).
 
-    python benchmarks/properties_long.py --quick      # 300 requests
-    python benchmarks/properties_long.py              # 10,000 requests, 2 processes
+    python benchmarks/properties_long.py --quick      # 300 requests, about 3 min
+    python benchmarks/properties_long.py              # 10,000 requests, 2 processes (about 1.5 h)
 """
 
 from __future__ import annotations
