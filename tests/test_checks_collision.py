@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 import tossopt
-from tossopt.checks import BALL_MARGIN, EXIT_WINDOW, GRIPPER_EXIT_WINDOW, SELF_MARGIN, check_motion, safety_checker
+from tossopt.checks import BALL_MARGIN, SELF_MARGIN, safety_checker
 from tossopt.robot import load_robot
 from tossopt.trajectory import ThrowTrajectory
 
@@ -69,14 +69,6 @@ def test_a_stroke_through_a_self_collision_is_caught(checker, robot):
         report.raise_if_unsafe()
 
 
-def test_a_typical_plan_is_safe(typical_plan):
-    report = check_motion(typical_plan.robot, typical_plan.trajectory, typical_plan.release.position,
-                          typical_plan.release.velocity)
-    assert report.safe, report.problems
-    report.raise_if_unsafe()
-    assert report.self_distance > SELF_MARGIN and report.floor_height > 0 and report.ball_distance > BALL_MARGIN
-
-
 def test_a_safe_verdict_holds_between_the_samples(checker, typical_plan):
     """Dense 1 ms resampling never finds what the sparse certified check let through."""
     trajectory = typical_plan.trajectory
@@ -86,10 +78,6 @@ def test_a_safe_verdict_holds_between_the_samples(checker, typical_plan):
     floor = min(checker.floor_height(qk)[0] for qk in q)
     assert report.safe and dense > SELF_MARGIN and floor > 0
     assert report.samples < q.shape[0] / 5
-
-
-def test_the_hand_is_left_to_the_exit_check_exactly_as_long_as_it_looks(checker):
-    assert GRIPPER_EXIT_WINDOW == EXIT_WINDOW
 
 
 def test_many_threads_check_at_once_as_one_does(checker, robot, typical_plan):

@@ -12,6 +12,12 @@ def _independent_landing(plan):
     return descending_crossing(p, v, plan.target[2])
 
 
+def _lands(plan) -> bool:
+    """Whether the plan's release state, read with Pinocchio, lands within 1 mm (closed-form crossing)."""
+    crossing = _independent_landing(plan)
+    return crossing is not None and float(np.linalg.norm(crossing.position - plan.target)) < 1e-3
+
+
 @pytest.fixture(scope="module")
 def plan():
     return tossopt.plan((1.8, 0.6, 0.0), approach_angle=np.radians(-45))
@@ -68,7 +74,7 @@ def test_a_bounded_request_lands_inside_the_bound():
 def test_no_angle_request_lets_the_planner_choose_a_descending_one():
     plan = tossopt.plan((1.2, -0.8, 0.3), approach_angle=None)
     assert plan.approach_angle < 0
-    assert plan.checks.landing_error < 1e-3
+    assert _lands(plan)
 
 
 def test_the_same_request_gives_the_same_plan(plan):
@@ -81,7 +87,7 @@ def test_warm_start_from_a_neighbour_converges_in_few_iterations(plan):
     near = tossopt.plan((1.83, 0.61, 0.0), approach_angle=np.radians(-45), warm_start=plan)
     assert near.solver.warm_started
     assert near.solver.iterations < 20
-    assert near.checks.landing_error < 1e-3
+    assert _lands(near)
 
 
 
@@ -110,7 +116,7 @@ def test_seed_stroke_moves_only_a1_a4_a6():
 
 def test_iiwa7_throws_three_metres_at_minus_45_degrees_under_datasheet_limits():
     plan = tossopt.plan((3.0, 0.0, 0.0), approach_angle=np.radians(-45))
-    assert plan.checks.landing_error < 1e-3
+    assert _lands(plan)
     assert plan.robot.limits.name == "datasheet"
 
 
@@ -127,7 +133,7 @@ def test_seed_limits_reach_the_seed_grid_far_corner_with_an_unbounded_search():
     # throws there graze a finger and the stroke pattern that works needs ~150 more iterations.
     plan = tossopt.plan((-5.0, 5.0, 0.0), approach_angle=(np.radians(-85), np.radians(-45)), limits="seed",
                         budget=None)
-    assert plan.checks.landing_error < 1e-3
+    assert _lands(plan)
 
 
 def test_plan_saves_and_replays(tmp_path, plan):
@@ -179,7 +185,7 @@ def test_a_spent_search_budget_is_a_refusal_that_says_so_and_budget_none_lifts_i
         tossopt.plan(target, angle, budget=1)  # less than the smallest solve: nothing can start
     assert info.value.budget_spent
     assert "budget" in info.value.reason and "budget=None" in str(info.value)
-    assert tossopt.plan(target, angle, budget=None).checks.landing_error < 1e-3
+    assert _lands(tossopt.plan(target, angle, budget=None))
 
 
 @pytest.mark.parametrize("budget", [0, -5, 2.5, True, "100"])

@@ -13,6 +13,13 @@ from tossopt.planning.planner import Planner, get_planner
 from tossopt.validation import parse_approach_angle
 
 
+def _lands(plan) -> bool:
+    """Whether the plan's release state, read with Pinocchio, lands within 1 mm (closed-form crossing)."""
+    p, v = plan.robot.object_state(plan.release.q, plan.release.dq)
+    crossing = descending_crossing(p, v, plan.target[2])
+    return crossing is not None and float(np.linalg.norm(crossing.position - plan.target)) < 1e-3
+
+
 def test_a_table_throw_lands_on_its_target_at_its_angle_by_pinocchio():
     """The table's closed form (launch in the finger plane, aimed at the target, the gentlest
     joint velocity) checked with Pinocchio's numeric kinematics and the closed-form crossing."""
@@ -76,7 +83,7 @@ def test_a_refusal_reports_angles_that_plan_and_a_reach_inside_which_throws_plan
         assert tossopt.plan(target, float(angle)).checks.angle_error < math.radians(0.1)
     assert err.max_distance is not None
     inside = 0.97 * err.max_distance
-    assert tossopt.plan((inside, 0.0, 1.5), np.radians(-45)).checks.landing_error < 1e-3
+    assert _lands(tossopt.plan((inside, 0.0, 1.5), np.radians(-45)))
 
 
 def test_a_target_beyond_reach_is_refused_with_a_reach_that_plans():
@@ -94,7 +101,7 @@ def test_the_exhaustive_reference_finds_what_the_planner_finds():
     target = np.array([1.2, -0.9, 0.3])
     request = parse_approach_angle(math.radians(-55))
     reference = search.exhaustive(planner, target, request, starts=8)
-    assert reference is not None and reference.checks.landing_error < 1e-3
+    assert reference is not None and _lands(reference)
 
 
 def test_a_robot_whose_first_joint_does_not_turn_about_the_vertical_is_refused():

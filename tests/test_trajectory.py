@@ -176,3 +176,12 @@ def test_a_turning_point_ruckigs_position_extrema_skip_still_counts():
     dense = max(stop.trajectory.at_time(t)[0][0] for t in times)
     assert stop.trajectory.position_extrema[0].max < dense - 1e-3  # Ruckig's own figure is short
     assert trajectory.path_extrema[0][1] == pytest.approx(dense, abs=1e-9)
+
+
+@pytest.mark.parametrize("t", [float("nan"), -1.0, 1e9, "0.1"])
+def test_a_time_outside_the_trajectory_or_not_a_number_is_an_invalid_request(t):
+    import tossopt
+
+    plan = tossopt.plan((1.8, 0.6, 0.0), -0.785)
+    with pytest.raises(tossopt.InvalidRequest):
+        plan.trajectory.at(t)

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
-from .errors import PlanCheckFailed
+from .errors import InvalidRequest, PlanCheckFailed
 from .robot import Limits
+from .validation import finite_number
 
 
 @dataclass(frozen=True)
@@ -190,8 +191,9 @@ class ThrowTrajectory:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint position [rad], velocity [rad/s] and acceleration [rad/s²] at time ``t`` [s]."""
+        t = finite_number(t, "t", expected="a time in seconds")
         if not 0.0 <= t <= self.duration + 1e-12:
-            raise ValueError(f"t = {t} s is outside the trajectory [0, {self.duration:.4f}] s")
+            raise InvalidRequest(f"t = {t:.6g} s is outside the trajectory [0, {self.duration:.4f}] s")
         q, dq, ddq, _ = self.sample(np.array([t]))
         return q[0], dq[0], ddq[0]
 

@@ -39,6 +39,7 @@ from ..errors import PlanCheckFailed
 from ..robot import Robot
 from ..trajectory import ThrowTrajectory
 from .geometry import SELF_MARGIN, CollisionModel, PairGroup, Workspace
+from .release import EXIT_WINDOW
 
 FLOOR_MARGIN = 5e-3
 """Smallest height [m] required of every moving link above the base plane z = 0."""
@@ -50,8 +51,8 @@ BALL_FAR = 0.5
 """The ball check ends once the ball is this far [m] from every link it is checked against."""
 RESOLUTION = 1e-3
 """Slack [m] of the continuous certificate: an interval is not split below ``2·RESOLUTION/rate``."""
-GRIPPER_EXIT_WINDOW = 0.25
-"""The palm and fingers are left to ``release_exit_margin`` for this long after release [s]."""
+GRIPPER_EXIT_WINDOW = EXIT_WINDOW
+"""The palm and fingers are left to ``release_exit_margin`` for as long as it looks [s] (one constant)."""
 
 
 @dataclass(frozen=True)
