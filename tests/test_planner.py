@@ -125,7 +125,7 @@ def test_an_unreachable_target_raises_infeasible_throw_with_a_diagnosis():
         tossopt.plan((6.0, 0.0, 0.0), approach_angle=np.radians(-45))
     err = info.value
     assert err.max_distance is not None and 3.0 < err.max_distance < 6.0
-    assert "at most" in str(err) and "joint speed" in str(err)
+    assert "farthest throw found" in str(err) and "joint speed" in str(err)
 
 
 def test_seed_limits_reach_the_seed_grid_far_corner_with_an_unbounded_search():
@@ -213,3 +213,19 @@ def test_a_plan_and_its_parts_read_in_one_short_line_each(plan):
     assert "1.800, 0.600, 0.000" in repr(plan)
     lines = plan.summary().splitlines()
     assert 3 <= len(lines) <= 8 and f"{plan.checks.max_speed_ratio:.0%}" in plan.summary()
+
+
+def test_a_planner_takes_a_robot_or_its_name_and_nothing_else():
+    assert tossopt.Planner("iiwa7").robot.name == "iiwa7"
+    for bad in (["iiwa7"], 7):
+        with pytest.raises(tossopt.InvalidRequest, match="robot must be"):
+            tossopt.Planner(bad)
+    with pytest.raises(tossopt.UnknownRobot):
+        tossopt.Planner("x")
+
+
+def test_saving_a_plan_where_it_cannot_be_written_is_an_invalid_request(tmp_path, plan):
+    with pytest.raises(tossopt.InvalidRequest, match="cannot write"):
+        plan.save(tmp_path / "missing" / "plan.json")
+    with pytest.raises(tossopt.InvalidRequest, match="cannot write"):
+        plan.save(tmp_path)

@@ -25,6 +25,8 @@ __version__ = "0.1.0"
 _LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "load_plan": "planning.planner",
          "Plan": "plans", "Release": "plans", "simulate": "sim"}
 
+_SUBPACKAGES = ("viz", "sim", "eval", "checks", "planning", "baselines")
+
 __all__ = [
     "InfeasibleThrow",
     "InvalidRequest",
@@ -48,6 +50,8 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _SUBPACKAGES:  # ``tossopt.viz.save_html`` after a plain ``import tossopt``
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'tossopt' has no attribute {name!r}")
 
 

@@ -20,10 +20,11 @@ class InfeasibleThrow(TossoptError):
 
     Attributes:
         reason: which limit binds, in words.
-        max_distance: the farthest horizontal distance [m] from the base the robot can
-            throw at this heading and height with the requested approach angle, if known.
-        feasible_angles: a ``(low, high)`` range of approach angles [rad] that would
-            work at this target, or ``None`` if none was found.
+        max_distance: the horizontal distance [m] from the base of the farthest throw found at
+            this heading and height with the requested approach angle (a throw that exists; the
+            search is local, so the true reach may be a little longer), if one was found.
+        feasible_angles: ``(steepest, shallowest)`` approach angles [rad] of checked throws found
+            to this target (angles outside may work too), or ``None`` if none was found.
         budget_spent: whether the search ended because its iteration budget was spent (then
             a throw may still exist: ``plan(..., budget=None)`` searches without a bound).
     """

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .arrays import readonly as _readonly
+from .errors import InvalidRequest
 
 if TYPE_CHECKING:
     from .checks import PlanChecks
@@ -183,5 +184,12 @@ class Plan:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write the plan as JSON, so that a case can be replayed with :func:`tossopt.load_plan`."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2))
+        """Write the plan as JSON, so that a case can be replayed with :func:`tossopt.load_plan`.
+
+        Raises:
+            InvalidRequest: the path cannot be written (a missing folder, a folder, no permission).
+        """
+        try:
+            Path(path).write_text(json.dumps(self.to_dict(), indent=2))
+        except OSError as exc:
+            raise InvalidRequest(f"cannot write the plan to {str(path)!r}: {exc.strerror or exc}") from None

@@ -194,6 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The parser of every command; ``args.command`` names the one given."""
     parser = _Parser(prog="tossopt", description="Plan, simulate and play back throws of a ball by a KUKA iiwa "
                      "arm. Lengths in metres, angles in degrees.")
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"tossopt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("plan", help="plan a throw to a target and print it",
                        description="Plan a throw of the grasped ball to the target (x, y, z) and print it.")

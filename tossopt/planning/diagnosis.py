@@ -52,8 +52,8 @@ def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
     elif distance > reach:
         binding = binding_limits(planner, record.reach.solution) if record.reach and record.reach.solution is not None \
             else "the combination of limits"
-        reason = (f"too far: at most {reach:.2f} m at this heading and height at {request.describe()} "
-                  f"(the farthest throw found; binding: {binding})")
+        reason = (f"too far: the farthest throw found at this heading and height at {request.describe()} "
+                  f"reaches {reach:.2f} m (binding: {binding})")
     elif angles is not None and not (angles[0] <= request.high and request.low <= angles[1]):
         reason = "the approach angle cannot be met at this distance"
     else:
@@ -62,7 +62,7 @@ def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
              f"({distance:.2f} m from the base) at approach {request.describe()} with {name}: {reason}."]
     any_angle = record.reach_any_angle.distance if record.reach_any_angle is not None else None
     if any_angle is not None and any_angle > reach:
-        parts.append(f"At any approach angle the farthest throw found here is {any_angle:.2f} m.")
+        parts.append(f"At any approach angle the farthest throw found here reaches {any_angle:.2f} m.")
     if angles is not None:
         parts.append(f"Approach angles found to reach this target: {math.degrees(angles[0]):.1f}° to "
                      f"{math.degrees(angles[1]):.1f}°; try one in that range.")

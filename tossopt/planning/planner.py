@@ -87,7 +87,8 @@ class Planner:
     """Plans throws for one robot, limits profile and stroke.
 
     Args:
-        robot: a :class:`Robot` (see :func:`tossopt.load_robot`).
+        robot: a :class:`Robot` (see :func:`tossopt.load_robot`) or a shipped robot's name
+            (datasheet limits).
         stroke: ``"free"`` (every joint moves; default) or ``"seed"`` (the seed's A4/A6 stroke).
         settings: the problem's margins.
         table_size: configurations in the release table (default :data:`.table.TABLE_SIZE`).
@@ -97,9 +98,14 @@ class Planner:
     per thread, and IPOPT's solves take turns (see :data:`.problem.IPOPT_LOCK`).
     """
 
-    def __init__(self, robot: Robot, *, stroke: str = "free", settings: ProblemSettings | None = None,
+    def __init__(self, robot: Robot | str, *, stroke: str = "free", settings: ProblemSettings | None = None,
                  table_size: int | None = None) -> None:
         check_stroke(stroke)
+        if isinstance(robot, str):
+            robot = load_robot(robot)
+        elif not isinstance(robot, Robot):
+            raise InvalidRequest(f"robot must be a Robot (tossopt.load_robot(name, limits)) or a robot's name, "
+                                 f"got {type(robot).__name__}")
         if not _base_turns_throws(robot):
             raise InvalidRequest(f"{robot.name}: the planner needs a first joint that turns the arm about the "
                                  "vertical axis through the base origin")
@@ -236,8 +242,9 @@ class Planner:
         return found.distance, (found.solution if found.solution is not None else np.zeros(self.problem.size))
 
     def approach_range(self, target: Any) -> tuple[float, float] | None:
-        """The range ``(steepest, shallowest)`` of approach angles [rad] of throws found to
-        ``target`` (``None`` if none is found)."""
+        """The steepest and shallowest approach angles [rad] of the throws found to ``target``
+        that pass every check: a throw at any angle pushed by IPOPT to either end (``None`` if
+        none is found). A local search: angles outside the range may work too."""
         record = search.Record(search.ANY_ANGLE, check_target(target))
         search.angle_range(self, record)
         return record.angles

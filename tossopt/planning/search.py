@@ -8,8 +8,8 @@
 3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
    as a start in turn: the farthest throw at the target's heading and height (the reach
    problem), then throws to the target itself at any approach angle, pushed to the steepest
-   and the shallowest. A refusal's figures are therefore throws the search has just tried
-   from, and planning inside them finds these throws again.
+   and the shallowest. A refusal's figures are therefore throws that exist (the search has
+   just tried them as starts); the searches are local, so they are lower bounds, not limits.
 
 A throw whose ball would graze a finger on its way out is solved again with a tighter finger
 cone and drift bound (:data:`RELEASE_TIGHTENING`).
