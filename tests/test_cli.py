@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -275,13 +276,23 @@ def test_a_refused_throw_still_leaves_the_cache_but_play_does_not_wait(compiling
     assert code == 2 and compiling.calls == 1
 
 
+def _default_sigint() -> None:
+    """In a child about to run: SIGINT as at a terminal (a background job starts with it ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_while_waiting_for_the_compiles_exits_130_without_a_traceback(compiling, capsys):
     import _thread
     import threading
 
     compiling.seconds = 60.0
-    threading.Timer(0.2, _thread.interrupt_main).start()
-    code, out, err = run(["plan", "3.2", "0", "0"], capsys)
+    # Ctrl-C reaches Python only where SIGINT is not ignored (a background job's is): as at a terminal.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Timer(0.2, _thread.interrupt_main).start()
+        code, out, err = run(["plan", "3.2", "0", "0"], capsys)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert code == 130 and compiling.calls == 1
     assert err == "tossopt: interrupted\n" and "landing" in out
 
@@ -303,7 +314,8 @@ def test_ctrl_c_during_a_real_compile_exits_130_and_leaves_only_whole_cache_entr
     for name in ("TOSSOPT_COMPILE", "TOSSOPT_NO_COMPILE"):  # compile in the background, as by default
         env.pop(name, None)
     process = subprocess.Popen([sys.executable, "-m", "tossopt.cli", "plan", "1.5", "0.8", "0", "--approach-deg",
-                                "-45"], stdin=child, stdout=child, stderr=child, env=env, start_new_session=True)
+                                "-45"], stdin=child, stdout=child, stderr=child, env=env, start_new_session=True,
+                               preexec_fn=_default_sigint)
     os.close(child)
     seen = b""
     deadline = time.monotonic() + 120

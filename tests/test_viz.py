@@ -287,7 +287,9 @@ print("stopped", flush=True)
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
 def test_waiting_playback_stops_its_server_on_ctrl_c_and_sigterm(stop):
     script = PLAY_AND_WAIT.format(q_pre=Q_PRE.tolist(), q_post=Q_POST.tolist(), lam=LAM, tau=TAU)
-    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    # SIGINT as at a terminal in the child (a background job starts with it ignored).
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     server_pid = None
     try:
         for line in child.stdout:
