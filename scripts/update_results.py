@@ -34,7 +34,6 @@ SECTIONS = (
     ("sim_throws", "python benchmarks/sim_throws.py"),
     ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
-    ("eval_scenarios", "python examples/paper_scenarios.py --seed"),
     ("robustness", "python benchmarks/robustness.py"),
     ("viz_export", "python benchmarks/viz_export.py"),
 )
