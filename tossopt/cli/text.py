@@ -47,7 +47,7 @@ def describe_plan(p: Any) -> str:
         f"target        {vector(p.target, 3)} m, {math.hypot(p.target[0], p.target[1]):.2f} m from the base",
         f"robot         {p.robot.name}, {p.robot.limits.name} limits, {p.stroke} stroke",
         f"release       at t = {r.time:.3f} s, {vector(r.position, 3)} m, {r.speed:.2f} m/s; "
-        f"lambda = {r.fraction:.3f}, tau = {r.throw_time:.3f} s",
+        f"{r.fraction:.0%} of the way along the stroke",
         f"flight        {p.flight_time:.3f} s, approach {number(math.degrees(p.approach_angle), 2)} deg",
         f"landing       {vector(p.landing, 4)} m, error {p.checks.landing_error * 1e3:.3f} mm",
         f"peak speed    {p.checks.max_speed_ratio * 100:.0f}% of the joint limit, peak torque "
