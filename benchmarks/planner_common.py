@@ -44,8 +44,12 @@ def git_state() -> dict[str, Any]:
                                   check=True).stdout.strip()
         except (OSError, subprocess.CalledProcessError):
             return ""
+    commit = run("rev-parse", "HEAD")
+    if not commit and (REPO / ".commit").is_file():  # an exported snapshot run with its own scripts
+        return {"tossopt_source": _where(source), "commit": (REPO / ".commit").read_text().strip(),
+                "tossopt_dirty": False, "dirty_files": [], "snapshot": True}
     dirty = run("status", "--porcelain", "--untracked-files=no", "--", "tossopt")
-    return {"tossopt_source": _where(source), "commit": run("rev-parse", "HEAD"), "tossopt_dirty": bool(dirty),
+    return {"tossopt_source": _where(source), "commit": commit, "tossopt_dirty": bool(dirty),
             "dirty_files": dirty.splitlines(), "snapshot": False}
 
 
