@@ -196,8 +196,8 @@ except tossopt.InfeasibleThrow as err:
 #   a plan: it leaves out checks a plan must pass (the whole motion's limits, collisions, a clean
 #   release), and a local solve may stop short of the true optimum.
 # * The **verified** distance is one `plan()` actually plans: starting at the reach problem's
-#   optimum, `tossopt.cli.verified_reach` steps down on a 1 cm grid until the planner returns a
-#   checked throw (as `tossopt reach` does).
+#   optimum, `tossopt.cli.verified_reach` steps out on a 1 cm grid while the planner returns a
+#   checked throw (or in, until it does), to the farthest distance it plans (as `tossopt reach` does).
 #
 # The map shows the verified distance at −45° under datasheet limits, with the reach problem's
 # optimum dashed in the polar plot; both tables are printed.

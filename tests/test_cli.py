@@ -362,7 +362,9 @@ def test_verified_reach_is_the_farthest_planned_distance_to_a_centimetre():
     assert verified(3.25, plans) == pytest.approx(3.16)
     assert all(d <= 3.25 for d in asked)
     plans, asked = _threshold(3.163)
-    assert verified(3.1649, plans) == pytest.approx(3.16) and asked == [pytest.approx(3.16)]
+    assert verified(3.1649, plans) == pytest.approx(3.16) and asked == [pytest.approx(3.16), pytest.approx(3.17)]
+    plans, asked = _threshold(3.163)  # an optimum short of what plans: the search steps out
+    assert verified(3.05, plans) == pytest.approx(3.16) and max(asked) <= 3.05 + 0.16
 
 
 def test_verified_reach_is_always_a_distance_that_was_planned():
@@ -400,19 +402,21 @@ def test_reach_labels_the_verified_distance_and_the_reach_problems_optimum(monke
     verified_part, optimum_part = out.split("reach problem's optimum")
     assert "'tossopt plan' plans, verified by planning it" in verified_part
     assert "3.16" in verified_part and "3.25" not in verified_part
-    assert "3.25" in optimum_part and "upper estimate" in optimum_part
+    assert "3.25" in optimum_part and "local optimum" in optimum_part
     assert png.read_bytes()[:4] == b"\x89PNG"
     code, out, _ = run(["reach", "--heights", "0", "--heading-step", "180", "--quick"], capsys)
     assert code == 0 and "verified" not in out and "3.25" in out
 
 
-def test_the_verified_reach_really_plans_and_lies_within_the_optimum(capsys):
+def test_the_verified_reach_really_plans_and_a_centimetre_farther_does_not(capsys):
     code, out, err = run(["reach", "--heights", "0", "--heading-step", "360"], capsys)
     assert code == 0, err
     rows = [line for line in out.splitlines() if line.strip().startswith("0.00")]
     verified_distance, optimum = (float(row.split()[-1]) for row in rows)
-    assert 0.4 < verified_distance <= optimum + 1e-9
+    assert verified_distance > 0.4 and abs(verified_distance - optimum) < 0.3
     tossopt.plan((verified_distance, 0.0, 0.0), math.radians(-45))  # raises if it does not
+    with pytest.raises(tossopt.InfeasibleThrow):
+        tossopt.plan((verified_distance + 0.01, 0.0, 0.0), math.radians(-45))
 
 
 # --- help ----------------------------------------------------------------------------------------

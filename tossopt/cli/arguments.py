@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reach", help="how far the robot can throw, per heading and height",
                        description="How far the robot can throw, per heading and target height: the farthest "
                                    "throw 'tossopt plan' plans (each figure verified by planning it), beside the "
-                                   "reach problem's optimum, an upper estimate.")
+                                   "reach problem's optimum, a local estimate.")
     _add_robot(p)
     _add_stroke(p)
     p.add_argument("--approach-deg", type=_approach, default=-45.0, metavar="DEG",

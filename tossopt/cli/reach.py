@@ -1,7 +1,7 @@
 """``tossopt reach``: how far the robot can throw, per heading and height, verified by planning it.
 
 The reach problem (:meth:`~tossopt.planning.planner.Planner.max_reach`) leaves out checks a plan
-must pass, so its optimum is an upper estimate; :func:`verified_reach` asks the planner itself
+must pass and is a local solve, so its optimum is an estimate; :func:`verified_reach` asks the planner itself
 for the farthest throw it plans, to :data:`REACH_RESOLUTION`.
 """
 
@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InfeasibleThrow
-from ..validation import MIN_TARGET_DISTANCE
+from ..validation import MAX_TARGET_DISTANCE, MIN_TARGET_DISTANCE
 from .arguments import output_path
 from .text import number, progress
 
@@ -25,14 +25,14 @@ REACH_RESOLUTION = 0.01
 
 def verified_reach(optimum: float, plans: Callable[[float], bool], *,
                    resolution: float = REACH_RESOLUTION) -> float:
-    """The farthest distance [m], on a ``resolution`` grid at or below ``optimum``, at which a throw is planned.
+    """The farthest distance [m], on a ``resolution`` grid, at which a throw is planned, searched from ``optimum``.
 
-    The reach problem's optimum leaves out checks a plan must pass (the whole trajectory's
-    limits, collisions, a clean release), so a throw that far may be refused. This asks the
-    planner itself: at the optimum, then stepping down 1, 2, 4, … grid steps to a distance it
-    plans, then halving the gap to the nearest refusal above it. (Refusals need not be monotone
-    in the distance: the answer is a distance that was planned, with a refusal at most one grid
-    step above it.)
+    The reach problem's optimum is a local solve that leaves out checks a plan must pass (the
+    whole trajectory's limits, collisions, a clean release), so a throw that far may be refused,
+    and a throw a little farther may be planned. This asks the planner itself: at the optimum,
+    then stepping out 1, 2, 4, … grid steps while it plans (or in, until it plans), then halving
+    the gap to the nearest refusal above. (Refusals need not be monotone in the distance: the
+    answer is a distance that was planned, with a refusal one grid step above it.)
 
     Args:
         optimum: the reach problem's distance [m], where the search starts.
@@ -47,18 +47,28 @@ def verified_reach(optimum: float, plans: Callable[[float], bool], *,
 
     if not optimum >= MIN_TARGET_DISTANCE:
         return math.nan
-    refused = on_grid(optimum)
-    if plans(refused):
-        return refused
-    good, step = math.nan, resolution
-    while not math.isfinite(good):
-        candidate = round(refused - step, 9)
-        if candidate < MIN_TARGET_DISTANCE:
-            return math.nan
-        if plans(candidate):
-            good = candidate
-        else:
-            refused, step = candidate, 2 * step
+    start = on_grid(optimum)
+    good, refused, step = math.nan, math.nan, resolution
+    if plans(start):
+        good = start
+        while not math.isfinite(refused):
+            candidate = round(good + step, 9)
+            if candidate > MAX_TARGET_DISTANCE:
+                return good
+            if plans(candidate):
+                good, step = candidate, 2 * step
+            else:
+                refused = candidate
+    else:
+        refused = start
+        while not math.isfinite(good):
+            candidate = round(refused - step, 9)
+            if candidate < MIN_TARGET_DISTANCE:
+                return math.nan
+            if plans(candidate):
+                good = candidate
+            else:
+                refused, step = candidate, 2 * step
     while refused - good > 1.5 * resolution:
         middle = round(good + round((refused - good) / (2 * resolution)) * resolution, 9)
         if plans(middle):
@@ -117,8 +127,9 @@ def cmd_reach(args: argparse.Namespace) -> int:
     if not args.quick:
         lines += [f"farthest throw [m] that 'tossopt plan' plans, verified by planning it to "
                   f"{REACH_RESOLUTION * 100:g} cm ({setting}; — : none planned):", header, *table(verified), ""]
-    lines += [f"reach problem's optimum [m] ({setting}): an upper estimate, not checked along the whole "
-              f"trajectory, so 'tossopt plan' may refuse a throw that far:", header, *table(optimum)]
+    lines += [f"reach problem's optimum [m] ({setting}): a local optimum, not checked along the whole "
+              f"trajectory, so 'tossopt plan' may refuse a throw that far, or plan one a little farther:",
+              header, *table(optimum)]
     print("\n".join(lines))
     if png is not None:
         from ..viz.figures import reach_map
