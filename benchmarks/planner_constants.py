@@ -55,12 +55,14 @@ def requests(count: int, seed: int = 5) -> list[tuple[np.ndarray, object]]:
     return out
 
 
-def first_plan(planner: Planner, target: np.ndarray, angle: object) -> int | None:
-    """The 1-based index of the first of the table's starts that plans, or None."""
+def first_plan(planner: Planner, target: np.ndarray, angle: object, iterations: dict[str, list[int]]) -> int | None:
+    """The 1-based index of the first of the table's starts that plans, or None; each solve's
+    IPOPT iterations go into ``iterations["solved"]`` or ``iterations["failed"]``."""
     request = parse_approach_angle(angle)
     params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings)
     for k, start in enumerate(search.table_starts(planner, target, request, count=MOST_STARTS), 1):
         solution = planner.problem.solve(start.x, params, exact_angle=request.exact, max_iter=search.MAX_ITER)
+        iterations["solved" if solution.success else "failed"].append(solution.iterations)
         if not solution.success:
             continue
         try:
@@ -86,16 +88,24 @@ def main() -> None:
         len(planner.table)
         built = time.perf_counter() - t0
         firsts = []
+        iterations: dict[str, list[int]] = {"solved": [], "failed": []}
+        cpu = time.process_time()
         for i, (target, angle) in enumerate(sample):
-            firsts.append(first_plan(planner, target, angle))
+            firsts.append(first_plan(planner, target, angle, iterations))
             if (i + 1) % max(len(sample) // 10, 1) == 0:
                 print(f"table {size}: {i + 1}/{len(sample)} requests", flush=True)
         found = [k for k in firsts if k is not None]
         within = {k: sum(f <= k for f in found) for k in (1, 2, 4, 8, 16)}
+        cpu = time.process_time() - cpu
+        solves = len(iterations["solved"]) + len(iterations["failed"])
         rows.append({"size": size, "rows": len(planner.table), "build_s": built, "planned": len(found),
-                     "within": within, "firsts": firsts})
+                     "within": within, "firsts": firsts, "iterations": iterations,
+                     "cpu_per_iteration_ms": 1e3 * cpu / max(sum(iterations["solved"]) + sum(iterations["failed"]), 1),
+                     "solves": solves})
+    sizes = " ".join(map(str, args.sizes))
     md = ["# The search's constants, measured", "",
-          f"`python benchmarks/planner_constants.py --requests {args.requests}` — iiwa 7, datasheet limits, free "
+          f"`python benchmarks/planner_constants.py --requests {args.requests} --sizes {sizes}` — iiwa 7, "
+          "datasheet limits, free "
           f"stroke; {len(sample)} requests (distance 0.3–3.3 m, any heading, height ±1 m; exact angles, ranges, "
           f"None); up to {MOST_STARTS} table starts each, IPOPT capped at {search.MAX_ITER} iterations. "
           f"Total {(time.time() - started) / 60:.1f} min.", "",
@@ -105,6 +115,15 @@ def main() -> None:
         w = r["within"]
         md.append(f"| {r['size']} | {r['rows']} | {r['build_s']:.2f} | {r['planned']} | {w[1]} | {w[2]} | {w[4]} | "
                   f"{w[8]} | {w[16]} |")
+    md += ["", "IPOPT iterations of the table starts' solves (capped at the search's cap), and the process's CPU "
+           "time per iteration over the whole sample (scoring, checks and solves included):", "",
+           "| table size | solves that converged | their iterations: median / p90 / p99 / max | solves that failed | "
+           "their median iterations | CPU per iteration [ms] |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        ok, bad = np.array(r["iterations"]["solved"]), np.array(r["iterations"]["failed"])
+        spread = " / ".join(f"{v:.0f}" for v in np.percentile(ok, [50, 90, 99])) + f" / {ok.max()}" if ok.size else "–"
+        md.append(f"| {r['size']} | {ok.size} | {spread} | {bad.size} | "
+                  f"{np.median(bad) if bad.size else float('nan'):.0f} | {r['cpu_per_iteration_ms']:.2f} |")
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "planner_constants.json").write_text(json.dumps(rows, indent=1))
     (RESULTS / "planner_constants.md").write_text("\n".join(md) + "\n")
