@@ -26,6 +26,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from planner_common import environment, header  # noqa: E402
 
 from tossopt.errors import PlanCheckFailed  # noqa: E402
 from tossopt.planning import search  # noqa: E402
@@ -103,9 +106,10 @@ def main() -> None:
                      "cpu_per_iteration_ms": 1e3 * cpu / max(sum(iterations["solved"]) + sum(iterations["failed"]), 1),
                      "solves": solves})
     sizes = " ".join(map(str, args.sizes))
-    md = ["# The search's constants, measured", "",
-          f"`python benchmarks/planner_constants.py --requests {args.requests} --sizes {sizes}` — iiwa 7, "
-          "datasheet limits, free "
+    env = environment()
+    md = [header("The search's constants, measured",
+                 f"python benchmarks/planner_constants.py --requests {args.requests} --sizes {sizes}", env).rstrip(),
+          "", "iiwa 7, datasheet limits, free "
           f"stroke; {len(sample)} requests (distance 0.3–3.3 m, any heading, height ±1 m; exact angles, ranges, "
           f"None); up to {MOST_STARTS} table starts each, IPOPT capped at {search.MAX_ITER} iterations. "
           f"Total {(time.time() - started) / 60:.1f} min.", "",
@@ -125,7 +129,7 @@ def main() -> None:
         md.append(f"| {r['size']} | {ok.size} | {spread} | {bad.size} | "
                   f"{np.median(bad) if bad.size else float('nan'):.0f} | {r['cpu_per_iteration_ms']:.2f} |")
     RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "planner_constants.json").write_text(json.dumps(rows, indent=1))
+    (RESULTS / "planner_constants.json").write_text(json.dumps({"environment": env, "rows": rows}, indent=1))
     (RESULTS / "planner_constants.md").write_text("\n".join(md) + "\n")
     print("\n".join(md))
 
