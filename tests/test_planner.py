@@ -229,3 +229,11 @@ def test_saving_a_plan_where_it_cannot_be_written_is_an_invalid_request(tmp_path
         plan.save(tmp_path / "missing" / "plan.json")
     with pytest.raises(tossopt.InvalidRequest, match="cannot write"):
         plan.save(tmp_path)
+
+
+def test_a_malformed_initial_guess_or_multipliers_is_an_invalid_request(plan):
+    planner = tossopt.Planner("iiwa7")
+    with pytest.raises(tossopt.InvalidRequest, match="initial_guess"):
+        planner.plan((1.8, 0.6, 0.0), -0.785, initial_guess=np.zeros(3))
+    with pytest.raises(tossopt.InvalidRequest, match="initial_multipliers"):
+        planner.plan((1.8, 0.6, 0.0), -0.785, initial_guess=plan.solution, initial_multipliers={"lam_x": [0.0]})

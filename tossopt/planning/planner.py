@@ -172,6 +172,13 @@ class Planner:
             guess = np.asarray(initial_guess, float)
             if guess.shape != (self.problem.size,):
                 raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
+        if initial_multipliers is not None:
+            shapes = {"lam_x": (self.problem.size,), "lam_g": (self.problem.lbg.size,)}
+            if not isinstance(initial_multipliers, dict) or {
+                    k: np.asarray(initial_multipliers[k]).shape if k in initial_multipliers else None
+                    for k in shapes} != shapes:
+                raise InvalidRequest(f"initial_multipliers must be a dict of lam_x {shapes['lam_x']} and lam_g "
+                                     f"{shapes['lam_g']} arrays")
         given = list(self._given(record, warm_start, guess, initial_multipliers))
         result = search.search(self, record, given)
         if result is not None:
