@@ -13,8 +13,8 @@ datasheet limits (free stroke, z = 0, −45°) also at headings 45°, 90°, 135�
   returns a plan, on a 1 cm grid: a plan there and a refusal 1 cm farther. Found from the reach
   problem's optimum: if ``plan()`` plans there, stepping out 1, 2, 4, … cm to a refusal (the reach
   problem is a local optimum: a farther throw may exist), else stepping in 1, 2, 4, … cm to a
-  plan; then halving the gap. Where the reach problem found nothing, the ladder 0.5, 1, 2, 4, …,
-  32 m brackets it instead. Refusals need not be monotone in the distance: the figure is a
+  plan; then halving the gap (``tossopt.cli.verified_reach``, what ``tossopt reach`` does). Where the
+  reach problem found nothing, the search starts at the first of the ladder 0.5, 1, 2, 4, …, 32 m that plans. Refusals need not be monotone in the distance: the figure is a
   distance that was planned, with a refusal 1 cm beyond it.
 * **Verified, from the reach solution**: the same search where each distance ``plan()`` refuses
   cold is planned again with ``initial_guess=`` the reach problem's solution (its ``reach``
@@ -46,18 +46,12 @@ GRID = 0.01
 """The distance grid [m] the verified reach is searched on."""
 LADDER = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """Distances [m] tried when the reach problem found nothing."""
-OUTWARD_STEPS = 9
-"""How far the search steps out beyond the reach problem's optimum: 1, 2, …, 256 cm."""
 CONFIGS = tuple((robot, limits, stroke) for robot in ("iiwa7", "iiwa14") for limits in ("datasheet", "seed")
                 for stroke in ("free", "seed"))
 HEIGHTS = (-0.5, 0.0, 0.5)
 ANGLES = (-30.0, -45.0, -60.0, None)
 FIGURE = ("iiwa7", "datasheet", "free", 0.0, -45.0)
 FIGURE_HEADINGS = (0.0, 45.0, 90.0, 135.0, 180.0)
-
-
-def on_grid(distance: float) -> float:
-    return round(math.floor(distance / GRID + 1e-9) * GRID, 9)
 
 
 class Probe:
@@ -110,54 +104,23 @@ class Probe:
 
 def farthest(optimum: float, plans: Any) -> tuple[float, int]:
     """The farthest distance [m] on the grid that ``plans(distance)`` plans with a refusal one grid
-    step beyond it (NaN if none was found), and the number of distances asked."""
+    step beyond it (NaN if none was found), and the number of distances asked: the command line's
+    own search (``tossopt.cli.verified_reach``) from the reach problem's optimum, or, where it found
+    nothing, from the first of :data:`LADDER` that plans."""
+    from tossopt.cli import verified_reach
     from tossopt.validation import MIN_TARGET_DISTANCE
 
     asked: set[float] = set()
 
     def ask(distance: float) -> bool:
         asked.add(distance)
-        return plans(distance)
+        return bool(plans(distance))
 
-    good, refused = math.nan, math.nan
-    if optimum >= MIN_TARGET_DISTANCE:
-        start = on_grid(optimum)
-        if ask(start):
-            good = start
-            for k in range(OUTWARD_STEPS):
-                candidate = round(start + GRID * 2**k, 9)
-                if not ask(candidate):
-                    refused = candidate
-                    break
-                good = candidate
-            else:
-                return good, len(asked)  # planned 2.56 m beyond the optimum: stop looking
-        else:
-            refused, step = start, GRID
-            while True:
-                candidate = round(start - step, 9)
-                if candidate < MIN_TARGET_DISTANCE:
-                    return math.nan, len(asked)
-                if ask(candidate):
-                    good = candidate
-                    break
-                refused, step = candidate, 2 * step
-    else:
-        for distance in LADDER:
-            if ask(distance):
-                good = distance
-            elif math.isfinite(good):
-                refused = distance
-                break
-        if not math.isfinite(good) or not math.isfinite(refused):
-            return good, len(asked)
-    while refused - good > 1.5 * GRID:
-        middle = round(good + round((refused - good) / (2 * GRID)) * GRID, 9)
-        if ask(middle):
-            good = middle
-        else:
-            refused = middle
-    return good, len(asked)
+    if not optimum >= MIN_TARGET_DISTANCE:
+        optimum = next((distance for distance in LADDER if ask(distance)), math.nan)
+        if not math.isfinite(optimum):
+            return math.nan, len(asked)
+    return verified_reach(optimum, ask, resolution=GRID), len(asked)
 
 
 def measure(job: tuple[str, str, str, float, float | None, float]) -> dict[str, Any]:
@@ -248,7 +211,7 @@ def main() -> None:
            "angle)` (a local optimum; 0 where it found no throw). 'Verified, cold' is the farthest distance on a "
            f"{GRID * 100:g} cm grid at which `Planner.plan(target, angle)` (default budget, with its diagnosis: what "
            "`tossopt.plan` does) plans, with a refusal 1 cm beyond; it is searched from the reach problem's optimum "
-           "(out while it plans, in while it refuses, then bisected) or, where that is 0, from the ladder "
+           "(out while it plans, in while it refuses, then bisected) or, where that is 0, from the first that plans of "
            f"{', '.join(f'{d:g}' for d in LADDER)} m. 'Verified, from the reach solution': the same search where "
            "each distance refused cold is planned again with `initial_guess=` the reach problem's solution. "
            "Approach 'any' is `approach_angle=None`. 'none': nothing planned. Times are wall clock on a shared "
