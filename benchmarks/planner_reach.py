@@ -13,9 +13,10 @@ datasheet limits (free stroke, z = 0, −45°) also at headings 45°, 90°, 135�
   returns a plan, on a 1 cm grid: a plan there and a refusal 1 cm farther. Found from the reach
   problem's optimum: if ``plan()`` plans there, stepping out 1, 2, 4, … cm to a refusal (the reach
   problem is a local optimum: a farther throw may exist), else stepping in 1, 2, 4, … cm to a
-  plan; then halving the gap (``tossopt.cli.verified_reach``, what ``tossopt reach`` does). Where the
-  reach problem found nothing, the search starts at the first of the ladder 0.5, 1, 2, 4, …, 32 m that plans. Refusals need not be monotone in the distance: the figure is a
-  distance that was planned, with a refusal 1 cm beyond it.
+  plan; then halving the gap (``tossopt.cli.verified_reach``, what ``tossopt reach`` does).
+  Where the reach problem found nothing, the search starts at the first of the ladder 0.5, 1, 2,
+  4, …, 32 m that plans. Refusals need not be monotone in the distance: the figure is a distance
+  that was planned, with a refusal 1 cm beyond it.
 * **Verified, from the reach solution**: the same search where each distance ``plan()`` refuses
   cold is planned again with ``initial_guess=`` the reach problem's solution (its ``reach``
   variable set to 0: a throw to the reach problem's optimum, this far along the heading), so a
