@@ -62,6 +62,8 @@ OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
               "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
 """Weights of (gentleness, reach, approach slope) for each objective of :func:`parameters`."""
 N_PARAMETERS = 11
+MAX_REACH = 50.0
+"""Upper bound [m] of the reach variable in the reach problem."""
 SMOOTH_NORM = 8
 """The ``p`` of the smooth maxima (``‖x‖_8`` is within 28 % of ``max |x_i|`` for 7 joints, above it)."""
 IPOPT_LOCK = threading.Lock()
@@ -210,6 +212,7 @@ class ThrowProblem:
             start += size
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.lbx, self.ubx = self._variable_bounds()
+        self._bounds_of_each_kind()
         self.constraints = ca.Function("constraints", [x, p], [g, objective])
         self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
         self._compiled: _CompiledNLP | None = None
@@ -242,12 +245,32 @@ class ThrowProblem:
 
     # -- solving --------------------------------------------------------------------------------
     def bounds(self, *, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The constraint bounds ``(lbg, ubg)``; an exact angle makes ``approach_low`` an equality."""
-        lbg, ubg = self.lbg.copy(), self.ubg.copy()
-        if exact_angle:
-            lbg[self.groups["approach_low"]] = ubg[self.groups["approach_low"]] = 0.0
-            lbg[self.groups["approach_high"]], ubg[self.groups["approach_high"]] = -np.inf, np.inf
-        return lbg, ubg
+        """The constraint bounds ``(lbg, ubg)`` (read-only); an exact angle makes ``approach_low``
+        an equality."""
+        return self._constraint_bounds[exact_angle]
+
+    def variable_bounds(self, *, free_reach: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The variable bounds ``(lbx, ubx)`` (read-only); ``free_reach`` frees the reach
+        variable to ``[0, MAX_REACH]``."""
+        return self._variable_bounds_of[free_reach]
+
+    def _bounds_of_each_kind(self) -> None:
+        """The constraint bounds with and without an exact angle, the variable bounds with and
+        without a free reach, made once (every solve uses one of each)."""
+        self._constraint_bounds: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+        for exact in (False, True):
+            lbg, ubg = self.lbg.copy(), self.ubg.copy()
+            if exact:
+                lbg[self.groups["approach_low"]] = ubg[self.groups["approach_low"]] = 0.0
+                lbg[self.groups["approach_high"]], ubg[self.groups["approach_high"]] = -np.inf, np.inf
+            for bounds in (lbg, ubg):
+                bounds.setflags(write=False)
+            self._constraint_bounds[exact] = (lbg, ubg)
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        lbx[self.layout["reach"]], ubx[self.layout["reach"]] = 0.0, MAX_REACH
+        for bounds in (lbx, ubx):
+            bounds.setflags(write=False)
+        self._variable_bounds_of = {False: (self.lbx, self.ubx), True: (lbx, ubx)}
 
     def _solver(self, warm: bool, max_iter: int) -> ca.Function:
         library = self._compiled.path() if self._compiled is not None else None
@@ -265,10 +288,7 @@ class ThrowProblem:
     def solve(self, x0: np.ndarray, params: np.ndarray, *, exact_angle: bool, max_iter: int = 200,
               multipliers: dict[str, np.ndarray] | None = None, free_reach: bool = False) -> Solution:
         """One IPOPT solve from ``x0`` (warm-started when ``multipliers`` are given)."""
-        lbx, ubx = self.lbx, self.ubx
-        if free_reach:
-            lbx, ubx = lbx.copy(), ubx.copy()
-            lbx[self.layout["reach"]], ubx[self.layout["reach"]] = 0.0, 50.0
+        lbx, ubx = self.variable_bounds(free_reach=free_reach)
         lbg, ubg = self.bounds(exact_angle=exact_angle)
         args: dict[str, Any] = {"x0": np.clip(x0, lbx, ubx), "p": params, "lbx": lbx, "ubx": ubx,
                                 "lbg": lbg, "ubg": ubg}
@@ -288,9 +308,7 @@ class ThrowProblem:
         """Largest violation of any constraint or bound at ``x`` (0 when feasible)."""
         g = np.array(self.constraints(x, params)[0]).ravel()
         lbg, ubg = self.bounds(exact_angle=exact_angle)
-        lbx, ubx = self.lbx.copy(), self.ubx.copy()
-        if free_reach:
-            lbx[self.layout["reach"]], ubx[self.layout["reach"]] = 0.0, 50.0
+        lbx, ubx = self.variable_bounds(free_reach=free_reach)
         return float(max(np.max(lbg - g), np.max(g - ubg), np.max(lbx - x), np.max(x - ubx), 0.0))
 
     # -- reading a solution ---------------------------------------------------------------------
