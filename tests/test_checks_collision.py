@@ -8,23 +8,12 @@ import pinocchio as pin
 import pytest
 
 import tossopt
-from tossopt.checks import BALL_MARGIN, SELF_MARGIN, safety_checker
-from tossopt.robot import load_robot
+from tossopt.checks import BALL_MARGIN, SELF_MARGIN
 from tossopt.trajectory import ThrowTrajectory
 
 HOME = np.zeros(7)
 FOLDED = np.array([0.0, 1.0, 0.0, -2.0, 0.0, 1.5, 0.0])  # the hand folded back onto the base
 HAND_DOWN = np.array([0.0, 1.57, 0.0, -1.0, 0.0, 0.0, 0.0])  # arm out level, the hand pointing at the floor
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("iiwa7")
-
-
-@pytest.fixture(scope="module")
-def checker(robot):
-    return safety_checker(robot)
 
 
 @pytest.fixture(scope="module")

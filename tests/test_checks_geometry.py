@@ -7,21 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tossopt.checks import safety_checker
-from tossopt.robot import load_robot
-
 HOME = np.zeros(7)
 FOLDED = np.array([0.0, 1.0, 0.0, -2.0, 0.0, 1.5, 0.0])  # the hand folded back onto the base
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("iiwa7")
-
-
-@pytest.fixture(scope="module")
-def checker(robot):
-    return safety_checker(robot)
 
 
 def test_the_arm_folded_back_on_itself_is_a_self_collision(checker):

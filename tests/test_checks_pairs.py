@@ -2,20 +2,8 @@
 
 import numpy as np
 import pinocchio as pin
-import pytest
 
-from tossopt.checks import moving_joints, safety_checker
-from tossopt.robot import load_robot
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("iiwa7")
-
-
-@pytest.fixture(scope="module")
-def checker(robot):
-    return safety_checker(robot)
+from tossopt.checks import moving_joints
 
 
 def test_exclusions_are_rigid_bodies_and_parent_child_links_only(checker):
