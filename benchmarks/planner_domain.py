@@ -606,7 +606,7 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
                     .replace("|", "\\|").replace("\n", " ")] for r in grid["rows"] if not r["plan"]["planned"]]
     setup_rows = [[k, v["build_and_table"] * 1e3, v["first_plan"] * 1e3] for k, v in spd["setup"].items()]
 
-    command = "python benchmarks/planner_domain.py" + (" --quick" if args.quick else "")
+    command = " ".join(["python benchmarks/planner_domain.py", *sys.argv[1:]])
     md = header("The planner over the whole domain", command, env)
     md += (f"\nSeed {args.seed}; coverage {cov['n']} requests, monotone until {mono['needed']} datasheet plans, "
            f"speed {spd['n']} requests; coverage, monotone and the grid on {args.workers} processes, the "

@@ -124,7 +124,7 @@ def main() -> None:
         return a[0] if a[0] != "refused" else f"refused ({a[1]})"
 
     differ_rows = [[requests[i].describe(), kind(reference[i]), kind(answers[i])] for i in differ]
-    command = "python benchmarks/planner_threads.py" + (" --quick" if args.quick else "")
+    command = " ".join(["python benchmarks/planner_threads.py", *sys.argv[1:]])
     md = header("Many threads through one shared planner", command, env)
     md += (f"\nOne `get_planner({args.robot!r}, {args.limits!r}, {args.stroke!r})`; {len(requests)} requests "
            f"(seed {args.seed}) from the domain of `planner_domain.py`, planned one after the other, then "
