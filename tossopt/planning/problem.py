@@ -245,13 +245,11 @@ class ThrowProblem:
 
     # -- solving --------------------------------------------------------------------------------
     def bounds(self, *, exact_angle: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The constraint bounds ``(lbg, ubg)`` (read-only); an exact angle makes ``approach_low``
-        an equality."""
+        """The constraint bounds ``(lbg, ubg)`` (read-only); an exact angle is an equality."""
         return self._constraint_bounds[exact_angle]
 
     def variable_bounds(self, *, free_reach: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The variable bounds ``(lbx, ubx)`` (read-only); ``free_reach`` frees the reach
-        variable to ``[0, MAX_REACH]``."""
+        """The variable bounds ``(lbx, ubx)`` (read-only); a free reach lies in ``[0, MAX_REACH]``."""
         return self._variable_bounds_of[free_reach]
 
     def _bounds_of_each_kind(self) -> None:
