@@ -46,6 +46,10 @@ MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
+AS_IS_VIOLATION = 1e-9
+"""A start that violates no constraint of the problem by more than this (a table throw often
+does: the closed form is exact in the landing and the angle) is checked as it stands before
+IPOPT polishes it; IPOPT's own tolerance is 1e-10, the checks' landing tolerance 1 mm."""
 
 ANY_ANGLE = parse_approach_angle(None)
 STEEPEST = math.radians(-89.0)
@@ -136,6 +140,12 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
         cap = max_iter if left is None else min(max_iter, left)
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=start.tightening)
+        if start.multipliers is None and planner.problem.violation(
+                start.x, params, exact_angle=request.exact) <= AS_IS_VIOLATION:
+            try:
+                return planner.finish(record, as_solved(planner, start.x, "Feasible_Start"), start)
+            except PlanCheckFailed as exc:
+                record.failures.append(f"{start.source}, as it stands: check failed: {exc}")
         began = time.perf_counter()
         solution = planner.problem.solve(start.x, params, exact_angle=request.exact, max_iter=cap,
                                          multipliers=start.multipliers)
@@ -158,11 +168,12 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
     return None
 
 
-def as_solved(planner: PlannerParts, x: np.ndarray) -> Solution:
-    """A throw solved earlier (for other parameters) as the solution of this request."""
+def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlier") -> Solution:
+    """A throw that satisfies every constraint of this request (solved earlier, or a feasible
+    start) as its solution, without multipliers."""
     zeros = np.zeros(planner.problem.size)
     return Solution(x=np.array(x), lam_x=zeros, lam_g=np.zeros(planner.problem.lbg.size), success=True,
-                    status="Solved_Earlier", iterations=0, violation=0.0)
+                    status=status, iterations=0, violation=0.0)
 
 
 def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:

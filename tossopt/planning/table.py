@@ -48,8 +48,9 @@ LINE_SIZE = 512
 MIN_THROW = 0.1
 """Shortest horizontal throw [m] from the release point the closed form is used for (nearer, the
 launch heading is ill-defined)."""
-ROUGH_SELECT = 2048
-"""Rows whose fixed point is run to the end, chosen after its first step by their peak joint speed."""
+ROUGH_SELECT = 4096
+"""Throws (configuration, angle, branch) whose fixed point is run to the end, chosen after its
+first step by their peak joint speed."""
 PRESELECT = 512
 """Throws of a request scored in full (the clean-release bounds, the stroke's ranges and
 heights), chosen by what is cheap to score for every row: whether the closed form has a
@@ -166,36 +167,38 @@ class ReleaseTable:
             return self._score_line(distance, height, heading, np.asarray(angles, float), count)
         tan_a = np.tan(np.abs(np.asarray(angles, float))).repeat(2)[None, :]  # (1, B)
         branch = np.tile([1.0, -1.0], tan_a.size // 2)[None, :]
-        # One step of the fixed point for every row, the rest for the most promising ones.
+        # One step of the fixed point for every row, angle and branch; the rest for the most
+        # promising of these throws only, each on its own from there on (arrays of shape (M, 1)).
         rows = np.arange(len(self))
         velocity, d, flight, ex, ey, ok = self._launch(rows, distance, height, tan_a, branch, 1, None)
-        if rows.size > ROUGH_SELECT:
-            peak = np.max(np.abs(velocity @ self.pinv_t), axis=-1)
-            best = np.argpartition(np.where(ok, peak, 10.0 + peak).min(axis=1), ROUGH_SELECT)[:ROUGH_SELECT]
-            rows, d = rows[best], d[best]
+        peak = np.max(np.abs(velocity @ self.pinv_t), axis=-1)
+        key = np.where(ok, peak, 10.0 + peak).ravel()
+        best = np.argpartition(key, ROUGH_SELECT)[:ROUGH_SELECT] if key.size > ROUGH_SELECT else np.arange(key.size)
+        local, column = np.divmod(best, tan_a.size)
+        rows, tan_a, branch = rows[local], tan_a[0, column][:, None], branch[0, column][:, None]
         velocity, d, flight, ex, ey, ok = self._launch(rows, distance, height, tan_a, branch,
-                                                       FIXED_POINT_STEPS - 1, d)
-        ratios = velocity @ self.pinv_t[rows]  # (rows, B, n)
+                                                       FIXED_POINT_STEPS - 1, d[local, column][:, None])
+        velocity, d, flight, ex, ey, ok = (a[:, 0] for a in (velocity, d, flight, ex, ey, ok))
+        ratios = np.einsum("mj,mjn->mn", velocity, self.pinv_t[rows])
         peak = np.max(np.abs(ratios), axis=-1)
-        # What is cheap for every row first; the rest for the most promising ones only.
+        # What is cheap for every throw first; the rest for the most promising ones only.
         rough = np.where(ok, np.maximum(peak - 1.0, 0.0), 10.0)
-        key = np.where(rough <= 0.0, peak, 10.0 + rough).ravel()
+        key = np.where(rough <= 0.0, peak, 10.0 + rough)
         keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
-        local, column = np.divmod(keep, tan_a.size)
-        velocity, d = velocity[local, column], d[local, column]
-        chosen = rows[local]
-        target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[local, column], ey[local, column]], axis=-1)
+        velocity, d, chosen = velocity[keep], d[keep], rows[keep]
+        target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[keep], ey[keep]], axis=-1)
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
         acceleration = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity)
-        violation = self._release_violation(chosen, velocity, acceleration) + rough[local, column]
-        return self._finish(chosen, -np.arctan(tan_a[0, column]), ratios[local, column], velocity, acceleration,
-                            turn, flight[local, column], violation, count)
+        violation = self._release_violation(chosen, velocity, acceleration) + rough[keep]
+        return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios[keep], velocity, acceleration,
+                            turn, flight[keep], violation, count)
 
     def _launch(self, rows: np.ndarray, distance: float, height: float, tan_a: np.ndarray, branch: np.ndarray,
                 steps: int, d: np.ndarray | None) -> tuple[np.ndarray, ...]:
-        """The launch of each of the table's ``rows`` at each angle and branch, after ``steps`` of
-        the fixed point from ``d`` (default: the target's distance): ball velocity (rows, B, 3),
-        throw length d, flight time, launch heading (cos, sin), and whether the closed form holds."""
+        """The launch of each of the table's ``rows`` at each angle and branch (``tan_a`` and
+        ``branch`` of shape (1, B), or (rows, 1): one each), after ``steps`` of the fixed point
+        from ``d`` (default: the target's distance): ball velocity (rows, B, 3), throw length d,
+        flight time, launch heading (cos, sin), and whether the closed form holds."""
         p = self.position[rows][:, None, :]
         drop = p[..., 2] - height
         slope, heading = self._normal_slope[rows][:, None], self._normal_heading[rows][:, None]
