@@ -57,12 +57,16 @@ def ramp_distance(speed: float, acceleration: float, jerk: float) -> float:
 class Segment:
     """One 1-DOF Ruckig trajectory of the path parameter, and its extrema from Ruckig's profile."""
 
-    def __init__(self, start: tuple[float, float], end: tuple[float, float], limits: PathLimits,
+    def __init__(self, start: tuple[float, ...], end: tuple[float, ...], limits: PathLimits,
                  cruise_speed: float) -> None:
+        """``start``, ``end``: ``(s, ṡ)`` or ``(s, ṡ, s̈)`` (zero acceleration if not given)."""
         inp = ruckig.InputParameter(1)
-        inp.current_position, inp.current_velocity, inp.current_acceleration = [start[0]], [start[1]], [0.0]
-        inp.target_position, inp.target_velocity, inp.target_acceleration = [end[0]], [end[1]], [0.0]
-        # No faster than the release speed: extra path is covered cruising at it, as in the seed.
+        inp.current_position, inp.current_velocity = [start[0]], [start[1]]
+        inp.current_acceleration = [start[2] if len(start) > 2 else 0.0]
+        inp.target_position, inp.target_velocity = [end[0]], [end[1]]
+        inp.target_acceleration = [end[2] if len(end) > 2 else 0.0]
+        # No faster than the release speed (or, where the path accelerates through the release,
+        # than its overshoot): extra path is covered cruising at it, as in the seed.
         inp.max_velocity = [cruise_speed * (1 + 1e-12)]
         inp.max_acceleration = [limits.acceleration]
         inp.max_jerk = [limits.jerk]
@@ -128,15 +132,19 @@ class ThrowTrajectory:
 
     @classmethod
     def build(cls, q_pre: np.ndarray, q_post: np.ndarray, release_fraction: float, throw_time: float,
-              limits: Limits) -> ThrowTrajectory:
+              limits: Limits, release_acceleration: float = 0.0) -> ThrowTrajectory:
+        """The throw through the release at ``release_fraction`` of the stroke, at speed
+        ``1/throw_time`` and path acceleration ``release_acceleration`` [1/s²] (a throw robust to
+        the release instant accelerates through it; see :mod:`tossopt.planning.timing`)."""
         q_pre, q_post = np.array(q_pre, float), np.array(q_post, float)
         for a in (q_pre, q_post):
             a.setflags(write=False)
         path = PathLimits.from_joint_limits(limits, q_post - q_pre)
         speed = 1.0 / throw_time
-        lam = float(release_fraction)
-        ramp = Segment((0.0, 0.0), (lam, speed), path, speed)
-        stop = Segment((lam, speed), (1.0, 0.0), path, speed)
+        lam, push = float(release_fraction), float(release_acceleration)
+        cruise = speed + push**2 / (2 * path.jerk) * (1 + 1e-3) if push else speed
+        ramp = Segment((0.0, 0.0), (lam, speed, push), path, cruise)
+        stop = Segment((lam, speed, push), (1.0, 0.0), path, cruise)
         return cls(q_pre, q_post, lam, float(throw_time), path, (ramp, stop))
 
     @functools.cached_property

@@ -175,3 +175,15 @@ def check_budget(budget: Any) -> int | None:
         raise InvalidRequest(f"budget must be a whole number of solver iterations >= 1, or None for no bound; "
                              f"got {budget!r}")
     return int(budget)
+
+
+MAX_JITTER = 0.1
+"""Largest release jitter [s] a plan may be asked to bear."""
+
+
+def check_jitter(jitter: Any) -> float:
+    """A release jitter [s]: a finite number in ``[0, MAX_JITTER]``."""
+    value = finite_number(jitter, "release_jitter", expected="a time in seconds")
+    if not 0.0 <= value <= MAX_JITTER:
+        raise InvalidRequest(f"release_jitter must lie in [0, {MAX_JITTER}] s, got {value!r}")
+    return value

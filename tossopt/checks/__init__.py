@@ -9,7 +9,9 @@
   1 ms samples (the compiled RNEA of :mod:`~tossopt.checks.dynamics`, decided by ``pinocchio.rnea``);
 * :mod:`~tossopt.checks.collision`: no self-collision, no ball strike after release, nothing below
   the base plane (coal's distances on :mod:`~tossopt.checks.geometry`, pairs from
-  :mod:`~tossopt.checks.pairs`), certified between samples (:func:`check_motion`).
+  :mod:`~tossopt.checks.pairs`), certified between samples (:func:`check_motion`);
+* :mod:`~tossopt.checks.timing`: how far the landing moves when the ball leaves early or late
+  (:func:`release_timing`), within :data:`JITTER_TOLERANCE` over a requested window.
 """
 
 from .collision import (
@@ -34,9 +36,14 @@ from .release import (
     release_exit_margin,
 )
 from .report import PlanChecks, verify_plan, wait_compiled
+from .timing import JITTER_TOLERANCE, ReleaseTiming, check_release_timing, release_timing
 
 __all__ = [
     "ANGLE_TOLERANCE",
+    "JITTER_TOLERANCE",
+    "ReleaseTiming",
+    "check_release_timing",
+    "release_timing",
     "BALL_MARGIN",
     "CHECK_STEP",
     "EXIT_CLEARANCE",

@@ -26,6 +26,7 @@ from .dynamics import sampled_dynamics
 from .landing import check_landing
 from .limits import check_joint_limits, check_torques, line_samples
 from .release import check_release_exit, check_release_state, exit_gaps
+from .timing import check_release_timing
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -51,6 +52,10 @@ class PlanChecks:
             links along the stroke, between the flying ball and the robot, and of any moving link
             above the base plane (:mod:`tossopt.checks.collision`, each at least its margin).
         samples: number of 1 ms samples checked.
+        release_sensitivity: how fast the landing moves with the release instant [m/s, = mm per
+            ms of release error] (:mod:`tossopt.checks.timing`).
+        release_jitter: the window of release errors checked, ``±release_jitter`` [s] (0: none).
+        jitter_shift: the largest landing shift over that window [m].
     """
 
     landing: np.ndarray
@@ -69,6 +74,9 @@ class PlanChecks:
     ball_clearance: float
     floor_clearance: float
     samples: int
+    release_sensitivity: float = float("nan")
+    release_jitter: float = 0.0
+    jitter_shift: float = 0.0
 
     def __repr__(self) -> str:
         return (f"PlanChecks(landing {self.landing_error * 1e3:.3f} mm off, "
@@ -88,6 +96,7 @@ def verify_plan(
     target: np.ndarray,
     request: AngleRequest,
     settings: object | None = None,
+    release_jitter: float = 0.0,
 ) -> PlanChecks:
     """Check a throw; raise :class:`PlanCheckFailed` on the first failed check.
 
@@ -98,6 +107,8 @@ def verify_plan(
         request: the requested approach angle.
         settings: the problem's settings (:class:`tossopt.planning.problem.ProblemSettings`), which
             none of the checks reads: the checks depend on no planner.
+        release_jitter: the landing must stay within :data:`.timing.JITTER_TOLERANCE` when the
+            ball leaves up to this many seconds early or late (0: not checked).
 
     Returns:
         The residuals of every check.
@@ -117,6 +128,7 @@ def verify_plan(
     exit_margin = check_release_exit(robot, trajectory, position, velocity)
     safety = check_motion(robot, trajectory, position, velocity)
     safety.raise_if_unsafe()
+    timing = check_release_timing(robot, trajectory, float(target[2]), release_jitter)
     return PlanChecks(
         landing=landing.position,
         approach_angle=landing.approach_angle,
@@ -134,6 +146,9 @@ def verify_plan(
         ball_clearance=safety.ball_distance,
         floor_clearance=safety.floor_height,
         samples=samples.count,
+        release_sensitivity=timing.sensitivity,
+        release_jitter=timing.window,
+        jitter_shift=timing.worst_shift,
     )
 
 

@@ -29,7 +29,15 @@ from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
 from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Limits, Robot, load_robot
 from ..trajectory import ThrowTrajectory
-from ..validation import AngleRequest, check_budget, check_stroke, check_target, finite_number, parse_approach_angle
+from ..validation import (
+    AngleRequest,
+    check_budget,
+    check_jitter,
+    check_stroke,
+    check_target,
+    finite_number,
+    parse_approach_angle,
+)
 from . import diagnosis, reach, search
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
@@ -99,7 +107,7 @@ class Planner:
     """
 
     def __init__(self, robot: Robot | str, *, stroke: str = "free", settings: ProblemSettings | None = None,
-                 table_size: int | None = None) -> None:
+                 table_size: int | None = None, robust: bool = False) -> None:
         check_stroke(stroke)
         if isinstance(robot, str):
             robot = load_robot(robot)
@@ -109,11 +117,12 @@ class Planner:
         if not _base_turns_throws(robot):
             raise InvalidRequest(f"{robot.name}: the planner needs a first joint that turns the arm about the "
                                  "vertical axis through the base origin")
-        self.robot, self.stroke = robot, stroke
+        self.robot, self.stroke, self.robust = robot, stroke, bool(robust)
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
         line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
         self.problem = ThrowProblem(self.kinematics, _collision_free_limits(robot), line,
-                                    settings or ProblemSettings())
+                                    settings or ProblemSettings(), robust=self.robust)
+        self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size
         self._table: ReleaseTable | None = None
@@ -133,8 +142,25 @@ class Planner:
                 continue
             other = load_robot(self.robot.name, profile).limits
             if _relaxes(mine, other):
-                out.append(get_planner(self.robot.name, profile, self.stroke))
+                out.append(get_planner(self.robot.name, profile, self.stroke, robust=self.robust))
         return out
+
+    def variant(self, robust: bool) -> Planner:
+        """The planner of the same robot, limits and stroke whose throws are (``robust=True``) or
+        are not robust to the release instant (shared for the shipped robots, built once here
+        for others)."""
+        robust = bool(robust)
+        if robust not in self._variants:
+            with self._lock:
+                if robust not in self._variants:
+                    if self.robot.name in ROBOT_NAMES and self.robot is load_robot(self.robot.name,
+                                                                                   self.robot.limits.name):
+                        found = get_planner(self.robot.name, self.robot.limits.name, self.stroke, robust=robust)
+                    else:
+                        found = Planner(self.robot, stroke=self.stroke, settings=self.problem.settings,
+                                        table_size=self._table_size, robust=robust)
+                    self._variants[robust] = found
+        return self._variants[robust]
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until the problem's and the checks' compiled code is in use (on a machine's first
@@ -155,16 +181,23 @@ class Planner:
     # -- planning -------------------------------------------------------------------------------
     def plan(self, target: Any, approach_angle: float | tuple[float, float] | None = None, *,
              warm_start: Plan | None = None, diagnose: bool = True, budget: int | None = SEARCH_BUDGET,
-             initial_guess: np.ndarray | None = None, initial_multipliers: dict[str, np.ndarray] | None = None
-             ) -> Plan:
+             initial_guess: np.ndarray | None = None, initial_multipliers: dict[str, np.ndarray] | None = None,
+             release_jitter: float = 0.0) -> Plan:
         """Plan a throw; see :func:`tossopt.plan`.
 
         ``diagnose=False``: the same search, but a refusal says only what the search tried.
         ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
-        planner's problem to try first (a saved plan's, to replay it)."""
+        planner's problem to try first (a saved plan's, to replay it). A ``release_jitter`` above
+        zero is planned by the robust variant of this planner (:meth:`variant`)."""
+        jitter = check_jitter(release_jitter)
+        if (jitter > 0) != self.robust:
+            return self.variant(jitter > 0).plan(target, approach_angle, warm_start=warm_start, diagnose=diagnose,
+                                                 budget=budget, initial_guess=initial_guess,
+                                                 initial_multipliers=initial_multipliers, release_jitter=jitter)
         target_arr = check_target(target)
         request = parse_approach_angle(approach_angle)
-        record = search.Record(request, target_arr, budget=check_budget(budget), started_at=time.perf_counter())
+        record = search.Record(request, target_arr, budget=check_budget(budget), started_at=time.perf_counter(),
+                               jitter=jitter)
         if warm_start is not None and not isinstance(warm_start, Plan):
             raise InvalidRequest(f"warm_start must be a Plan, got {type(warm_start).__name__}")
         guess = None
@@ -208,8 +241,10 @@ class Planner:
         """The checked :class:`Plan` of a solution (raises :class:`PlanCheckFailed`)."""
         target, request = record.target, record.request
         q_pre, q_post, lam, tau = self.problem.stroke_of(solution.x)
-        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits)
-        checks = verify_plan(self.robot, trajectory, target, request, self.problem.settings)
+        push = self.problem.push_of(solution.x)
+        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits, release_acceleration=push / tau)
+        checks = verify_plan(self.robot, trajectory, target, request, self.problem.settings,
+                             release_jitter=record.jitter)
         q_rel, dq_rel = q_pre + lam * (q_post - q_pre), (q_post - q_pre) / tau
         release = Release(q=q_rel, dq=dq_rel, position=checks.release_position, velocity=checks.release_velocity,
                           time=trajectory.release_time, fraction=lam, throw_time=tau)
@@ -257,26 +292,28 @@ class Planner:
         return record.angles
 
 
-def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free") -> Planner:
-    """The shared :class:`Planner` for a robot, limits profile and stroke (built once)."""
+def get_planner(robot: str = "iiwa7", limits: str = "datasheet", stroke: str = "free", *,
+                robust: bool = False) -> Planner:
+    """The shared :class:`Planner` for a robot, limits profile and stroke (built once);
+    ``robust``: its throws robust to the release instant (see :func:`plan`)."""
     check_stroke(stroke)
     for value, what in ((robot, "robot"), (limits, "limits")):
         if not isinstance(value, str):
             raise InvalidRequest(f"{what} must be a name (a string), got {value!r}")
-    return _shared_planner(robot, limits, stroke)
+    return _shared_planner(robot, limits, stroke, bool(robust))
 
 
 _PLANNERS_LOCK = threading.Lock()
 
 
-@functools.lru_cache(maxsize=16)
-def _build_planner(robot: str, limits: str, stroke: str) -> Planner:
-    return Planner(load_robot(robot, limits), stroke=stroke)
+@functools.lru_cache(maxsize=32)
+def _build_planner(robot: str, limits: str, stroke: str, robust: bool) -> Planner:
+    return Planner(load_robot(robot, limits), stroke=stroke, robust=robust)
 
 
-def _shared_planner(robot: str, limits: str, stroke: str) -> Planner:
+def _shared_planner(robot: str, limits: str, stroke: str, robust: bool) -> Planner:
     with _PLANNERS_LOCK:  # one planner per key, also when many threads ask at once
-        return _build_planner(robot, limits, stroke)
+        return _build_planner(robot, limits, stroke, robust)
 
 
 def load_plan(path: str | Path) -> Plan:
@@ -306,7 +343,7 @@ def load_plan(path: str | Path) -> Plan:
 
 def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str = "iiwa7",
          limits: str = "datasheet", stroke: str = "free", warm_start: Plan | None = None,
-         budget: int | None = SEARCH_BUDGET) -> Plan:
+         budget: int | None = SEARCH_BUDGET, release_jitter: float = 0.0) -> Plan:
     """Plan a throw of the grasped ball to ``target``.
 
     Args:
@@ -321,6 +358,11 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
         warm_start: a previous plan of the same robot, typically for a neighbouring target.
         budget: IPOPT iterations the search may spend (default :data:`SEARCH_BUDGET`); ``None``
             for no bound.
+        release_jitter: [s] the landing must stay within 1 cm when the ball leaves up to this
+            early or late (an unknown gripper delay): the throw is planned so that the landing's
+            first-order sensitivity to the release instant is zero (the path accelerates
+            through the release; see :mod:`tossopt.planning.timing`) and checked over the
+            window. 0 (default): a throw for the planned release instant only.
 
     Returns:
         A :class:`Plan` that passed every check: landing within 1 mm, approach angle within 0.1°
@@ -335,4 +377,5 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
     Thread safety: the planners are shared per (robot, limits, stroke) and safe to call from
     many threads at once (see :class:`Planner`).
     """
-    return get_planner(robot, limits, stroke).plan(target, approach_angle, warm_start=warm_start, budget=budget)
+    return get_planner(robot, limits, stroke, robust=check_jitter(release_jitter) > 0).plan(
+        target, approach_angle, warm_start=warm_start, budget=budget, release_jitter=release_jitter)

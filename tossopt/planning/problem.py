@@ -31,21 +31,19 @@ and about 30 constraints for a 7-joint arm.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import tempfile
 import threading
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..ballistics import GRAVITY
-from ..codegen import CompiledLibrary, checksum_path
 from ..kinematics import FrameKinematics
 from ..robot import Limits
+from . import timing
+from .compiled import CompiledNLP
 
 IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
@@ -104,8 +102,8 @@ def smooth_max(x: ca.SX) -> ca.SX:
     return (ca.sum1((x**2) ** (SMOOTH_NORM // 2)) + 1e-30) ** (1.0 / SMOOTH_NORM)
 
 
-def _layout(n: int) -> dict[str, slice]:
-    sizes = {"q": n, "dq": n, "wind": 1, "follow": 1, "flight": 1, "reach": 1}
+def _layout(n: int, robust: bool) -> dict[str, slice]:
+    sizes = {"q": n, "dq": n, "wind": 1, "follow": 1, "flight": 1, "reach": 1, **({"push": 1} if robust else {})}
     out, start = {}, 0
     for name, size in sizes.items():
         out[name] = slice(start, start + size)
@@ -136,11 +134,14 @@ class ThrowProblem:
     limits: Limits
     stroke: Stroke = field(default_factory=Stroke)
     settings: ProblemSettings = field(default_factory=ProblemSettings)
+    robust: bool = False
+    """A throw whose landing does not move, to first order, when the ball leaves a little early
+    or late (see :mod:`.timing`): the path accelerates at release (the variable ``push``)."""
 
     def __post_init__(self) -> None:
         self.n = int(self.kinematics.nq)
-        self.layout = _layout(self.n)
-        self.size = self.layout["reach"].stop
+        self.layout = _layout(self.n, self.robust)
+        self.size = max(part.stop for part in self.layout.values())
         self._solvers: dict[tuple[bool, int, bool], ca.Function] = {}
         self._build()
 
@@ -173,6 +174,14 @@ class ThrowProblem:
         ratios = (dq / lim.velocity) ** 2
         by_acceleration = smooth_max(dq / lim.acceleration)  # = 1 / A
         ramp = 0.5 * by_acceleration + 0.5 * smooth_max(dq / lim.jerk) / by_acceleration  # 1/(2A) + A/(2J)
+        if self.robust:
+            push = v["push"]
+            by_jerk = smooth_max(dq / lim.jerk)
+            ramp = timing.pushed_ramp(push, by_acceleration, by_jerk)
+            local_acceleration = local_acceleration - push * local_velocity
+            for group in timing.constraints(push, by_acceleration, by_jerk, dq / lim.velocity, velocity,
+                                            vz_land, rotation @ kin.local_centripetal(q, dq)):
+                add(*group)
         spare = st.stroke_margin * (wind + follow)
         add("ramp", ramp - wind + spare, -ca.inf, 0.0)
         add("stop", ramp - follow + spare, -ca.inf, 0.0)
@@ -215,14 +224,14 @@ class ThrowProblem:
         self._bounds_of_each_kind()
         self.constraints = ca.Function("constraints", [x, p], [g, objective])
         self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
-        self._compiled: _CompiledNLP | None = None
+        self._compiled: CompiledNLP | None = None
 
     def compile(self, *, background: bool = True) -> None:
         """Compile the problem's functions and derivatives (CasADi's generated C, cached per
         machine; see :mod:`tossopt.codegen`). Until they are, IPOPT evaluates them on CasADi's
         virtual machine: the same functions, a few times slower."""
         if self._compiled is None:
-            self._compiled = _CompiledNLP(self.nlp, background=background)
+            self._compiled = CompiledNLP(self.nlp, IPOPT_OPTIONS, background=background)
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until IPOPT runs on the compiled functions; True if it does."""
@@ -235,7 +244,8 @@ class ThrowProblem:
         ubx[L["q"]] = lim.position_upper - st.position_margin
         lbx[L["dq"]], ubx[L["dq"]] = -lim.velocity, lim.velocity
         for name, (lo, hi) in {"wind": (1e-3, st.max_stroke_time), "follow": (1e-3, st.max_stroke_time),
-                               "flight": (st.min_flight_time, 10.0), "reach": (0.0, 0.0)}.items():
+                               "flight": (st.min_flight_time, 10.0), "reach": (0.0, 0.0),
+                               **({"push": (-timing.MAX_PUSH, timing.MAX_PUSH)} if self.robust else {})}.items():
             lbx[L[name]], ubx[L[name]] = lo, hi
         if self.stroke.kind != "free":  # the base joint only turns a fixed line: it does not move
             lbx[L["dq"].start], ubx[L["dq"].start] = 0.0, 0.0
@@ -315,49 +325,16 @@ class ThrowProblem:
         value = x[self.layout[name]]
         return value if value.size > 1 or name in ("q", "dq") else float(value[0])
 
+    def push_of(self, x: np.ndarray) -> float:
+        """The path's acceleration at release [1/s, the path in seconds at the release speed]
+        (0 but in a robust problem): the joints accelerate at ``push·dq`` there."""
+        return float(x[self.layout["push"]][0]) if self.robust else 0.0
+
     def stroke_of(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
         """``(q_pre, q_post, release_fraction, throw_time)`` of a solution, as the trajectory takes them."""
         q, dq = x[self.layout["q"]], x[self.layout["dq"]]
         wind, follow = float(x[self.layout["wind"]][0]), float(x[self.layout["follow"]][0])
         return q - wind * dq, q + follow * dq, wind / (wind + follow), wind + follow
-
-
-class _CompiledNLP:
-    """The functions IPOPT evaluates (objective, constraints and their derivatives), compiled once
-    per machine, and a private copy of the checked library for IPOPT to load."""
-
-    NAMES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
-
-    def __init__(self, nlp: dict[str, ca.SX], *, background: bool) -> None:
-        solver = ca.nlpsol("throw", "ipopt", nlp, dict(IPOPT_OPTIONS))
-        functions = [solver.oracle()] + [solver.get_function(name) for name in self.NAMES]
-        self._library = CompiledLibrary(functions, f"throw_nlp_{nlp['x'].numel()}", background=background)
-        self._folder: tempfile.TemporaryDirectory[str] | None = None
-        self._path: Path | None = None
-        self._lock = threading.Lock()
-
-    def wait(self, timeout: float | None = None) -> bool:
-        return self._library.wait(timeout) and self.path() is not None
-
-    def path(self) -> Path | None:
-        """The private copy of the compiled library (made once, when it is compiled), or None."""
-        if self._path is None and self._library.compiled:
-            with self._lock:
-                if self._path is None:
-                    self._path = self._copy()
-        return self._path
-
-    def _copy(self) -> Path | None:
-        try:
-            data = self._library.library.read_bytes()
-            if hashlib.sha256(data).hexdigest() != checksum_path(self._library.library).read_text().strip():
-                return None
-        except OSError:
-            return None
-        self._folder = tempfile.TemporaryDirectory(prefix="tossopt-nlp-")
-        path = Path(self._folder.name) / self._library.library.name
-        path.write_bytes(data)
-        return path
 
 
 @dataclass(frozen=True)

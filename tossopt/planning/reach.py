@@ -66,7 +66,7 @@ def solve(planner: PlannerParts, heading: float, height: float, request: AngleRe
         feasible: list[np.ndarray] = []
         beyond: list[np.ndarray] = []
         for distance in PROBES:
-            scored = planner.table.score(distance, height, heading, angles, count=4)
+            scored = planner.table.score(distance, height, heading, angles, count=4, robust=problem.robust)
             if not len(scored):
                 break
             throws = [start_vector(planner, scored, k) for k in range(len(scored))]

@@ -1,7 +1,8 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
 1. The caller's warm start (a previous plan), turned to the new target's heading, with its
-   multipliers (and its tighter release first, if it needed one).
+   multipliers (and its tighter release first, if it needed one); for a throw robust to the
+   release instant, then the plain throw of the same request.
 2. The release table's best throws for the request (:mod:`.table`), from distinct
    configurations, each polished by IPOPT under every constraint; the first that passes the
    checks is the plan.
@@ -72,6 +73,8 @@ class Record:
     reach: Reach | None = None
     reach_any_angle: Reach | None = None
     angles: tuple[float, float] | None = None
+    jitter: float = 0.0
+    """The release jitter [s] the plan must bear (0: none)."""
 
     @property
     def heading(self) -> float:
@@ -93,7 +96,8 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
     if not given and out_of_reach(planner, record):
         return None
     # The table is scored only if the given starts do not plan.
-    plan = run(planner, record, itertools.chain(given, lazy_table_starts(planner, record)))
+    plan = run(planner, record, itertools.chain(given, plain_starts(planner, record),
+                                                lazy_table_starts(planner, record)))
     if plan is not None or record.budget_spent:
         return plan
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
@@ -105,6 +109,22 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
     """:func:`table_starts` of the record's request, scored when the first is asked for."""
     yield from table_starts(planner, record.target, record.request)
+
+
+def plain_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
+    """For a problem robust to the release instant: the plain throw of the same request (every
+    constraint but the release timing's already holds there)."""
+    if not planner.problem.robust:
+        return
+    plain = planner.variant(False)
+    try:
+        found = plain.plan(record.target, record.request.as_argument(), diagnose=False)
+    except InfeasibleThrow:
+        return
+    x = np.zeros(planner.problem.size)
+    for name, part in plain.problem.layout.items():
+        x[planner.problem.layout[name]] = found.solution[part]
+    yield Start(x, "plain throw", tightening=found.release_tightening)
 
 
 def stricter_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
@@ -305,7 +325,7 @@ def exhaustive(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
                              size=REFERENCE_TABLE_SIZE, seed=seed + 1)
         _REFERENCE_TABLES[id(planner)] = table
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = table.score(distance, float(target[2]), heading, scored_angles(request))
+    scored = table.score(distance, float(target[2]), heading, scored_angles(request), robust=problem.robust)
     first = min(starts // 4, len(scored))
     picks = list(range(first)) + sorted(rng.choice(np.arange(first, len(scored)), size=max(
         min(starts - first, len(scored) - first), 0), replace=False).tolist())

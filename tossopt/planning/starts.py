@@ -46,6 +46,8 @@ class PlannerParts(Protocol):
 
     def stricter(self) -> list[Any]: ...
 
+    def variant(self, robust: bool) -> Any: ...
+
     def reach_at(self, heading: float, height: float, request: AngleRequest) -> Any: ...
 
 
@@ -75,7 +77,8 @@ def scored_angles(request: AngleRequest) -> np.ndarray:
 def table_starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int = STARTS) -> list[Start]:
     """The table's best ``count`` throws for the request, from distinct configurations."""
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count)
+    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count,
+                                 robust=planner.problem.robust)
     starts, seen = [], set()
     for k in range(len(scored)):
         row = int(scored.index[k])
@@ -94,6 +97,8 @@ def start_vector(planner: PlannerParts, scored: Scored, k: int) -> np.ndarray:
     x = np.zeros(planner.problem.size)
     for name in ("q", "dq", "wind", "follow", "flight"):
         x[layout[name]] = getattr(scored, name)[k]
+    if "push" in layout and scored.push is not None:
+        x[layout["push"]] = scored.push[k]
     return x
 
 

@@ -37,6 +37,7 @@ from scipy.stats import qmc
 from ..ballistics import GRAVITY
 from ..kinematics import FrameKinematics
 from ..robot import Limits
+from . import timing
 from .problem import SMOOTH_NORM, ProblemSettings, Stroke
 
 TABLE_SIZE = 2**12
@@ -79,7 +80,8 @@ class Scored:
     Attributes:
         index: the configuration's row in the table. angle: the approach angle [rad].
         q, dq: the release state, base joint turned to the target [rad, rad/s].
-        wind, follow, flight: the rest of a start vector (see :mod:`.problem`).
+        wind, follow, flight, push: the rest of a start vector (see :mod:`.problem`; push: 0
+            but for throws robust to the release instant).
         peak: the largest joint speed / limit. violation: how far the closed-form throw is from
             the bounds the score checks (0: inside all of them).
     """
@@ -93,6 +95,7 @@ class Scored:
     flight: np.ndarray
     peak: np.ndarray
     violation: np.ndarray
+    push: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.index.size)
@@ -159,12 +162,13 @@ class ReleaseTable:
 
     # -- scoring ----------------------------------------------------------------------------------
     def score(self, distance: float, height: float, heading: float, angles: np.ndarray, *,
-              count: int | None = None) -> Scored:
+              count: int | None = None, robust: bool = False) -> Scored:
         """Throws of the table's configurations to the target at ``distance`` [m] from the base
         axis, ``height`` [m] and ``heading`` [rad], at each of ``angles`` [rad] (negative): the
-        best ``count`` (default all), best first."""
+        best ``count`` (default all), best first. ``robust``: throws whose landing does not move
+        with the release instant (:func:`.timing.robust_release`)."""
         if self.direction is not None:
-            return self._score_line(distance, height, heading, np.asarray(angles, float), count)
+            return self._score_line(distance, height, heading, np.asarray(angles, float), count, robust)
         tan_a = np.tan(np.abs(np.asarray(angles, float))).repeat(2)[None, :]  # (1, B)
         branch = np.tile([1.0, -1.0], tan_a.size // 2)[None, :]
         # One step of the fixed point for every row, angle and branch; the rest for the most
@@ -180,18 +184,26 @@ class ReleaseTable:
                                                        FIXED_POINT_STEPS - 1, d[local, column][:, None])
         velocity, d, flight, ex, ey, ok = (a[:, 0] for a in (velocity, d, flight, ex, ey, ok))
         ratios = np.einsum("mj,mjn->mn", velocity, self.pinv_t[rows])
+        extra = np.zeros(rows.size)
+        if robust:  # the joint velocity and push robust to the release instant, for every throw
+            ratios, acceleration, push, extra = timing.robust_release(
+                velocity, ratios, flight, self.jacobian[rows], self.pinv_t[rows], self.hessians[rows], self.limits)
         peak = np.max(np.abs(ratios), axis=-1)
         # What is cheap for every throw first; the rest for the most promising ones only.
-        rough = np.where(ok, np.maximum(peak - 1.0, 0.0), 10.0)
+        rough = np.where(ok, np.maximum(peak - 1.0, 0.0) + extra, 10.0)
         key = np.where(rough <= 0.0, peak, 10.0 + rough)
         keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
         velocity, d, chosen = velocity[keep], d[keep], rows[keep]
         target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[keep], ey[keep]], axis=-1)
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
-        acceleration = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity)
+        ratios = ratios[keep]
+        if robust:
+            acceleration, push = acceleration[keep], push[keep]
+        else:
+            acceleration, push = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity), None
         violation = self._release_violation(chosen, velocity, acceleration) + rough[keep]
-        return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios[keep], velocity, acceleration,
-                            turn, flight[keep], violation, count)
+        return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios, velocity, acceleration,
+                            turn, flight[keep], violation, count, push)
 
     def _launch(self, rows: np.ndarray, distance: float, height: float, tan_a: np.ndarray, branch: np.ndarray,
                 steps: int, d: np.ndarray | None) -> tuple[np.ndarray, ...]:
@@ -238,7 +250,7 @@ class ReleaseTable:
         return violation
 
     def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray,
-                    count: int | None) -> Scored:
+                    count: int | None, robust: bool = False) -> Scored:
         """:meth:`score` for a fixed stroke line: the launch direction is the line's own, so only
         its speed is free; the approach angle it gives is compared with the requested ones."""
         assert self.direction is not None
@@ -262,7 +274,13 @@ class ReleaseTable:
         velocity = scale[:, None] * v_dir
         dq = scale[:, None] * self.direction
         acceleration = np.einsum("nj,nijk,nk->ni", dq, self.hessians, dq)
+        push = None
+        if robust:  # the line fixes the joint velocity: only the push is free
+            push, acceleration, timing_violation = timing.line_push(velocity, dq, acceleration, flight, self.limits)
+            timing_violation = np.where(ok, timing_violation, 0.0)
         release = self._release_violation(np.arange(N), velocity, acceleration)
+        if robust:
+            release = release + timing_violation
         mismatch = np.abs(arrives[:, None] - angles[None, :])  # (N, A)
         violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
@@ -270,20 +288,25 @@ class ReleaseTable:
         A = angles.size
         rows = np.arange(N).repeat(A)
         return self._finish(rows, np.tile(angles, N), (dq / self.limits.velocity)[rows], velocity[rows],
-                            acceleration[rows], turn[rows], flight[rows], violation.ravel(), count)
+                            acceleration[rows], turn[rows], flight[rows], violation.ravel(), count,
+                            None if push is None else push[rows])
 
     def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, velocity: np.ndarray,
                 acceleration: np.ndarray, turn: np.ndarray, flight: np.ndarray, violation: np.ndarray,
-                count: int | None) -> Scored:
+                count: int | None, push: np.ndarray | None = None) -> Scored:
         """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``."""
         lim, st = self.limits, self.settings
         dq = ratios * lim.velocity
         peak = np.max(np.abs(ratios), axis=1)
         violation = violation + np.maximum(peak - 1.0, 0.0)
         # The ramp the problem allows (its smooth path limits, see .problem), with a little to spare.
-        by_acceleration = _smooth_max(dq / lim.acceleration)
-        ramp = (0.5 * by_acceleration + 0.5 * _smooth_max(dq / lim.jerk) / by_acceleration) * (
-            1 + 3 * st.stroke_margin) + 1e-3
+        by_acceleration, by_jerk = _smooth_max(dq / lim.acceleration), _smooth_max(dq / lim.jerk)
+        if push is None:
+            push = np.zeros(rows.size)
+            ramp = 0.5 * by_acceleration + 0.5 * by_jerk / by_acceleration
+        else:
+            ramp = timing.pushed_ramp(push, by_acceleration, by_jerk)
+        ramp = ramp * (1 + 3 * st.stroke_margin) + 1e-3
         q = self.q[rows]
         # The base joint turns the throw to its heading; a full turn either way where that fits better.
         over = np.full(rows.size, np.inf)
@@ -307,4 +330,5 @@ class ReleaseTable:
         pick = np.argpartition(key, count)[:count] if count is not None and count < key.size else np.arange(key.size)
         order = pick[np.argsort(key[pick], kind="stable")]
         return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=ramp[order],
-                      follow=ramp[order], flight=flight[order], peak=peak[order], violation=violation[order])
+                      follow=ramp[order], flight=flight[order], peak=peak[order], violation=violation[order],
+                      push=push[order])
