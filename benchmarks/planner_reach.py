@@ -124,11 +124,13 @@ def farthest(optimum: float, plans: Any) -> tuple[float, int]:
     return verified_reach(optimum, ask, resolution=GRID), len(asked)
 
 
-def measure(job: tuple[str, str, str, float, float | None, float]) -> dict[str, Any]:
+def measure(job: tuple[Any, ...]) -> dict[str, Any]:
+    """One row: ``(robot, limits, stroke, height, angle, heading_deg[, robust])``."""
     from tossopt.planning.planner import get_planner
 
-    robot, limits, stroke, height, angle, heading_deg = job
-    planner = get_planner(robot, limits, stroke)
+    robot, limits, stroke, height, angle, heading_deg = job[:6]
+    robust = bool(job[6]) if len(job) > 6 else False
+    planner = get_planner(robot, limits, stroke, robust=robust)
     planner.table  # noqa: B018 - built here, not inside a timed call
     heading = math.radians(heading_deg)
     t0 = time.perf_counter()
@@ -141,7 +143,8 @@ def measure(job: tuple[str, str, str, float, float | None, float]) -> dict[str, 
     probe = Probe(planner, heading, height, angle, guess)
     cold, cold_asked = farthest(optimum, probe.cold_plans)
     warm, warm_asked = farthest(optimum, probe.warm_plans) if guess is not None else (cold, 0)
-    out: dict[str, Any] = {"robot": robot, "limits": limits, "stroke": stroke, "height": height, "angle": angle,
+    out: dict[str, Any] = {"robot": robot, "limits": limits, "stroke": stroke, "robust": robust,
+                           "height": height, "angle": angle,
                            "heading": heading_deg, "reach_problem": optimum, "reach_time": reach_time,
                            "cold": cold, "warm": warm, "cold_asked": cold_asked, "warm_asked": warm_asked,
                            "plan_seconds": probe.seconds,

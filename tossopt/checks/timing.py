@@ -23,9 +23,10 @@ if TYPE_CHECKING:
     from ..robot import Robot
     from ..trajectory import ThrowTrajectory
 
-JITTER_TOLERANCE = 0.01
+JITTER_TOLERANCE = 0.025
 """Largest horizontal landing shift [m] a plan asked to bear ``release_jitter`` may show over
-that window of release errors."""
+that window of release errors. A robust plan's first-order shift is zero, so what is left grows
+with the square of the release error: 2.5 cm at the window's ends is 0.6 cm at half of it."""
 WINDOW_SAMPLES = 21
 """Release errors evaluated over a window (evenly spread, both ends included)."""
 DERIVATIVE_STEP = 1e-4
@@ -72,9 +73,7 @@ def release_timing(robot: Robot, trajectory: ThrowTrajectory, height: float, win
     if window > 0:
         times = np.clip(t_r + np.linspace(-window, window, WINDOW_SAMPLES), 0.0, trajectory.duration)
         shifts = np.linalg.norm(landing_at(robot, trajectory, times, height) - probes[1], axis=1)
-        worst = float(np.nanmax(shifts)) if not np.all(np.isnan(shifts)) else float("inf")
-        if np.any(np.isnan(shifts)):
-            worst = float("inf")
+        worst = float("inf") if np.any(np.isnan(shifts)) else float(np.max(shifts))
     return ReleaseTiming(sensitivity, float(window), worst)
 
 

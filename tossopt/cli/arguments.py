@@ -77,6 +77,13 @@ def _seed(text: str) -> int:
     return value
 
 
+def _jitter_ms(text: str) -> float:
+    value = _finite(text)
+    if not 0.0 <= value <= 100.0:
+        raise argparse.ArgumentTypeError(f"the release jitter must lie in [0, 100] ms, got {text}")
+    return value
+
+
 def _budget(text: str) -> int | None | str:
     if text in ("none", "default"):
         return None if text == "none" else text
@@ -188,6 +195,9 @@ def _add_request(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", type=_budget, default="default", metavar="N",
                    help="solver iterations the search may spend: a number, 'none' (no bound: slower at the edge "
                         "of the reach), or 'default' (the planner's own bound)")
+    p.add_argument("--release-jitter-ms", type=_jitter_ms, default=0.0, metavar="MS",
+                   help="plan a throw whose landing stays within 2.5 cm when the ball leaves up to this many "
+                        "milliseconds early or late (an unknown gripper delay; shorter reach); default 0")
 
 
 def build_parser() -> argparse.ArgumentParser:

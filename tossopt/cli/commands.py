@@ -22,7 +22,7 @@ def plan_request(args: argparse.Namespace, request: float | tuple[float, float] 
 
     options: dict[str, Any] = {} if args.budget == "default" else {"budget": args.budget}
     return plan((args.x, args.y, args.z), request, robot=args.robot, limits=args.limits, stroke=args.stroke,
-                **options)
+                release_jitter=args.release_jitter_ms * 1e-3, **options)
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

@@ -41,7 +41,8 @@ def vector(values: Any, digits: int) -> str:
 
 
 def describe_plan(p: Any) -> str:
-    """A plan in seven lines: target, robot, release, flight, landing, peaks, trajectory and solver."""
+    """A plan in seven lines: target, robot, release, flight, landing (and its sensitivity to the
+    release instant), peaks, trajectory and solver."""
     r = p.release
     lines = [
         f"target        {vector(p.target, 3)} m, {math.hypot(p.target[0], p.target[1]):.2f} m from the base",
@@ -49,7 +50,10 @@ def describe_plan(p: Any) -> str:
         f"release       at t = {r.time:.3f} s, {vector(r.position, 3)} m, {r.speed:.2f} m/s; "
         f"{r.fraction:.0%} of the way along the stroke",
         f"flight        {p.flight_time:.3f} s, approach {number(math.degrees(p.approach_angle), 2)} deg",
-        f"landing       {vector(p.landing, 4)} m, error {p.checks.landing_error * 1e3:.3f} mm",
+        f"landing       {vector(p.landing, 4)} m, error {p.checks.landing_error * 1e3:.3f} mm; moves "
+        f"{p.checks.release_sensitivity:.2f} mm per ms the ball leaves early or late"
+        + (f" (at most {p.checks.jitter_shift * 1e3:.1f} mm over ±{p.checks.release_jitter * 1e3:.0f} ms)"
+           if p.checks.release_jitter > 0 else ""),
         f"peak speed    {p.checks.max_speed_ratio * 100:.0f}% of the joint limit, peak torque "
         f"{p.checks.max_torque_ratio * 100:.0f}% of the effort limit",
         f"trajectory    {p.trajectory.duration:.3f} s; planned in {p.solver.total_time * 1e3:.1f} ms "

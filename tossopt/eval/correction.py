@@ -184,7 +184,8 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
     aim[:2] -= rest
     planner = planner or get_planner(plan.robot.name, plan.robot.limits.name, getattr(plan, "stroke", "free"))
     try:
-        corrected = planner.plan(aim, approach_request(plan), warm_start=plan, diagnose=False)
+        corrected = planner.plan(aim, approach_request(plan), warm_start=plan, diagnose=False,
+                                 release_jitter=float(getattr(plan.checks, "release_jitter", 0.0)))
     except TossoptError as exc:
         return CorrectedThrow(target, first, aim, None, refusal=str(exc))
     # The controller's delay measured for the first plan, plus the fitted release-time error.

@@ -98,13 +98,12 @@ class RobustRecord:
         return f"xy {100 * self.xy_error:.2f} cm{first}"
 
 
-def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[str, ...], tuple[str, ...], int]
-                        ) -> list[RobustRecord]:
+def evaluate_robustness(job: tuple[Any, ...]) -> list[RobustRecord]:
     """Plan one target and throw it under each scenario with each controller.
 
     Args:
-        job: ``(index, target, approach, robot, limits, scenarios, controllers, seed)`` (controllers
-            from :data:`CONTROLLERS`); the
+        job: ``(index, target, approach, robot, limits, scenarios, controllers, seed[, release_jitter])``
+            (controllers from :data:`CONTROLLERS`; plans robust to ``release_jitter`` [s] if given); the
             scenarios' random parts come from ``default_rng([seed, index, k])`` for the k-th
             scenario of :data:`SCENARIOS`, so a target's perturbations do not depend on which
             others run or in which order.
@@ -115,14 +114,15 @@ def evaluate_robustness(job: tuple[int, tuple[float, ...], Any, str, str, tuple[
     from ..planning.planner import get_planner
     from ..sim import simulate
 
-    index, target_t, approach, robot, limits, scenarios, controllers, seed = job
+    index, target_t, approach, robot, limits, scenarios, controllers, seed = job[:8]
+    jitter = float(job[8]) if len(job) > 8 else 0.0
     target = np.asarray(target_t, dtype=float)
     distance = math.hypot(target[0], target[1])
-    planner = get_planner(robot, limits)
+    planner = get_planner(robot, limits, robust=jitter > 0)
     try:
         # The grid's own plan offline, as in tossopt.eval.run (no iteration budget); the
         # correction's re-plan keeps the interactive budget.
-        plan: Any = planner.plan(target, approach, diagnose=False, budget=None)
+        plan: Any = planner.plan(target, approach, diagnose=False, budget=None, release_jitter=jitter)
     except TossoptError as exc:
         return [RobustRecord(index, target.tolist(), distance, s, "", c, False, refusal=str(exc))
                 for s in scenarios for c in controllers]

@@ -43,6 +43,9 @@ from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
 from .table import ReleaseTable
 
+ROBUST_JITTER = 0.02
+"""The release jitter [s] a robust planner's throws bear unless told otherwise (a WSG 50 on a
+fieldbus: a few milliseconds; the robustness benchmark's studied range: ±20 ms)."""
 SEARCH_BUDGET = 2000
 """IPOPT iterations one :meth:`Planner.plan` call may spend on its starts (each polish takes
 10–60; the budget bounds work, not time, so a request always gets the same answer)."""
@@ -182,14 +185,15 @@ class Planner:
     def plan(self, target: Any, approach_angle: float | tuple[float, float] | None = None, *,
              warm_start: Plan | None = None, diagnose: bool = True, budget: int | None = SEARCH_BUDGET,
              initial_guess: np.ndarray | None = None, initial_multipliers: dict[str, np.ndarray] | None = None,
-             release_jitter: float = 0.0) -> Plan:
+             release_jitter: float | None = None) -> Plan:
         """Plan a throw; see :func:`tossopt.plan`.
 
         ``diagnose=False``: the same search, but a refusal says only what the search tried.
         ``initial_guess`` (and its ``initial_multipliers``): a solution vector of this
-        planner's problem to try first (a saved plan's, to replay it). A ``release_jitter`` above
-        zero is planned by the robust variant of this planner (:meth:`variant`)."""
-        jitter = check_jitter(release_jitter)
+        planner's problem to try first (a saved plan's, to replay it). ``release_jitter``: by
+        default 0 for a plain planner and :data:`ROBUST_JITTER` for a robust one; a jitter of
+        the other kind is planned by the other variant of this planner (:meth:`variant`)."""
+        jitter = (ROBUST_JITTER if self.robust else 0.0) if release_jitter is None else check_jitter(release_jitter)
         if (jitter > 0) != self.robust:
             return self.variant(jitter > 0).plan(target, approach_angle, warm_start=warm_start, diagnose=diagnose,
                                                  budget=budget, initial_guess=initial_guess,
@@ -358,7 +362,7 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
         warm_start: a previous plan of the same robot, typically for a neighbouring target.
         budget: IPOPT iterations the search may spend (default :data:`SEARCH_BUDGET`); ``None``
             for no bound.
-        release_jitter: [s] the landing must stay within 1 cm when the ball leaves up to this
+        release_jitter: [s] the landing must stay within 2.5 cm when the ball leaves up to this
             early or late (an unknown gripper delay): the throw is planned so that the landing's
             first-order sensitivity to the release instant is zero (the path accelerates
             through the release; see :mod:`tossopt.planning.timing`) and checked over the

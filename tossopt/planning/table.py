@@ -198,12 +198,12 @@ class ReleaseTable:
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
         ratios = ratios[keep]
         if robust:
-            acceleration, push = acceleration[keep], push[keep]
+            acceleration = acceleration[keep]
         else:
-            acceleration, push = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity), None
+            acceleration = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity)
         violation = self._release_violation(chosen, velocity, acceleration) + rough[keep]
         return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios, velocity, acceleration,
-                            turn, flight[keep], violation, count, push)
+                            turn, flight[keep], violation, count, push[keep] if robust else None)
 
     def _launch(self, rows: np.ndarray, distance: float, height: float, tan_a: np.ndarray, branch: np.ndarray,
                 steps: int, d: np.ndarray | None) -> tuple[np.ndarray, ...]:

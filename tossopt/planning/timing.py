@@ -45,12 +45,13 @@ PUSH_SHARE = 0.8
 Ruckig's room to blend into it)."""
 
 
-def pushed_ramp(push: ca.SX, by_acceleration: ca.SX, by_jerk: ca.SX) -> ca.SX:
+def pushed_ramp(push: Any, by_acceleration: Any, by_jerk: Any) -> Any:
     """An upper bound of the path length [s at release speed] from rest to the release state
     with the path accelerating at ``push`` (or from it to rest), given the path's ``1/A`` and
     ``1/J`` (``by_acceleration``, ``by_jerk``): the ramp to the overshoot speed ``1 + o``
     (``o = push²/(2J)``) at zero acceleration, ``(1+o)²/(2A) + (1+o) A/(2J)``, then the jerk phase
-    to ``push`` at no more than that speed, ``|push| (1+o)/J``. With ``push = 0``: the plain ramp."""
+    to ``push`` at no more than that speed, ``|push| (1+o)/J``. With ``push = 0``: the plain ramp
+    (CasADi and NumPy values alike)."""
     peak = 1.0 + 0.5 * push**2 * by_jerk
     size = (push**2 + 1e-12) ** 0.5
     return 0.5 * peak**2 * by_acceleration + 0.5 * peak * by_jerk / by_acceleration + size * by_jerk * peak
