@@ -59,3 +59,7 @@ class UnknownScenario(InvalidRequest, KeyError):
     def __str__(self) -> str:
         # KeyError would quote the message; this is a sentence.
         return str(self.args[0]) if self.args else ""
+
+
+class EngineUnavailable(TossoptError, ImportError):
+    """A simulation engine was asked for whose Python package is not installed (an ``ImportError`` too)."""

@@ -38,7 +38,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Any
 
+from ..errors import InvalidRequest
 from .control import ArmGains
 from .gripper import GripperSettings
 from .measure import measure
@@ -49,7 +51,9 @@ from .scene import SceneOptions
 from .schedule import StepClock
 from .settings import RELEASE_MODES, PlanLike, SimSettings, check_settings
 
-__all__ = ["RELEASE_MODES", "run_throw", "simulate"]
+__all__ = ["ENGINES", "RELEASE_MODES", "run_throw", "simulate"]
+
+ENGINES = ("mujoco", "drake")
 
 
 def simulate(
@@ -69,8 +73,10 @@ def simulate(
     release_dt: float | None = 1e-4,
     release_window: tuple[float, float] = (0.005, 0.02),
     perturbation: Perturbation | None = None,
+    engine: str = "mujoco",
+    engine_options: Any = None,
 ) -> SimResult:
-    """Simulate a plan in MuJoCo with a contact gripper and report where the ball lands.
+    """Simulate a plan in MuJoCo (or Drake) with a contact gripper and report where the ball lands.
 
     Args:
         plan: a :class:`tossopt.Plan` (or anything with its ``target``, ``approach_angle``,
@@ -105,12 +111,17 @@ def simulate(
             faster than the controller believes (negative delay) opens that long before the
             command; for the seed controller, whose command time is not known in advance, the
             throw is first run unperturbed in timing to find it. Default: none.
+        engine: ``"mujoco"`` or ``"drake"`` (:mod:`tossopt.drake`, ``pip install 'tossopt[drake]'``:
+            the same URDF, controllers and measurement in a Drake plant, whose single step is its
+            ``DrakeSettings.time_step``, so ``dt`` and ``release_dt`` set only the flight's samples).
+        engine_options: Drake's physics options, a :class:`tossopt.drake.DrakeSettings`; None for its default.
 
     Returns:
         A :class:`SimResult`.
 
     Raises:
-        InvalidRequest: (a ``ValueError`` too) for something that is not a plan, an unknown release
+        EngineUnavailable: ``engine="drake"`` without pydrake installed.
+        InvalidRequest: (a ``ValueError`` too) for something that is not a plan, an unknown engine or release
             mode, settings of the wrong type, or times and thresholds that are not finite numbers
             (NumPy scalars are numbers) or lie outside their ranges: ``0 < dt <= 0.01`` s,
             ``1e-6 <= release_dt <= dt``, ``settle`` and ``max_hold`` at most 10 s,
@@ -120,6 +131,10 @@ def simulate(
             most :data:`~tossopt.sim.settings.MAX_STEPS` steps in all.
     """
     started = time.perf_counter()
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise InvalidRequest(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}")
+    if engine == "mujoco" and engine_options is not None:
+        raise InvalidRequest("engine_options are the Drake engine's: leave them out for engine='mujoco'")
     settings = check_settings(plan, release=release, threshold_deg=threshold_deg, dt=dt, settle=settle, hold=hold,
                               max_hold=max_hold, gains=gains, scene_options=scene_options,
                               gripper_period=gripper_period, gripper_settings=gripper_settings,
@@ -131,18 +146,22 @@ def simulate(
         # controller commands (the arm's motion up to then does not depend on the gripper).
         dry_run = dataclasses.replace(settings,
                                       perturbation=dataclasses.replace(settings.perturbation, opening_delay=0.0))
-        dry = run_throw(plan, dry_run, started, open_at=None)
+        dry = run_throw(plan, dry_run, started, open_at=None, engine=engine, engine_options=engine_options)
         if not math.isfinite(dry.open_command_time):
             return dry
         open_at = max(dry.open_command_time + settings.perturbation.opening_delay, 0.0)
-    return run_throw(plan, settings, started, open_at=open_at)
+    return run_throw(plan, settings, started, open_at=open_at, engine=engine, engine_options=engine_options)
 
 
-def run_throw(plan: PlanLike, settings: SimSettings, started: float, *, open_at: float | None) -> SimResult:
+def run_throw(plan: PlanLike, settings: SimSettings, started: float, *, open_at: float | None,
+              engine: str = "mujoco", engine_options: Any = None) -> SimResult:
     """:func:`simulate` after its settings are checked; ``open_at`` [s]: open then, whatever the controller says.
 
     ``started`` is the ``time.perf_counter()`` of the call, for the result's ``wall_time``.
     """
+    if engine == "drake":
+        from ..drake.engine import run_drake_throw
+        return run_drake_throw(plan, settings, started, open_at=open_at, options=engine_options)
     setup = set_up(plan, settings, open_at)
     clock = StepClock(plan.trajectory, settings, setup.open_time)
     recording = step_through(plan, settings, setup, clock)
