@@ -15,6 +15,10 @@ class UnknownRobot(InvalidRequest):
     """No robot or limits profile of that name ships with tossopt."""
 
 
+class RobotFilesMissing(TossoptError, FileNotFoundError):
+    """A robot's description file or mesh is not where it should be (it names the file and the fix)."""
+
+
 class InfeasibleThrow(TossoptError):
     """No throw within the robot's limits reaches the request.
 
@@ -47,6 +51,21 @@ class InfeasibleThrow(TossoptError):
 
 class PlanCheckFailed(TossoptError):
     """A solved plan failed an independent check; it is never returned to the caller."""
+
+
+class UnsafeTrajectory(TossoptError):
+    """A trajectory about to be exported for a robot is not safe to run; nothing was written.
+
+    Safe means: it starts at rest at ``q_pre``, ends at rest, and keeps every joint limit of the
+    arm's physical profile (range, speed, acceleration, jerk, torque) at the export rate.
+
+    Attributes:
+        violations: each broken condition in words, with the value and the limit.
+    """
+
+    def __init__(self, message: str, *, violations: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.violations = violations
 
 
 class SimulationFailed(TossoptError, RuntimeError):

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import threading
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,9 +15,18 @@ import numpy as np
 import pinocchio as pin
 
 from .arrays import readonly as _readonly
-from .errors import InvalidRequest, UnknownRobot
+from .description import (
+    Placement,
+    compose_urdf,
+    example_robot_data_dir,
+    example_robot_file,
+    rpy_of_axes,
+)
+from .errors import InvalidRequest, RobotFilesMissing, UnknownRobot
+from .gripper import Gripper
 
-ROBOT_NAMES = ("iiwa7", "iiwa14")
+ROBOT_NAMES = ("iiwa7", "iiwa14", "panda", "ur5", "xarm7")
+"""The shipped robots: two hand-written iiwa models, and three arms of example-robot-data."""
 LIMIT_PROFILES = ("datasheet", "seed")
 
 
@@ -102,10 +113,21 @@ class Limits:
 
 @dataclass(frozen=True)
 class Ball:
-    """The thrown object: a sphere of ``radius`` [m] and ``mass`` [kg]."""
+    """The thrown object: a sphere of ``radius`` [m] and ``mass`` [kg].
+
+    Raises:
+        InvalidRequest: if either is not a positive finite number.
+    """
 
     radius: float = 0.04
     mass: float = 0.028
+
+    def __post_init__(self) -> None:
+        for key, unit in (("radius", "[m]"), ("mass", "[kg]")):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise InvalidRequest(f"ball {key} must be a positive number {unit}, got {value!r}")
+            object.__setattr__(self, key, float(value))
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,15 +135,16 @@ class Robot:
     """An arm with its gripper, ready for planning.
 
     Attributes:
-        name: the robot's name (``"iiwa7"``, ``"iiwa14"``).
+        name: the robot's name (``"iiwa7"``, ``"panda"``, or a user's).
         model: the ``pinocchio.Model`` (``nq`` joints) used for planning: the arm with its fingers
             locked closed on the ball, the ball's mass added at the object frame.
         full_model: the model with the two finger joints (for playback and simulation).
-        object_frame: name of the frame at the grasped ball's centre.
+        object_frame: name of the frame at the grasped ball's centre (axes: see :mod:`tossopt.gripper`).
         limits: the arm's joint limits, one value per joint of ``model``.
         ball: the thrown object.
-        urdf_path: the URDF the models were built from.
-        gripper: gripper facts from ``limits.json`` (finger joint names, force, speed).
+        urdf_path: the URDF the models were built from (mesh paths absolute).
+        gripper: the gripper's facts (a :class:`~tossopt.gripper.Gripper`).
+        srdf_path: the arm's SRDF, whose disabled pairs the self-collision check skips, or ``None``.
 
     Raises:
         InvalidRequest: if the limits are not for ``model``'s ``nq`` joints.
@@ -134,7 +157,8 @@ class Robot:
     limits: Limits
     ball: Ball
     urdf_path: Path
-    gripper: dict[str, Any] = field(default_factory=dict)
+    gripper: Gripper
+    srdf_path: Path | None = None
 
     def __repr__(self) -> str:
         return (f"Robot({self.name}, {self.nq} joints, {self.limits.name} limits, ball {self.ball.radius * 100:.0f} cm "
@@ -200,6 +224,78 @@ class Robot:
         return out
 
 
+    def finger_joint_ids(self) -> list[int]:
+        """The finger joints' ids in :attr:`full_model`."""
+        return [int(self.full_model.getJointId(j)) for j in self.gripper.finger_joints]
+
+    def grip_configuration(self) -> np.ndarray:
+        """A configuration of :attr:`full_model` with the fingers closed on the ball (the arm at
+        its neutral values): the one the planning model locks the fingers at."""
+        q = pin.neutral(self.full_model)
+        for jid in self.finger_joint_ids():
+            q[self.full_model.joints[jid].idx_q] = self.ball.radius
+        return q
+
+    @classmethod
+    def from_urdf(cls, urdf: str | Path, *, limits: Limits | Mapping[str, Any], gripper: Gripper | Mapping[str, Any],
+                  object_frame: str = "ball_center", ball: Ball | None = None, name: str | None = None,
+                  package_dirs: Sequence[str | Path] = (), srdf: str | Path | None = None,
+                  object_placement: Placement | None = None) -> Robot:
+        """A robot from any URDF of an arm with a two-finger gripper.
+
+        Args:
+            urdf: the URDF file; its meshes may be ``package://…`` (found in ``package_dirs``),
+                relative or absolute.
+            limits: the arm's :class:`Limits` (or a mapping of their fields): URDFs carry no
+                acceleration or jerk limits, and often placeholder speeds.
+            gripper: the gripper's facts (:class:`~tossopt.gripper.Gripper`, or a mapping of its fields).
+            object_frame: the frame at the grasped ball's centre (x: closing axis, y: out of the palm).
+            ball: the thrown ball; default :class:`Ball()` (8 cm, 28 g).
+            name: the robot's name; default the URDF's file stem.
+            package_dirs: folders holding the packages ``package://`` names.
+            srdf: an SRDF whose ``disable_collisions`` pairs the self-collision check skips.
+            object_placement: add ``object_frame`` at this placement (when the URDF lacks it).
+
+        Raises:
+            RobotFilesMissing: a file or mesh is missing.
+            InvalidRequest: no such frame or finger joint, limits not one per arm joint.
+        """
+        name = name or Path(urdf).stem
+        dirs = [Path(d) for d in package_dirs]
+        path = compose_urdf(Path(urdf), name=name, package_dirs=dirs, object_frame=object_frame,
+                                        object_placement=object_placement)
+        if not isinstance(limits, Limits):
+            limits = Limits(**{k: v for k, v in dict(limits).items() if k in Limits.__dataclass_fields__})
+        if not isinstance(gripper, Gripper):
+            gripper = Gripper.from_facts(gripper)
+        return _build(name, path, limits, gripper, ball or Ball(), object_frame,
+                      Path(srdf) if srdf is not None else None)
+
+
+def _build(name: str, urdf: Path, limits: Limits, gripper: Gripper, ball: Ball, object_frame: str,
+           srdf: Path | None) -> Robot:
+    full = pin.buildModelFromUrdf(str(urdf))
+    if not full.existFrame(object_frame):
+        raise InvalidRequest(f"{name}: the URDF has no frame {object_frame!r}; add a fixed link at the grasped ball's "
+                             "centre, or pass object_placement=")
+    for joint in gripper.finger_joints:
+        if not full.existJointName(joint):
+            raise InvalidRequest(f"{name}: the URDF has no finger joint {joint!r} (its joints: "
+                                 f"{', '.join(list(full.names)[1:])})")
+    if srdf is not None and not srdf.is_file():
+        raise RobotFilesMissing(f"{name}: no SRDF at {srdf}")
+    finger_ids = [full.getJointId(j) for j in gripper.finger_joints]
+    closed = pin.neutral(full)
+    for jid in finger_ids:
+        closed[full.joints[jid].idx_q] = ball.radius
+    model = pin.buildReducedModel(full, finger_ids, closed)
+    frame = model.frames[model.getFrameId(object_frame)]
+    # The ball rides on the last link until release: add its inertia at the object frame.
+    model.appendBodyToJoint(frame.parentJoint, pin.Inertia.FromSphere(ball.mass, ball.radius), frame.placement)
+    return Robot(name=name, model=model, full_model=full, object_frame=object_frame, limits=limits, ball=ball,
+                 urdf_path=urdf, gripper=gripper, srdf_path=srdf)
+
+
 def _check_name(value: str, allowed: tuple[str, ...], what: str) -> None:
     if not isinstance(value, str) or value not in allowed:
         raise UnknownRobot(
@@ -211,49 +307,48 @@ _LOADING = threading.Lock()
 
 
 def load_robot(name: str = "iiwa7", limits: str = "datasheet") -> Robot:
-    """Load an iiwa with its WSG 50-like gripper (once per name and limits profile: every call,
-    from any thread, gets the same :class:`Robot`).
+    """Load a shipped robot (once per name and limits profile: every call, from any thread, gets
+    the same :class:`Robot`).
 
     Args:
-        name: ``"iiwa7"`` (KUKA LBR iiwa 7 R800, the seed's arm) or ``"iiwa14"``.
+        name: ``"iiwa7"`` (KUKA LBR iiwa 7 R800, the seed's arm), ``"iiwa14"``, or an arm of
+            example-robot-data: ``"panda"`` (Franka Emika Panda and its hand), ``"ur5"`` and
+            ``"xarm7"`` (with the project's WSG 50-like gripper mounted).
         limits: ``"datasheet"`` (real limits) or ``"seed"`` (relaxed, not physical).
 
     Raises:
         UnknownRobot: for any other name.
+        RobotFilesMissing: an example-robot-data arm whose package or files are not installed.
     """
     with _LOADING:
         return _load_robot(name, limits)
 
 
-@functools.lru_cache(maxsize=8)
+def _placement(facts: Mapping[str, Any]) -> Placement:
+    rpy = tuple(facts["rpy"]) if "rpy" in facts else rpy_of_axes(facts["closing"], facts["approach"])
+    return Placement(str(facts["parent"]), tuple(facts.get("xyz", (0.0, 0.0, 0.0))), rpy)  # type: ignore[arg-type]
+
+
+@functools.lru_cache(maxsize=16)
 def _load_robot(name: str, limits: str) -> Robot:
     _check_name(name, ROBOT_NAMES, "robot")
     _check_name(limits, LIMIT_PROFILES, "limits profile")
     facts = _facts()
     entry = facts["robots"][name]
-    urdf = robots_dir() / entry["urdf"]
-    full = pin.buildModelFromUrdf(str(urdf))
-    ball = Ball(**facts["ball"])
-    gripper = facts["gripper"]
-    finger_ids = [full.getJointId(j) for j in gripper["finger_joints"]]
-    closed = pin.neutral(full)
-    for jid in finger_ids:
-        closed[full.joints[jid].idx_q] = ball.radius
-    model = pin.buildReducedModel(full, finger_ids, closed)
-    frame = model.frames[model.getFrameId(entry["object_frame"])]
-    # The ball rides on the last link until release: add its inertia at the object frame.
-    model.appendBodyToJoint(
-        frame.parentJoint,
-        pin.Inertia.FromSphere(ball.mass, ball.radius),
-        frame.placement,
-    )
-    return Robot(
-        name=name,
-        model=model,
-        full_model=full,
-        object_frame=entry["object_frame"],
-        limits=Limits.load(name, limits),
-        ball=ball,
-        urdf_path=urdf,
-        gripper=dict(gripper),
-    )
+    gripper = Gripper.from_facts(facts["grippers"][entry["gripper"]])
+    ball = Ball(**{k: v for k, v in entry.get("ball", facts["ball"]).items() if k in ("radius", "mass")})
+    source = entry.get("source")
+    srdf = None
+    if source is None:
+        urdf = robots_dir() / entry["urdf"]
+    else:
+        share = example_robot_data_dir()
+        mount = entry.get("gripper_mount")
+        urdf = compose_urdf(
+            example_robot_file(source["urdf"]), name=name, package_dirs=[share],
+            object_frame=entry["object_frame"],
+            object_placement=_placement(entry["object_placement"]) if "object_placement" in entry else None,
+            gripper_mount=_placement(mount) if mount else None,
+            gripper_source=robots_dir() / "iiwa7.urdf")
+        srdf = example_robot_file(source["srdf"]) if "srdf" in source else None
+    return _build(name, urdf, Limits.load(name, limits), gripper, ball, entry["object_frame"], srdf)

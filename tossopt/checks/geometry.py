@@ -35,8 +35,6 @@ SELF_MARGIN = 5e-3
 """Smallest clearance [m] required between two links (and the grasped ball) along the stroke."""
 TABLE_STEP = math.radians(0.5)
 """Angle step [rad] of the tables of pairs that only one joint moves."""
-GRIPPER_LINKS = ("wsg_body", "wsg_left_finger", "wsg_right_finger")
-"""The gripper's links: the flying ball is checked against them only in :attr:`CollisionModel.ball_all`."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +81,20 @@ class Workspace:
         return found
 
 
+def convex_hulls(geometry: pin.GeometryModel) -> None:
+    """Replace every mesh of ``geometry`` by its convex hull (coal's), in place.
+
+    coal's distance between two triangle soups is unsigned (0 once they overlap) and slow; between
+    convex shapes it is GJK/EPA's signed distance, which the certificate of the stroke needs. The
+    collision meshes of example-robot-data's arms are one convex-ish shell per link.
+    """
+    for obj in geometry.geometryObjects:
+        shape = obj.geometry
+        if isinstance(shape, coal.BVHModelBase):
+            shape.buildConvexRepresentation(False)
+            obj.geometry = shape.convex
+
+
 class CollisionModel:
     """A robot's collision geometry, its pair groups and their distances at any configuration.
 
@@ -92,12 +104,10 @@ class CollisionModel:
     def __init__(self, robot: Robot) -> None:
         full = robot.full_model
         full_geometry = pin.buildGeomFromUrdf(full, str(robot.urdf_path), pin.GeometryType.COLLISION)
-        finger_ids = [full.getJointId(j) for j in robot.gripper["finger_joints"]]
-        closed = pin.neutral(full)
-        for jid in finger_ids:
-            closed[full.joints[jid].idx_q] = robot.ball.radius
+        convex_hulls(full_geometry)
         # The same reduction as robot.load_robot, with the geometry carried along.
-        self.model, self.geometry = pin.buildReducedModel(full, full_geometry, finger_ids, closed)
+        self.model, self.geometry = pin.buildReducedModel(full, full_geometry, robot.finger_joint_ids(),
+                                                          robot.grip_configuration())
         if self.model.nq != robot.model.nq or list(self.model.names) != list(robot.model.names):
             raise RuntimeError("collision model disagrees with the planning model's joints")
         gm, radius, n_joints = self.geometry, robot.ball.radius, int(self.model.njoints)
@@ -111,7 +121,7 @@ class CollisionModel:
         self.names = [geometry_name(self.model, g) for g in gm.geometryObjects]
         joint_of = [int(g.parentJoint) for g in gm.geometryObjects]
         self.reach = joint_reach(self.model, gm)
-        pairs, self.excluded = self_pairs(self.model, gm)
+        pairs, self.excluded = self_pairs(self.model, gm, robot.srdf_path)
         # Self pairs grouped by the first joint that moves them (rates from it to the last joint).
         by_first: dict[int, list[int]] = {}
         one_joint: list[tuple[int, int]] = []
@@ -125,8 +135,9 @@ class CollisionModel:
             else:
                 by_first.setdefault(moving[0], []).append(self._add_pair(i, j))
         movers = [i for i, j in enumerate(joint_of) if j >= 2 and i not in (floor, self.ball)]
-        arm = [i for i in range(floor) if self.names[i] not in (GRASPED_BALL, *GRIPPER_LINKS)]
-        hand = [i for i in range(floor) if self.names[i] in GRIPPER_LINKS]
+        gripper_links = robot.gripper.links
+        arm = [i for i in range(floor) if self.names[i] not in (GRASPED_BALL, *gripper_links)]
+        hand = [i for i in range(floor) if self.names[i] in gripper_links]
         self.self_groups = [PairGroup(tuple(ks), np.arange(first, n_joints) - 1)
                             for first, ks in sorted(by_first.items())]
         self.floor_group = PairGroup(tuple(self._add_pair(i, floor) for i in movers), np.arange(2, n_joints) - 1)

@@ -12,6 +12,7 @@ How fast a distance can change along a stroke is bounded with each joint's reach
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import coal
 import numpy as np
@@ -30,15 +31,28 @@ def geometry_name(model: pin.Model, geometry: pin.GeometryObject) -> str:
     return GRASPED_BALL if geometry.name == "ball_grasped" else str(model.frames[geometry.parentFrame].name)
 
 
-def self_pairs(model: pin.Model, geometry: pin.GeometryModel) -> tuple[list[tuple[int, int]], list[str]]:
+def srdf_disabled(model: pin.Model, geometry: pin.GeometryModel, srdf: Path) -> set[tuple[int, int]]:
+    """The geometry pairs an SRDF's ``disable_collisions`` entries switch off (Pinocchio's
+    ``removeCollisionPairs`` on a copy holding every pair)."""
+    every = geometry.copy()
+    every.addAllCollisionPairs()
+    before = {(p.first, p.second) for p in every.collisionPairs}
+    pin.removeCollisionPairs(model, every, str(srdf), False)
+    return before - {(p.first, p.second) for p in every.collisionPairs}
+
+
+def self_pairs(model: pin.Model, geometry: pin.GeometryModel,
+               srdf: Path | None = None) -> tuple[list[tuple[int, int]], list[str]]:
     """The self-collision pairs (geometry indices), and the excluded ones with the reason.
 
     Excluded: two objects on one joint (link 7, the palm, the locked fingers and the grasped ball are
     one rigid body); parent and child links (their cylinders meet at the shared joint by
-    construction, at every angle). Every other pair is checked, the grasped ball with every link the
-    palm is checked with.
+    construction, at every angle); pairs the arm's SRDF disables (its maker found them adjacent or
+    never in contact). Every other pair is checked, the grasped ball with every link the palm is
+    checked with.
     """
     keep, excluded = [], []
+    disabled = srdf_disabled(model, geometry, srdf) if srdf is not None else set()
     robot = [i for i, g in enumerate(geometry.geometryObjects) if g.name not in NOT_ARM]
     for n, i in enumerate(robot):
         for j in robot[n + 1:]:
@@ -48,6 +62,8 @@ def self_pairs(model: pin.Model, geometry: pin.GeometryModel) -> tuple[list[tupl
                 excluded.append(f"{names}: one rigid body")
             elif model.parents[max(a.parentJoint, b.parentJoint)] == min(a.parentJoint, b.parentJoint):
                 excluded.append(f"{names}: parent and child, touching at their joint")
+            elif (i, j) in disabled:
+                excluded.append(f"{names}: disabled by the SRDF")
             else:
                 keep.append((i, j))
     return keep, excluded

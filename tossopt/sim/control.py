@@ -47,16 +47,11 @@ class ArmGains:
 
 def _arm_without_ball(scene: Scene) -> pin.Model:
     robot = scene.robot
-    full = robot.full_model
-    finger_ids = [full.getJointId(j) for j in robot.gripper["finger_joints"]]
-    closed = pin.neutral(full)
-    for jid in finger_ids:
-        closed[full.joints[jid].idx_q] = robot.ball.radius
-    return pin.buildReducedModel(full, finger_ids, closed)
+    return pin.buildReducedModel(robot.full_model, robot.finger_joint_ids(), robot.grip_configuration())
 
 
 class ArmController:
-    """Computed-torque control of the seven arm joints of a scene.
+    """Computed-torque control of the arm joints of a scene.
 
     Args:
         scene: the scene whose arm motors it drives.
@@ -71,7 +66,7 @@ class ArmController:
         self._data_with = self._with_ball.createData()
         self._data_without = self._without_ball.createData()
         self._limit = np.asarray(scene.robot.limits.effort) if scene.torque_limited else None
-        self.last_command = np.zeros(7)
+        self.last_command = np.zeros(scene.robot.nq)
 
     def __repr__(self) -> str:
         clipped = "clipped at the effort limits" if self._limit is not None else "unclipped"
@@ -79,7 +74,7 @@ class ArmController:
 
     def torque(self, q: np.ndarray, dq: np.ndarray, q_ref: np.ndarray, dq_ref: np.ndarray,
                ddq_ref: np.ndarray, *, holding: bool) -> np.ndarray:
-        """Joint torques [N·m] (unclipped) for measured ``q``, ``dq`` and a reference (all (7,)).
+        """Joint torques [N·m] (unclipped) for measured ``q``, ``dq`` and a reference (all (nq,)).
 
         Args:
             holding: whether the ball is still in the hand (selects the model with its mass).
@@ -94,11 +89,11 @@ class ArmController:
         """Compute the torque from the state in ``data``, clip it and write it to ``data.ctrl``.
 
         Args:
-            measured: ``(q, dq)`` (7,) as the sensors read them [rad], [rad/s]; default the true
+            measured: ``(q, dq)`` (nq,) as the sensors read them [rad], [rad/s]; default the true
                 state in ``data``.
 
         Returns:
-            The clipped torque (7,) [N·m]; the unclipped one is kept in ``last_command``.
+            The clipped torque (nq,) [N·m]; the unclipped one is kept in ``last_command``.
         """
         scene = self.scene
         q, dq = measured if measured is not None else (data.qpos[scene.arm_qpos], data.qvel[scene.arm_dof])

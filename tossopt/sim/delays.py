@@ -23,7 +23,7 @@ from ..validation import finite_number
 from .grasp import GraspMotion
 from .gripper import GripperSettings
 from .rig import ReleaseTiming, check_rig_arguments, run_rig
-from .scene import Scene
+from .scene import Scene, rest_configuration
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ def measure_release(
         scene: the scene to measure in.
         motion: the grasp frame's motion at release, or just its (3,) load [m/s²] (a frame
             that does not turn).
-        q: (7,) arm configuration of the fixture [rad]; default the zero configuration.
+        q: (nq,) arm configuration of the fixture [rad]; default :func:`~tossopt.sim.scene.rest_configuration`.
         settle: grip time before the command [s].
         settings: gripper settings (a ``command_period`` is ignored).
         release_dt: physics step around the open command [s].
@@ -126,7 +126,7 @@ def measure_opening_delay(
 
     Args:
         scene: the scene to measure in (its contact and servo settings are what is measured).
-        q: (7,) arm configuration [rad]; default: the zero configuration (arm straight up).
+        q: (nq,) arm configuration [rad]; default :func:`~tossopt.sim.scene.rest_configuration`.
         settle: grip time before the command [s].
         settings: gripper settings (a ``command_period`` is ignored: the command is on a tick).
         max_time: give up this long after the command [s].
@@ -167,5 +167,5 @@ def _cached_delay(scene: Scene, q_key: tuple[float, ...], settings: GripperSetti
 def opening_delay(scene: Scene, q: np.ndarray | None = None,
                   settings: GripperSettings | None = None) -> OpeningDelay:
     """:func:`measure_opening_delay` in the default rig, cached per scene, configuration and settings."""
-    key = tuple(np.round(np.zeros(7) if q is None else np.asarray(q, float), 6))
+    key = tuple(np.round(rest_configuration(scene.robot) if q is None else np.asarray(q, float), 6))
     return _cached_delay(scene, key, settings)

@@ -80,7 +80,7 @@ def _joints(value: Any, name: str, n: int) -> np.ndarray:
 
 
 def grasp_motion(robot: Robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> GraspMotion:
-    """How the grasp frame moves at the joint state ``q``, ``dq``, ``ddq`` (7,), in its own axes.
+    """How the grasp frame moves at the joint state ``q``, ``dq``, ``ddq`` (nq,), in its own axes.
 
     Its ``load`` is ``R^T (g − a)``, with ``a`` the frame origin's acceleration and ``R`` its
     rotation: the ball's acceleration relative to the gripper just after a sharp release (the

@@ -1,6 +1,6 @@
-"""The WSG 50-like gripper: a grip command, a speed- and acceleration-limited opening.
+"""The gripper controller (any parallel gripper): a grip command, a speed- and acceleration-limited opening.
 
-The fingers are MuJoCo position servos limited to 40 N (see :mod:`tossopt.sim.scene`). The
+The fingers are MuJoCo position servos limited to the gripper's force (40 N for the WSG 50) (see :mod:`tossopt.sim.scene`). The
 servo cannot limit speed, so the gripper controller moves the servo set-point along a
 trapezoidal profile: from the fingers' measured position, at most ``max_acceleration``
 (5 m/s²) up to ``max_speed`` (0.42 m/s), to fully open. The grip command puts the set-point
@@ -15,7 +15,9 @@ How long the ball takes to leave the opening fingers is measured in a rig
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -56,7 +58,7 @@ class GripperSettings:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def from_robot_facts(cls, gripper: dict[str, float], *, command_period: float = 0.0) -> GripperSettings:
+    def from_robot_facts(cls, gripper: Mapping[str, Any], *, command_period: float = 0.0) -> GripperSettings:
         """Settings from ``Robot.gripper`` (the facts in ``robots/limits.json``)."""
         return cls(
             max_speed=float(gripper["max_speed"]),

@@ -224,7 +224,7 @@ class JointSensor:
         return f"JointSensor(noise {self.position_noise * 1e3:g} mrad, {self.velocity_noise:g} rad/s)"
 
     def read(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measured ``q`` [rad] and ``dq`` [rad/s] (7,) for the true ones (returned as they are without noise)."""
+        """Measured ``q`` [rad] and ``dq`` [rad/s] (nq,) for the true ones (returned as they are without noise)."""
         if self._rng is None:
             return q, dq
         return (q + self._rng.normal(0.0, self.position_noise, q.shape),

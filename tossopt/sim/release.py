@@ -24,7 +24,7 @@ class ReleaseController(Protocol):
     """Decides, once per control step, whether to command the gripper open."""
 
     def should_open(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
-        """Whether to open at time ``t`` [s] given measured ``q`` [rad] and ``dq`` [rad/s] (7,)."""
+        """Whether to open at time ``t`` [s] given measured ``q`` [rad] and ``dq`` [rad/s] (nq,)."""
         ...
 
 

@@ -62,9 +62,9 @@ class SimResult:
         times: (N,) sample times [s]: ``dt`` apart, ``release_timestep`` apart in the release
             window (see :func:`tossopt.sim.simulate`). ball_positions, ball_velocities: (N, 3) [m], [m/s];
             MuJoCo's while the ball touches the robot, the closed-form flight after.
-        joint_positions, joint_velocities, joint_references: (M, 7) for ``times[:M]`` (M <= N):
+        joint_positions, joint_velocities, joint_references: (M, nq) for ``times[:M]`` (M <= N):
             measured and planned arm state [rad], [rad/s].
-        joint_torques: (M, 7) torques applied [N·m]. commanded_torques: (M, 7) before clipping.
+        joint_torques: (M, nq) torques applied [N·m]. commanded_torques: (M, nq) before clipping.
         finger_positions: (M, 2) finger joint values [m].
         finger_contact, robot_contact: (M,) whether the ball touched a finger / any robot geom.
         limits: the limits the throw was simulated under.
@@ -161,12 +161,12 @@ class SimResult:
 
     @property
     def max_torque_ratio(self) -> np.ndarray:
-        """(7,) largest applied ``|τ|`` over the effort limit, per joint."""
+        """(nq,) largest applied ``|τ|`` over the effort limit, per joint."""
         return np.max(np.abs(self.joint_torques), axis=0) / self.limits.effort
 
     @property
     def max_speed_ratio(self) -> np.ndarray:
-        """(7,) largest measured ``|dq|`` over the velocity limit, per joint."""
+        """(nq,) largest measured ``|dq|`` over the velocity limit, per joint."""
         return np.max(np.abs(self.joint_velocities), axis=0) / self.limits.velocity
 
     def limit_violations(self, tolerance: float = 0.01) -> list[str]:

@@ -21,12 +21,12 @@ from ..validation import finite_number
 from .control import ArmController
 from .grasp import GraspMotion, vector_text
 from .gripper import Gripper, GripperSettings
-from .scene import Scene
+from .scene import Scene, rest_configuration
 
 
 def check_rig_arguments(scene: Scene, q: np.ndarray | None, settle: float, max_time: float,
                         release_dt: float | None, settings: GripperSettings | None) -> np.ndarray:
-    """Check the arguments of a rig measurement; returns ``q`` (7,) [rad].
+    """Check the arguments of a rig measurement; returns ``q`` (nq,) [rad].
 
     Raises:
         InvalidRequest: arguments of the wrong type, shape or range.
@@ -45,9 +45,10 @@ def check_rig_arguments(scene: Scene, q: np.ndarray | None, settle: float, max_t
             raise InvalidRequest(f"release_dt must lie in [1e-06, {scene.timestep:g}] s (at most the scene's "
                                  f"step), got {step:g}")
     try:
-        joints = np.zeros(7) if q is None else np.asarray(q, dtype=float).reshape(7)
+        n = scene.robot.nq
+        joints = rest_configuration(scene.robot) if q is None else np.asarray(q, dtype=float).reshape(n)
     except (TypeError, ValueError) as exc:
-        raise InvalidRequest(f"q must be 7 joint positions [rad], got {q!r}") from exc
+        raise InvalidRequest(f"q must be {scene.robot.nq} joint positions [rad], got {q!r}") from exc
     if not np.all(np.isfinite(joints)):
         raise InvalidRequest(f"q must be finite, got {joints.tolist()}")
     return joints
@@ -148,7 +149,7 @@ def run_rig(scene: Scene, q: np.ndarray, motion: GraspMotion, settle: float, set
 
     q = np.array(q, dtype=float)
     arm = ArmController(scene)
-    zeros = np.zeros(7)
+    zeros = np.zeros(scene.robot.nq)
     finger_open0 = 0.0
     grip_force = math.nan
     drift = 0.0

@@ -65,7 +65,7 @@ def set_up(plan: PlanLike, settings: SimSettings, open_at: float | None) -> Thro
     ``open_at`` [s]: open then, whatever the controller would say (see :func:`tossopt.sim.simulate`).
     """
     robot = plan.robot
-    options = settings.scene_options or SceneOptions()
+    options = settings.scene_options or SceneOptions.for_robot(robot)
     if options.timestep != settings.dt or options.fine_timestep != settings.release_dt:
         options = dataclasses.replace(options, timestep=settings.dt, fine_timestep=settings.release_dt)
     scene = scene_for(robot, options)

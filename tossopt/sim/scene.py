@@ -36,6 +36,7 @@ from ..robot import Robot
 from ..validation import finite_number
 
 ARM_JOINTS = tuple(f"iiwa_joint_{k}" for k in range(1, 8))
+"""The iiwa's arm joints (any robot's: :func:`arm_joint_names`)."""
 BALL_SITE = "ball_center_site"
 _ROBOT_CONTYPE, _BALL_CONTYPE = 2, 1
 
@@ -60,7 +61,8 @@ class SceneOptions:
         impratio: frictional-to-normal impedance ratio; above 1 it keeps the held ball from creeping.
         finger_kp: finger servo stiffness [N/m] (Drake's WSG 50 model uses 2000).
         finger_kv: finger servo damping [N·s/m]; 20 makes the 0.05 kg finger critically damped.
-        finger_force: finger force limit [N] (the WSG 50's 40 N).
+        finger_force: finger force limit [N] (the WSG 50's 40 N; :meth:`for_robot` takes the
+            robot's gripper's, which :func:`build_scene` does when given no options).
         grip_lock: model static friction in the grip with a weld (see the module docstring);
             ``False`` leaves the held ball to MuJoCo's velocity-level friction alone.
     """
@@ -103,6 +105,11 @@ class SceneOptions:
                 raise InvalidRequest(f"{name} must be {size} finite numbers, got {value!r}")
             object.__setattr__(self, name, tuple(float(x) for x in numbers))  # hashable: scenes are cached
 
+    @classmethod
+    def for_robot(cls, robot: Robot, **changes: object) -> SceneOptions:
+        """The default options with the finger force limit of ``robot``'s gripper (its ``max_force``)."""
+        return cls(**{"finger_force": float(robot.gripper.max_force), **changes})  # type: ignore[arg-type]
+
     @property
     def contact_solref(self) -> tuple[float, float]:
         """The contact ``solref`` in use: ``(time constant [s], damping ratio)``."""
@@ -118,7 +125,7 @@ class Scene:
         robot: the planner's robot (its limits decide whether torques are clipped).
         model: the compiled ``mujoco.MjModel``.
         options: the settings it was built with.
-        arm_qpos, arm_dof: (7,) qpos / dof addresses of the arm joints.
+        arm_qpos, arm_dof: (nq,) qpos / dof addresses of the arm joints.
         finger_qpos, finger_dof: (2,) addresses of the finger joints.
         arm_actuators, finger_actuators: actuator indices (motors, servos).
         ball_qpos: address of the ball's free joint (3 position + 4 quaternion).
@@ -165,7 +172,7 @@ class Scene:
         return mujoco.MjData(self.model)
 
     def place(self, data: mujoco.MjData, q: np.ndarray, finger_opening: float | None = None) -> None:
-        """Put the arm at rest at ``q`` (7,) [rad], the fingers on the ball and the ball in the grasp.
+        """Put the arm at rest at ``q`` (nq,) [rad], the fingers on the ball and the ball in the grasp.
 
         Args:
             data: the simulation state to overwrite.
@@ -251,6 +258,17 @@ class Scene:
         return bool(np.any(on_finger)), bool(np.any(~on_finger))
 
 
+def rest_configuration(robot: Robot) -> np.ndarray:
+    """The zero configuration moved into the joint ranges (nq,) [rad]: the rig's default pose
+    (the iiwa's arm straight up; the Panda's elbow, whose range excludes 0, just bent)."""
+    return np.clip(np.zeros(robot.nq), robot.limits.position_lower, robot.limits.position_upper)
+
+
+def arm_joint_names(robot: Robot) -> tuple[str, ...]:
+    """The arm joints of ``robot`` (those of its planning model), base first."""
+    return tuple(str(n) for n in list(robot.model.names)[1:])
+
+
 def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
     """Compile the MuJoCo scene for ``robot`` from its own URDF.
 
@@ -262,7 +280,7 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
 
     Args:
         robot: from :func:`tossopt.load_robot`.
-        options: scene settings; defaults to :class:`SceneOptions()`.
+        options: scene settings; defaults to :meth:`SceneOptions.for_robot`.
 
     Returns:
         The compiled :class:`Scene`.
@@ -275,7 +293,8 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         raise InvalidRequest(f"build_scene() takes a tossopt.Robot (tossopt.load_robot()), got {type(robot).__name__}")
     if options is not None and not isinstance(options, SceneOptions):
         raise InvalidRequest(f"options must be a SceneOptions or None, got {type(options).__name__}")
-    options = options or SceneOptions()
+    options = options or SceneOptions.for_robot(robot)
+    arm_joints_named = arm_joint_names(robot)
     spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
     spec.compiler.fusestatic = False  # keep the ball_center frame as a body
     spec.option.timestep = options.timestep
@@ -292,7 +311,7 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         geom.condim = options.condim
 
     torque_limited = robot.limits.name == "datasheet"
-    for name, effort in zip(ARM_JOINTS, robot.limits.effort):
+    for name, effort in zip(arm_joints_named, robot.limits.effort):
         joint = spec.joint(name)
         # The URDF's effort attribute becomes a joint force limit; it must follow the profile.
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE if torque_limited else mujoco.mjtLimited.mjLIMITED_FALSE
@@ -301,7 +320,7 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE if torque_limited else mujoco.mjtLimited.mjLIMITED_FALSE
         motor.ctrlrange = (-effort, effort)
 
-    finger_names = tuple(robot.gripper["finger_joints"])
+    finger_names = robot.gripper.finger_joints
     for name in finger_names:
         joint = spec.joint(name)
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
@@ -310,8 +329,8 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         servo.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         servo.forcerange = (-options.finger_force, options.finger_force)
 
-    # The WSG 50 drives both fingers through one belt: couple them, or a sideways load (gravity,
-    # the throw's inertia) slides the gripped ball and both fingers together across the palm.
+    # A parallel gripper drives both fingers together (the WSG 50 through one belt): couple them,
+    # or a sideways load (gravity, the throw's inertia) slides the gripped ball and both fingers together across the palm.
     spec.add_equality(
         type=mujoco.mjtEq.mjEQ_JOINT, name1=finger_names[0], name2=finger_names[1],
         objtype=mujoco.mjtObj.mjOBJ_JOINT, data=[0.0, 1.0] + [0.0] * 10,
@@ -346,7 +365,7 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         )
 
     model = spec.compile()
-    arm_joints = [model.joint(n).id for n in ARM_JOINTS]
+    arm_joints = [model.joint(n).id for n in arm_joints_named]
     finger_joints = [model.joint(n).id for n in finger_names]
     ball_joint = model.joint("ball_free").id
     finger_bodies = {model.joint(j).bodyid[0] for j in finger_joints}
@@ -365,7 +384,7 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         arm_dof=ids([model.jnt_dofadr[j] for j in arm_joints]),
         finger_qpos=ids([model.jnt_qposadr[j] for j in finger_joints]),
         finger_dof=ids([model.jnt_dofadr[j] for j in finger_joints]),
-        arm_actuators=ids([model.actuator(f"{n}_motor").id for n in ARM_JOINTS]),
+        arm_actuators=ids([model.actuator(f"{n}_motor").id for n in arm_joints_named]),
         finger_actuators=ids([model.actuator(f"{n}_servo").id for n in finger_names]),
         ball_qpos=int(model.jnt_qposadr[ball_joint]),
         ball_dof=int(model.jnt_dofadr[ball_joint]),

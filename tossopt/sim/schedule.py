@@ -59,8 +59,8 @@ class StepClock:
     Attributes:
         times: (N,) step times [s], from ``-settle`` (rounded to ``dt``) to at least the end of
             the motion plus ``max_hold``.
-        q_ref, dq_ref: (N, 7) the reference at ``times`` [rad], [rad/s].
-        dq_mid: (N − 1, 7) the reference velocity at the middle of each step [rad/s].
+        q_ref, dq_ref: (N, nq) the reference at ``times`` [rad], [rad/s].
+        dq_mid: (N − 1, nq) the reference velocity at the middle of each step [rad/s].
         refined: whether the release window has been placed.
 
     Args:

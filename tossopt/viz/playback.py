@@ -92,7 +92,7 @@ def save_html(plan_or_result: Any, path: str | Path, *, plan: Any = None, fps: f
     _check_fps(fps)
     _check_throw(plan_or_result, "save_html")
     with meshcat_server() as vis:
-        animation, _ = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera)
+        animation, _ = build_scene(vis, plan_or_result, plan=plan, fps=fps, camera=camera, compact=True)
         vis.set_animation(animation, play=True, repetitions=LOOP_REPETITIONS if loop else 1)
         html = vis.static_html()
     path.write_text(html, encoding="utf-8")

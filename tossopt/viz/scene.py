@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,9 +25,13 @@ with warnings.catch_warnings():
     import meshcat.transformations as mtf
     from pinocchio.visualize import MeshcatVisualizer
 
+from ..checks.geometry import convex_hulls
 from ..errors import InvalidRequest
+from ..robot import Robot
 from .motion import ThrowMotion, motion_of
 
+COMPACT_MESH_BYTES = 1_500_000
+"""Largest total size [bytes] of visual meshes a self-contained playback embeds (files stay ≤ 3 MB)."""
 DEFAULT_FPS = 30.0
 """Animation frame rate [Hz]."""
 
@@ -111,10 +116,33 @@ def default_camera(motion: ThrowMotion) -> Camera:
                   target=(float(centre[0]), float(centre[1]), float(centre[2])))
 
 
-def _visualizer(motion: ThrowMotion, vis: meshcat.Visualizer) -> MeshcatVisualizer:
-    robot = motion.robot
+def mesh_bytes(geometry: pin.GeometryModel) -> int:
+    """The size [bytes] of the mesh files a geometry model draws (each file once)."""
+    files = {str(g.meshPath) for g in geometry.geometryObjects if g.meshPath}
+    return sum(Path(f).stat().st_size for f in files if Path(f).is_file())
+
+
+def robot_geometry(robot: Robot, *, compact: bool = False) -> pin.GeometryModel:
+    """What playback draws of ``robot``: the URDF's visual geometry (meshes or primitives).
+
+    ``compact``: for a self-contained file, whose size the meshes make: if the visual meshes
+    are larger than :data:`COMPACT_MESH_BYTES`, the convex hulls of the collision geometry
+    instead (the shapes the collision checks use; a few hundred triangles a link).
+    """
     visual = pin.buildGeomFromUrdf(robot.full_model, str(robot.urdf_path), pin.GeometryType.VISUAL)
-    viz = MeshcatVisualizer(robot.full_model, None, visual)
+    if not compact or mesh_bytes(visual) <= COMPACT_MESH_BYTES:
+        return visual
+    collision = pin.buildGeomFromUrdf(robot.full_model, str(robot.urdf_path), pin.GeometryType.COLLISION)
+    convex_hulls(collision)
+    for g in collision.geometryObjects:
+        g.meshColor = np.array([0.85, 0.85, 0.88, 1.0])
+        g.overrideMaterial = True
+    return collision
+
+
+def _visualizer(motion: ThrowMotion, vis: meshcat.Visualizer, compact: bool) -> MeshcatVisualizer:
+    robot = motion.robot
+    viz = MeshcatVisualizer(robot.full_model, None, robot_geometry(robot, compact=compact))
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName=ROBOT_NODE)
     return viz
@@ -180,7 +208,7 @@ def _animation(viz: MeshcatVisualizer, motion: ThrowMotion, fps: float) -> meshc
 
 def build_scene(
     vis: meshcat.Visualizer, plan_or_result: Any, *, plan: Any = None, fps: float = DEFAULT_FPS,
-    camera: Camera | None = None,
+    camera: Camera | None = None, compact: bool = False,
 ) -> tuple[meshcat.animation.Animation, ThrowMotion]:
     """Draw a throw into ``vis``: robot at its start pose, ball, target, release point, arc, camera.
 
@@ -191,6 +219,7 @@ def build_scene(
             predicted arc and release point; without it they come from the result's records).
         fps: animation frame rate [Hz].
         camera: viewpoint; ``default_camera`` of the motion when omitted.
+        compact: draw the robot as :func:`robot_geometry` does for a self-contained file.
 
     Returns:
         The animation (not yet sent: ``vis.set_animation(animation)`` plays it) and the motion,
@@ -202,7 +231,7 @@ def build_scene(
     if not fps > 0:
         raise InvalidRequest(f"fps must be positive, got {fps} Hz")
     motion = motion_of(plan_or_result, plan).resampled(fps)
-    viz = _visualizer(motion, vis)
+    viz = _visualizer(motion, vis, compact)
     viz.display(motion.full_configurations()[0])
     _draw_markers(vis, motion)
     (camera or default_camera(motion)).apply(vis)
