@@ -313,6 +313,11 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
     torque_limited = robot.limits.name == "datasheet"
     for name, effort in zip(arm_joints_named, robot.limits.effort):
         joint = spec.joint(name)
+        # A URDF's <dynamics> damping and friction (simulator tuning in vendor files: 10 N·m·s/rad
+        # on the xArm's shoulder) are not in the planner's model, whose torques the controller
+        # commands and the checks bound: the physics here is the planner's.
+        joint.damping = [0.0, 0.0, 0.0]
+        joint.frictionloss = 0.0
         # The URDF's effort attribute becomes a joint force limit; it must follow the profile.
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE if torque_limited else mujoco.mjtLimited.mjLIMITED_FALSE
         joint.actfrcrange = (-effort, effort)
