@@ -3,6 +3,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from tossopt.errors import InvalidRequest
 from tossopt.robot import load_robot
 from tossopt.trajectory import PathLimits, ThrowTrajectory, limit_ratios, limit_violations, ramp_distance
 
@@ -185,3 +186,35 @@ def test_a_time_outside_the_trajectory_or_not_a_number_is_an_invalid_request(t):
     plan = tossopt.plan((1.8, 0.6, 0.0), -0.785)
     with pytest.raises(tossopt.InvalidRequest):
         plan.trajectory.at(t)
+
+
+@pytest.mark.parametrize("rate_hz", [1000, 500, 333.0, 7.5])
+def test_rate_samples_are_ruckigs_at_time_from_rest_at_q_pre_to_rest_one_tick_after_the_end(traj, rate_hz):
+    samples = traj.sample(rate_hz=rate_hz)
+    times = samples.times
+    assert np.array_equal(times, np.arange(times.size) / rate_hz)
+    assert times[-1] >= traj.duration > times[-2]
+    assert np.array_equal(samples.q[0], Q_PRE) and not np.any(samples.dq[0]) and not np.any(samples.ddq[0])
+    assert not np.any(samples.dq[-1]) and not np.any(samples.ddq[-1]) and not np.any(samples.dddq[-1])
+    assert np.allclose(samples.q[-1], Q_POST, atol=1e-12, rtol=0)
+    u = Q_POST - Q_PRE
+    for k, t in enumerate(times[:-1]):
+        s, ds, dds = _at_time(traj, t)
+        assert np.allclose(samples.q[k], Q_PRE + s * u, atol=1e-12) and np.allclose(samples.dq[k], ds * u, atol=1e-10)
+        assert np.allclose(samples.ddq[k], dds * u, atol=1e-8)
+
+
+def test_sampling_at_given_times_still_unpacks_into_four_arrays(traj):
+    q, dq, ddq, dddq = traj.sample(traj.times())
+    named = traj.sample(traj.times())
+    assert named.q is not None and np.array_equal(named.dq, dq) and len(named) == 4
+    q_rate, dq_rate, ddq_rate, dddq_rate, times = traj.sample(rate_hz=1000)
+    assert q_rate.shape == (times.size, 7)
+
+
+@pytest.mark.parametrize("arguments", [{"rate_hz": 0}, {"rate_hz": -1.0}, {"rate_hz": float("nan")},
+                                       {"rate_hz": 1e6}, {"rate_hz": "fast"}, {},
+                                       {"times": np.array([0.1]), "rate_hz": 1000}])
+def test_a_rate_that_is_not_a_positive_number_or_given_with_times_is_an_invalid_request(traj, arguments):
+    with pytest.raises(InvalidRequest):
+        traj.sample(**arguments)

@@ -16,6 +16,7 @@ from .errors import (
     SimulationFailed,
     TossoptError,
     UnknownRobot,
+    UnsafeTrajectory,
 )
 from .robot import Limits, Robot, load_robot
 
@@ -25,7 +26,7 @@ __version__ = "0.1.0"
 _LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "load_plan": "planning.planner",
          "Plan": "plans", "Release": "plans", "simulate": "sim"}
 
-_SUBPACKAGES = ("viz", "sim", "eval", "checks", "planning", "baselines")
+_SUBPACKAGES = ("viz", "sim", "eval", "checks", "planning", "baselines", "export")
 
 __all__ = [
     "InfeasibleThrow",
@@ -39,6 +40,7 @@ __all__ = [
     "SimulationFailed",
     "TossoptError",
     "UnknownRobot",
+    "UnsafeTrajectory",
     "__version__",
     "load_plan",
     "load_robot",

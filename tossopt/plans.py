@@ -20,6 +20,7 @@ from .errors import InvalidRequest
 
 if TYPE_CHECKING:
     from .checks import PlanChecks
+    from .export import ControllerTrajectory
     from .robot import Robot
     from .trajectory import ThrowTrajectory
     from .validation import AngleRequest
@@ -193,3 +194,12 @@ class Plan:
             Path(path).write_text(json.dumps(self.to_dict(), indent=2))
         except OSError as exc:
             raise InvalidRequest(f"cannot write the plan to {str(path)!r}: {exc.strerror or exc}") from None
+
+    def export(self, path: str | Path, *, rate_hz: float = 1000.0,
+               opening_delay: float | None = None) -> ControllerTrajectory:
+        """Write the trajectory for a robot controller: ``.csv``, ``.json``, ``.yaml`` (ROS 2
+        ``JointTrajectory``) or ``.mcap`` (rosbag2), sampled at ``rate_hz`` [Hz] and checked safe
+        first; the robot must rest at ``q_pre`` before it plays. See :func:`tossopt.export.export`."""
+        from .export import export
+
+        return export(self, path, rate_hz=rate_hz, opening_delay=opening_delay)

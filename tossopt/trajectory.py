@@ -17,7 +17,9 @@ which the tests hold to ``at_time``.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
+from typing import NamedTuple, overload
 
 import numpy as np
 import ruckig
@@ -25,6 +27,30 @@ import ruckig
 from .errors import InvalidRequest, PlanCheckFailed
 from .robot import Limits
 from .validation import finite_number
+
+MAX_RATE_HZ = 100_000.0
+"""Fastest sampling rate :meth:`ThrowTrajectory.sample` takes [Hz] (controllers run at 0.1–10 kHz)."""
+
+
+class JointSamples(NamedTuple):
+    """Joint states at given times, each of shape ``times.shape + (nq,)``: position ``q`` [rad],
+    velocity ``dq`` [rad/s], acceleration ``ddq`` [rad/s²] and jerk ``dddq`` [rad/s³]."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    dddq: np.ndarray
+
+
+class RateSamples(NamedTuple):
+    """Joint states at a controller's rate: the four fields of :class:`JointSamples` (N, nq), in
+    the same order, then their ``times`` (N,) [s], ``k / rate_hz`` for ``k = 0 … N−1``."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    dddq: np.ndarray
+    times: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -179,9 +205,55 @@ class ThrowTrajectory:
         j, a, v, p = jerk[k], acc[k], vel[k], pos[k]
         return (p + h * (v + h * (a / 2 + h * j / 6)), v + h * (a + h * j / 2), a + h * j, j)
 
-    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Joint (q, dq, ddq, dddq) at ``times`` [s]: arrays of shape ``times.shape + (nq,)``."""
-        return self.joint_state(self.sample_path(times))
+    @overload
+    def sample(self, times: np.ndarray) -> JointSamples: ...
+
+    @overload
+    def sample(self, times: None = None, *, rate_hz: float) -> RateSamples: ...
+
+    def sample(self, times: np.ndarray | None = None, *, rate_hz: float | None = None) -> JointSamples | RateSamples:
+        """Joint (q, dq, ddq, dddq) at ``times`` [s], or at a controller's rate.
+
+        Args:
+            times: sample times [s], any shape (clipped to the trajectory).
+            rate_hz: instead of ``times``: sample every ``1/rate_hz`` seconds from 0 (at rest at
+                ``q_pre``) to the first tick at or after the end (:meth:`rate_times`); the arm has
+                stopped by then, so that point is at rest at the end of the stroke, its velocity,
+                acceleration and jerk exactly zero. A fixed-rate controller (the iiwa's FRI and
+                libfranka at 1 kHz, UR's RTDE at 500 Hz) takes one point per tick.
+
+        Returns:
+            :class:`JointSamples` for ``times`` (arrays of shape ``times.shape + (nq,)``; a
+            4-tuple, as before), :class:`RateSamples` (the same four, then the times) for ``rate_hz``.
+
+        Raises:
+            InvalidRequest: both or neither given, or a rate that is not a number in
+                ``(0, MAX_RATE_HZ]`` Hz.
+        """
+        if times is not None and rate_hz is None:
+            return JointSamples(*self.joint_state(self.sample_path(times)))
+        if times is not None or rate_hz is None:
+            raise InvalidRequest("sample() takes either times [s] or rate_hz [Hz], not both and not neither")
+        grid = self.rate_times(rate_hz)
+        s, ds, dds, ddds = (np.array(x) for x in self.sample_path(grid))
+        stopped = grid >= self.duration
+        s[stopped], ds[stopped], dds[stopped], ddds[stopped] = 1.0, 0.0, 0.0, 0.0
+        return RateSamples(*self.joint_state((s, ds, dds, ddds)), grid)
+
+    def rate_times(self, rate_hz: float) -> np.ndarray:
+        """(N,) times ``k / rate_hz`` [s] for ``k = 0 … N−1``, the last the first at or after the
+        end of the motion (less than one period after it).
+
+        Raises:
+            InvalidRequest: a rate that is not a number in ``(0, MAX_RATE_HZ]`` Hz.
+        """
+        rate = finite_number(rate_hz, "rate_hz", expected="a sampling rate [Hz]")
+        if not 0 < rate <= MAX_RATE_HZ:
+            raise InvalidRequest(f"rate_hz must be above 0 and at most {MAX_RATE_HZ:g} Hz, got {rate:g}")
+        ticks = math.ceil(self.duration * rate)
+        if ticks / rate < self.duration:  # duration * rate rounded down
+            ticks += 1
+        return np.arange(ticks + 1) / rate
 
     def joint_state(self, path: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint (q, dq, ddq, dddq) from path samples (s, ṡ, s̈, s⃛) of :meth:`sample_path`."""

@@ -190,6 +190,21 @@ def _add_request(p: argparse.ArgumentParser) -> None:
                         "of the reach), or 'default' (the planner's own bound)")
 
 
+def _rate(text: str) -> float:
+    value = _finite(text)
+    if not 0 < value <= 100_000:
+        raise argparse.ArgumentTypeError(f"must be above 0 and at most 100000 Hz, got {text}")
+    return value
+
+
+def _add_export(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--export", default=None, metavar="FILE",
+                   help="also write the trajectory for a robot controller, checked safe first: .csv, .json, "
+                        ".yaml (ROS 2 JointTrajectory) or .mcap (rosbag2); the robot must rest at its first point")
+    p.add_argument("--export-rate", type=_rate, default=1000.0, metavar="HZ",
+                   help="the controller's rate for --export [Hz] (default 1000)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every command; ``args.command`` names the one given."""
     parser = _Parser(prog="tossopt", description="Plan, simulate and play back throws of a ball by a KUKA iiwa "
@@ -204,6 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print the plan as JSON (SI units: angles in radians, with degree copies of the approach "
                         "angle; its 'units' entry names them)")
+    _add_export(p)
 
     p = sub.add_parser("reach", help="how far the robot can throw, per heading and height",
                        description="How far the robot can throw, per heading and target height: the farthest "
@@ -227,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_request(p)
     p.add_argument("--html", default=None, metavar="FILE",
                    help="also write a self-contained HTML playback to this file")
+    _add_export(p)
 
     p = sub.add_parser("play", help="plan, simulate and play a throw in a local meshcat viewer",
                        description="Plan and simulate a throw, and play it in a meshcat viewer on 127.0.0.1 "

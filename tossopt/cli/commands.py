@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from typing import Any
 
 from ..errors import InvalidRequest
@@ -25,17 +26,40 @@ def plan_request(args: argparse.Namespace, request: float | tuple[float, float] 
                 **options)
 
 
+def export_path(args: argparse.Namespace) -> Any:
+    """The checked ``--export`` path (None if not given), its format known, before any planning."""
+    path = output_path(args, "export")
+    if path is not None:
+        from ..export import export_format
+
+        export_format(path)
+    return path
+
+
+def export_plan(p: Any, args: argparse.Namespace, path: Any, opening_delay: float | None = None) -> None:
+    """Write ``--export`` and say so (on stderr beside ``--json``, whose stdout is the JSON)."""
+    samples = p.export(path, rate_hz=args.export_rate, opening_delay=opening_delay)
+    print(f"wrote {path}: {samples.times.size} points at {samples.rate_hz:g} Hz from rest at q_pre (bring the robot "
+          f"there first); gripper open command at t = {samples.gripper.time:.4f} s",
+          file=sys.stderr if getattr(args, "json", False) else sys.stdout)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
-    """``tossopt plan``: plan a throw and print it (as JSON with ``--json``)."""
+    """``tossopt plan``: plan a throw and print it (as JSON with ``--json``); ``--export`` writes it for a robot."""
+    path = export_path(args)
     p = plan_request(args, approach_request(args))
     print(json.dumps(plan_json(p), indent=2) if args.json else describe_plan(p))
+    if path is not None:
+        export_plan(p, args, path)
     return 0
 
 
 def cmd_throw(args: argparse.Namespace) -> int:
-    """``tossopt throw``: plan a throw, simulate it, and write its playback with ``--html``."""
+    """``tossopt throw``: plan a throw, simulate it, and write its playback with ``--html`` (and the
+    trajectory for a robot with ``--export``, with the simulation's gripper command)."""
     request = approach_request(args)
     html = output_path(args, "html")
+    path = export_path(args)
     p = plan_request(args, request)
     print(describe_plan(p))
     from .. import simulate
@@ -47,6 +71,8 @@ def cmd_throw(args: argparse.Namespace) -> int:
 
         save_html(result, html, plan=p)
         print(f"wrote {html}")
+    if path is not None:  # the gripper command the simulation gave
+        export_plan(p, args, path, opening_delay=result.opening_delay)
     return 0
 
 
