@@ -1,0 +1,159 @@
+"""Tests of the Drake engine (tossopt.drake): its options, its typed refusals, and its physics against truth.
+
+The physics tests need pydrake (``pip install 'tossopt[drake]'``) and skip cleanly without it;
+the options and the refusals are tested either way.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from tossopt import InvalidRequest, Planner, load_robot
+from tossopt.ballistics import GRAVITY
+from tossopt.drake import DrakeSettings, require_drake
+from tossopt.errors import EngineUnavailable
+from tossopt.sim import Perturbation, SimResult, simulate
+
+
+@pytest.fixture(scope="module")
+def plan():
+    """A real plan to a reachable target (the one the MuJoCo tests throw)."""
+    return Planner(load_robot("iiwa7", "datasheet")).plan(np.array([1.5, 0.8, 0.0]), approach_angle=math.radians(-45))
+
+
+@pytest.fixture(scope="module")
+def pydrake():
+    return pytest.importorskip("pydrake")
+
+
+@pytest.fixture(scope="module")
+def both(plan, pydrake) -> tuple[SimResult, SimResult]:
+    """The plan simulated in MuJoCo and in Drake with the same settings."""
+    return simulate(plan), simulate(plan, engine="drake")
+
+
+@pytest.mark.parametrize(("field", "value", "words"), [
+    ("time_step", 0.0, "time_step must lie in"),
+    ("time_step", math.nan, "finite"),
+    ("point_stiffness", -1.0, "point_stiffness must lie in"),
+    ("relaxation_time", 2.0, "relaxation_time must lie in"),
+    ("friction", "1", "friction must be a number"),
+    ("contact_model", "soft", "contact_model must be one of 'point', 'hydroelastic_with_fallback'"),
+    ("contact_solver", "tamsi", "contact_solver must be one of 'sap'"),
+])
+def test_drake_settings_refuse_a_bad_value_saying_what_is_allowed(field, value, words) -> None:
+    with pytest.raises(InvalidRequest, match=words):
+        DrakeSettings(**{field: value})
+
+
+def test_drake_settings_say_every_physics_option_in_one_line() -> None:
+    text = DrakeSettings().describe()
+    for words in ("SAP", "point contact", "k 100000 N/m", "τ 1 ms", "μ 1", "step 0.1 ms"):
+        assert words in text
+
+
+def test_a_missing_drake_raises_a_typed_error_naming_the_extra(monkeypatch) -> None:
+    monkeypatch.setitem(sys.modules, "pydrake.multibody.plant", None)  # an import of it now fails
+    with pytest.raises(EngineUnavailable, match=r"pip install 'tossopt\[drake\]'") as caught:
+        require_drake()
+    assert isinstance(caught.value, ImportError)
+
+
+def test_an_unknown_engine_or_misplaced_options_are_refused_at_once(plan) -> None:
+    with pytest.raises(InvalidRequest, match="engine must be one of 'mujoco', 'drake'"):
+        simulate(plan, engine="bullet")
+    with pytest.raises(InvalidRequest, match="engine_options are the Drake engine's"):
+        simulate(plan, engine_options=DrakeSettings())
+
+
+def test_drake_refuses_options_of_the_wrong_type_and_perturbations_it_does_not_model(plan, pydrake) -> None:
+    with pytest.raises(InvalidRequest, match="must be a tossopt.drake.DrakeSettings"):
+        simulate(plan, engine="drake", engine_options={"time_step": 1e-4})
+    with pytest.raises(InvalidRequest, match="not mass"):
+        simulate(plan, engine="drake", perturbation=Perturbation(mass_factor=2.0))
+
+
+def test_a_free_ball_in_the_drake_cell_falls_as_the_closed_form_projectile(pydrake) -> None:
+    from tossopt.drake import build_cell
+    from tossopt.drake.stepper import Stepper
+
+    cell = build_cell(load_robot("iiwa7"))
+    stepper = Stepper(cell)
+    context = stepper.plant_context
+    cell.place(context, np.zeros(7))
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+
+    p0, v0 = np.array([2.0, 0.0, 1.0]), np.array([1.0, -0.5, 2.0])  # far from the robot
+    cell.plant.SetFreeBodyPose(context, cell.ball_body, RigidTransform(p0))
+    cell.plant.SetFreeBodySpatialVelocity(context, cell.ball_body, SpatialVelocity(np.zeros(3), v0))
+    steps = 2000
+    for _ in range(steps):
+        stepper.step()
+    t = steps * cell.settings.time_step
+    position, velocity = cell.ball_state(context)
+    gravity = np.array([0.0, 0.0, -GRAVITY])
+    # Semi-implicit Euler is exact in velocity and off by g·h·t/2 in position.
+    np.testing.assert_allclose(velocity, v0 + gravity * t, atol=1e-9)
+    np.testing.assert_allclose(position, p0 + v0 * t + 0.5 * gravity * t**2, atol=GRAVITY * cell.settings.time_step * t)
+
+
+def test_the_drake_grip_holds_the_ball_still_under_gravity(pydrake) -> None:
+    from tossopt.drake import build_cell
+    from tossopt.drake.gripper import DrakeGripper
+    from tossopt.drake.stepper import Stepper
+    from tossopt.sim import GripperSettings
+
+    robot = load_robot("iiwa7")
+    cell = build_cell(robot)
+    stepper = Stepper(cell)
+    context = stepper.plant_context
+    q = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])  # the hand sideways: gravity pulls along the pads
+    cell.place(context, q)
+    for joint in cell.arm_joints:
+        joint.Lock(context)
+    gripper = DrakeGripper(cell, GripperSettings.from_robot_facts(robot.gripper))
+    positions = []
+    for k in range(3000):
+        stepper.set_inputs(np.zeros(7), *gripper.update(k * 1e-4, cell.finger_positions(context)))
+        stepper.step()
+        rotation, origin = cell.grasp_pose(context)
+        positions.append(rotation.T @ (cell.ball_state(context)[0] - origin))
+    drift = np.linalg.norm(np.array(positions[-1000:]) - positions[1000], axis=1)
+    assert float(np.max(drift)) < 2e-5  # 0.02 mm over the last 0.2 s of a 0.3 s hold
+    assert float(np.linalg.norm(positions[-1])) < 2e-3  # and it sits where the grasp puts it
+
+
+def test_the_same_plan_lands_within_a_centimetre_in_drake_and_of_mujoco(both) -> None:
+    mujoco_result, drake_result = both
+    assert drake_result.landed and drake_result.released
+    assert drake_result.xy_error < 0.01
+    assert float(np.linalg.norm(drake_result.landing[:2] - mujoco_result.landing[:2])) < 0.01
+    assert abs(math.degrees(drake_result.angle_error)) < 0.5
+
+
+def test_drake_throw_keeps_the_arm_on_its_reference_and_within_its_torque_limits(both) -> None:
+    _, drake_result = both
+    assert drake_result.tracking_error < 2e-3
+    assert not drake_result.limit_violations()
+
+
+def test_drake_rig_delay_is_its_own_and_the_ball_leaves_at_the_planned_instant(both) -> None:
+    mujoco_result, drake_result = both
+    # The compliant Drake pads let go later than MuJoCo's stiff ones: each engine's rig says so.
+    assert drake_result.opening_delay > mujoco_result.opening_delay + 1e-3
+    # The effective release (command + delay) is the planned one, whatever the contact ends.
+    assert drake_result.open_command_time + drake_result.opening_delay == pytest.approx(
+        drake_result.planned_release_time, abs=1e-4)
+
+
+def test_drake_result_carries_the_drake_step_and_the_recorded_motion(both) -> None:
+    _, drake_result = both
+    assert drake_result.release_timestep == DrakeSettings().time_step
+    steps = np.diff(drake_result.joint_times)
+    np.testing.assert_allclose(steps, DrakeSettings().time_step, rtol=1e-6)
+    assert drake_result.joint_positions.shape[1] == 7
