@@ -48,7 +48,7 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
                        dt: float = 2e-3) -> Figure:
     """Joint positions and velocities against their limits, the gripper and the ball speed.
 
-    Sixteen axes: for each arm joint A1–A7 its position [rad] (left) and velocity [rad/s]
+    Two axes per arm joint (A1–A7 on a 7-joint arm): its position [rad] (left) and velocity [rad/s]
     (right) with the limits dotted; the bottom row shows the finger gap [mm] and the ball's
     speed [m/s] (like the seed's Fig. 3). The planned release instant is a vertical line. Given
     a SimResult, the simulated motion (dashed) is drawn over the planned one (solid).
@@ -76,14 +76,15 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
     robot = planned.robot
     limits = robot.limits
 
-    figure = _new_figure((11.0, 16.0))
-    axes = figure.subplots(8, 2, sharex=True)
+    n = robot.nq
+    figure = _new_figure((11.0, 2.0 * (n + 1)))
+    axes = figure.subplots(n + 1, 2, sharex=True)
     figure.suptitle(f"{robot.name} throw to ({', '.join(f'{x:.2f}' for x in planned.target)}) m, "
                     f"{limits.name} limits")
     curves = [(planned, "planned", "-")]
     if simulated is not None:
         curves.append((simulated, "simulated", "--"))
-    for j in range(7):
+    for j in range(n):
         ax_q, ax_dq = axes[j]
         for motion, label, style in curves:
             ax_q.plot(motion.times, motion.joint_positions[:, j], style, color="C0", label=label)
@@ -97,7 +98,7 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
     axes[0, 0].set_title("joint position (limits dotted)")
     axes[0, 1].set_title("joint velocity (limits dotted)")
 
-    ax_grip, ax_speed = axes[7]
+    ax_grip, ax_speed = axes[n]
     for motion, label, style in curves:
         gap = 1e3 * (motion.finger_positions[:, 0] + motion.finger_positions[:, 1])
         ax_grip.plot(motion.times, gap, style, color="C2", label=label)
@@ -106,13 +107,13 @@ def joint_trajectories(plan_or_result: Any, *, plan: Any = None, path: str | Pat
     ax_grip.axhline(2e3 * robot.ball.radius, color="0.35", linestyle=":", linewidth=1.0)
     ax_grip.set_ylabel("finger gap [mm]")
     ax_speed.set_ylabel("ball speed [m/s]")
-    for ax in axes[7]:
+    for ax in axes[n]:
         ax.set_xlabel("time [s]")
     for ax in axes.flat:
         ax.axvline(planned.release_time, color="k", linewidth=0.8)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize="small")
-    axes[7, 0].text(planned.release_time, 0.02, " release", transform=axes[7, 0].get_xaxis_transform(),
+    axes[n, 0].text(planned.release_time, 0.02, " release", transform=axes[n, 0].get_xaxis_transform(),
                     fontsize="small")
     return _save(figure, path)
 

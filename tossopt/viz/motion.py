@@ -41,7 +41,7 @@ def finger_opening(robot: Robot, times_after_release: np.ndarray) -> np.ndarray:
     """Planned finger positions [m] (each finger, from the centre line) around release.
 
     The fingers hold the ball (at its radius) until release, then open at the gripper's
-    acceleration and speed limits up to the full stroke: the WSG 50's own motion profile.
+    acceleration and speed limits up to the full stroke (:meth:`~tossopt.gripper.Gripper.opening`).
 
     Args:
         robot: the robot (its ``gripper`` facts and ``ball.radius`` are used).
@@ -50,14 +50,8 @@ def finger_opening(robot: Robot, times_after_release: np.ndarray) -> np.ndarray:
     Returns:
         (N,) position [m] of each finger joint.
     """
-    closed = robot.ball.radius
-    stroke = float(robot.gripper.get("stroke_per_finger", 0.055))
-    speed = float(robot.gripper.get("max_speed", 0.42))
-    accel = float(robot.gripper.get("max_acceleration", 5.0))
-    t = np.clip(np.asarray(times_after_release, dtype=float), 0.0, None)
-    t_ramp = speed / accel
-    ramped = np.where(t < t_ramp, 0.5 * accel * t**2, 0.5 * accel * t_ramp**2 + speed * (t - t_ramp))
-    return np.minimum(closed + ramped, stroke)
+    times = np.asarray(times_after_release, dtype=float)
+    return np.array([robot.gripper.opening(robot.ball.radius, t) for t in times.ravel()]).reshape(times.shape)
 
 
 def predicted_arc(position: np.ndarray, velocity: np.ndarray, flight_time: float, n: int = 80) -> np.ndarray:
@@ -73,8 +67,8 @@ class ThrowMotion:
     Attributes:
         robot: the robot that throws.
         times: (N,) sample times [s] from the start of the stroke.
-        joint_positions: (N, 7) arm configuration [rad].
-        joint_velocities: (N, 7) arm joint velocities [rad/s].
+        joint_positions: (N, nq) arm configuration [rad].
+        joint_velocities: (N, nq) arm joint velocities [rad/s].
         finger_positions: (N, 2) finger joint positions [m] (0 closed, 0.055 fully open).
         ball_positions: (N, 3) ball-centre position [m], world frame.
         release_time: [s]. release_position: (3,) [m]. release_velocity: (3,) [m/s].
@@ -99,7 +93,8 @@ class ThrowMotion:
 
     def __post_init__(self) -> None:
         n = len(self.times)
-        for name, width in (("joint_positions", 7), ("joint_velocities", 7), ("finger_positions", 2),
+        nq = self.robot.nq
+        for name, width in (("joint_positions", nq), ("joint_velocities", nq), ("finger_positions", 2),
                             ("ball_positions", 3)):
             value = _readonly(getattr(self, name))
             if value.shape != (n, width):
@@ -249,7 +244,7 @@ def simulated_motion(result: Any, plan: Any = None) -> ThrowMotion:
     velocities = getattr(result, "joint_velocities", None)
     if velocities is None or len(velocities) != len(joints):
         velocities = np.gradient(joints, joint_times, axis=0)
-    velocities = np.vstack([velocities, np.zeros((n - len(joints), 7))]) if len(joints) < n else velocities
+    velocities = np.vstack([velocities, np.zeros((n - len(joints), robot.nq))]) if len(joints) < n else velocities
     fingers = getattr(result, "finger_positions", None)
     if fingers is None:
         opening = finger_opening(robot, times - t_release)
