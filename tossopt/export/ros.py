@@ -6,7 +6,7 @@ lines that give the gripper's open command time (the message type has no field f
 
     ros2 topic pub --once /arm_controller/joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat throw.yaml)"
 
-A shell argument holds at most 128 KiB on Linux, about 300 points of a 7-joint arm: a throw at
+A shell argument holds at most 128 KiB on Linux, about 250 points of a 7-joint arm: a throw at
 1 kHz is longer, so publish it with ``--yaml-file throw.yaml`` (ROS 2 Kilted and later), export
 at a lower rate (a joint trajectory controller interpolates between points), or play the MCAP.
 
