@@ -36,6 +36,7 @@ SECTIONS = (
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
     ("robustness", "python benchmarks/robustness.py"),
     ("viz_export", "python benchmarks/viz_export.py"),
+    ("export_speed", "python benchmarks/export_speed.py"),
 )
 """The results files in the page's order, each with the command that writes it."""
 
@@ -179,6 +180,16 @@ def headline() -> str:
         rows.append(("8 threads through one planner: answers that differ from one thread's, crashes",
                      f"{len(data['differ'])}, {len(data['crashes'])}", "0: " + ("met" if not wrong else "NOT met")))
         sources.append(f"the threads: the {kind} of `benchmarks/planner_threads.py`")
+    export = _load("export_speed")
+    if export is not None:
+        data, kind = export
+        wall, cpu = (max(r[key] for r in data["rows"]) for key in ("median_ms", "cpu_median_ms"))
+        exact = sum(r["exact"] for r in data["rows"])
+        rows.append(("export to a robot: `plan.export` of the slowest format, median CPU / wall time [ms]",
+                     f"{cpu:.1f} / {wall:.1f} (round trips exact: {exact}/{len(data['rows'])})",
+                     "≤ 50 ms: " + "; ".join(f"{what} {'met' if value <= 50 else 'NOT met'}"
+                                              for what, value in (("CPU", cpu), ("wall", wall)))))
+        sources.append(f"the export: the {kind} of `benchmarks/export_speed.py`")
     lines = ["| result | value | target |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     lines += ["", "From " + "; ".join(sources) + "."] if sources else []
