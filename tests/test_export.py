@@ -18,6 +18,7 @@ from rosbags.typesys import Stores, get_typestore
 import tossopt
 from tossopt.cli import main as cli_main
 from tossopt.export import ControllerTrajectory, check_safe, controller_trajectory, safety_violations
+from tossopt.export.gripper import MEASURED
 from tossopt.export.ros import GRIPPER_TOPIC, TRAJECTORY_TOPIC, TRAJECTORY_TYPE, yaml_float
 from tossopt.trajectory import ThrowTrajectory
 
@@ -218,3 +219,14 @@ def test_the_command_line_exports_the_plan_it_prints(tmp_path, capsys):
     assert written["rate_hz"] == 500 and written["q_pre"] == printed["q_pre"]
     assert f"wrote {path}" in out.err
     assert cli_main(["plan", "1.8", "0.6", "0", "--export", str(tmp_path / "throw.txt")]) == 2
+
+
+def test_the_throw_command_exports_the_gripper_command_its_simulation_gave(tmp_path, capsys):
+    path = tmp_path / "throw.yaml"
+    assert cli_main(["throw", "1.8", "0.6", "0", "--approach-deg", "-45", "--export", str(path)]) == 0
+    out = capsys.readouterr().out
+    shown = float(out.split("gripper open command at t = ")[1].split(" s")[0])
+    text = path.read_text()
+    written = float(text.split("command open at t = ")[1].split(" s")[0])
+    assert round(written, 4) == shown and MEASURED in text and f"wrote {path}" in out
+    assert len(yaml.safe_load(text)["points"]) > 500

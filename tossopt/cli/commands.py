@@ -36,9 +36,9 @@ def export_path(args: argparse.Namespace) -> Any:
     return path
 
 
-def export_plan(p: Any, args: argparse.Namespace, path: Any, opening_delay: float | None = None) -> None:
+def export_plan(p: Any, args: argparse.Namespace, path: Any) -> None:
     """Write ``--export`` and say so (on stderr beside ``--json``, whose stdout is the JSON)."""
-    samples = p.export(path, rate_hz=args.export_rate, opening_delay=opening_delay)
+    samples = p.export(path, rate_hz=args.export_rate)
     print(f"wrote {path}: {samples.times.size} points at {samples.rate_hz:g} Hz from rest at q_pre (bring the robot "
           f"there first); gripper open command at t = {samples.gripper.time:.4f} s",
           file=sys.stderr if getattr(args, "json", False) else sys.stdout)
@@ -71,8 +71,8 @@ def cmd_throw(args: argparse.Namespace) -> int:
 
         save_html(result, html, plan=p)
         print(f"wrote {html}")
-    if path is not None:  # the gripper command the simulation gave
-        export_plan(p, args, path, opening_delay=result.opening_delay)
+    if path is not None:  # with the gripper command the simulation gave (its delay measurement is cached)
+        export_plan(p, args, path)
     return 0
 
 
