@@ -200,7 +200,7 @@ def test_without_rosbags_the_mcap_says_how_to_install_it(plan, samples, tmp_path
     from tossopt.export import write_samples
 
     monkeypatch.setitem(sys.modules, "rosbags.rosbag2", None)
-    with pytest.raises(tossopt.InvalidRequest, match=r"tossopt\[ros\]"):
+    with pytest.raises(tossopt.InvalidRequest, match=r"needs the rosbags package: pip install 'tossopt\[ros\]'"):
         write_samples(samples, tmp_path / "throw.mcap")
 
 

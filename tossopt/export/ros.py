@@ -40,8 +40,8 @@ TRAJECTORY_TOPIC = "/joint_trajectory"
 GRIPPER_TOPIC = "/joint_trajectory/gripper_open_time"
 GRIPPER_TYPE = "builtin_interfaces/msg/Duration"
 TYPESTORE = "ROS2_JAZZY"
-"""The ``rosbags`` typestore the MCAP's message definitions come from (the types are the same in
-every ROS 2 release since Foxy)."""
+"""The ``rosbags`` typestore the MCAP's message definitions come from (both message types read
+the same in every ROS 2 release's typestore that ``rosbags`` ships)."""
 NANOSECONDS = 1_000_000_000
 
 
@@ -54,7 +54,7 @@ def needs(module: str, what: str) -> Any:
     try:
         return importlib.import_module(module)
     except ImportError:
-        package = {"yaml": "pyyaml"}.get(module, module)
+        package = {"yaml": "pyyaml"}.get(module, module.split(".")[0])
         raise InvalidRequest(f"writing {what} needs the {package} package: pip install 'tossopt[ros]' "
                              f"(or pip install {package})") from None
 
