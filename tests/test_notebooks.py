@@ -68,6 +68,14 @@ PROBES = {
         "refusals": "[r.get('refusal') for r in rows]",
         "seed_reached": "bool(sp.reached_target)",
     },
+    "05_bring_your_own_arm": {
+        "planned_miss": "planned_miss", "simulated_miss": "result.xy_error",
+        "violations": "result.limit_violations()", "html_size": "html_size", "nq": "robot.nq",
+        "same_as_shipped": "bool(robot.object_placement(plan.release.q).isApprox("
+                           "tossopt.load_robot('panda').object_placement(plan.release.q), 1e-12))",
+        "reach": "[reach, reach_verified]",
+        "far": "[list(r.target) for r in [planner.plan((reach_verified, 0.0, 0.0), math.radians(-45))]][0]",
+    },
     "04_goals_and_limits": {
         "goals": "list(goals)",
         "relaxed": "[list(key) for key in relaxed]",
@@ -362,3 +370,14 @@ def test_goals_notebook_reach_is_longest_between_shallow_and_steep_and_the_seed_
     assert int(np.argmax(by_angle)) not in (0, len(by_angle) - 1)
     assert max(f["seed_stroke_reach"]) < 0.5 < float(np.min(f["verified"]))
     assert f["three_speed"] > 1.5 * f["farthest"][3]
+
+
+def test_bring_your_own_arm_plans_simulates_plays_back_and_verifies_its_reach():
+    f = figures_of("05_bring_your_own_arm")
+    assert f["nq"] == 7 and f["same_as_shipped"]  # the URDF by path is the shipped Panda
+    assert f["planned_miss"] < 1e-3
+    assert f["simulated_miss"] < 0.01 and f["violations"] == []
+    assert f["html_size"] <= 3_000_000
+    reach, verified = f["reach"]
+    assert verified > 0.5 and abs(verified - reach) < 0.2 * reach
+    assert f["far"][0] == pytest.approx(verified)  # the verified distance plans again

@@ -1,4 +1,4 @@
-"""The Franka Emika Panda of example-robot-data with its own hand: files, limits, grasp, plan, checks, physics, playback."""
+"""The Franka Emika Panda of example-robot-data with its hand: files, limits, grasp, plan, checks, physics, playback."""
 
 from __future__ import annotations
 
@@ -62,7 +62,8 @@ def test_limits_are_frankas_published_figures_with_a_source_for_each(panda):
     assert np.allclose(lim.acceleration, [15, 7.5, 10, 12.5, 15, 20, 20])
     assert np.allclose(lim.jerk, [7500, 3750, 5000, 6250, 7500, 10000, 10000])
     assert np.allclose(lim.effort, [87] * 4 + [12] * 3)
-    sources = json.loads((robots_dir() / "limits.json").read_text())["robots"]["panda"]["limits"]["datasheet"]["sources"]
+    entry = json.loads((robots_dir() / "limits.json").read_text())["robots"]["panda"]
+    sources = entry["limits"]["datasheet"]["sources"]
     assert set(sources) == {"position", "velocity", "acceleration", "jerk", "effort"}
 
 

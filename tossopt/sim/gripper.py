@@ -1,7 +1,7 @@
 """The gripper controller (any parallel gripper): a grip command, a speed- and acceleration-limited opening.
 
-The fingers are MuJoCo position servos limited to the gripper's force (40 N for the WSG 50) (see :mod:`tossopt.sim.scene`). The
-servo cannot limit speed, so the gripper controller moves the servo set-point along a
+The fingers are MuJoCo position servos limited to the gripper's force (40 N for the WSG 50;
+see :mod:`tossopt.sim.scene`). The servo cannot limit speed, so the gripper controller moves the servo set-point along a
 trapezoidal profile: from the fingers' measured position, at most ``max_acceleration``
 (5 m/s²) up to ``max_speed`` (0.42 m/s), to fully open. The grip command puts the set-point
 ``squeeze`` metres inside the ball, so the servo pushes with its full force limit; with a private

@@ -259,8 +259,7 @@ class Scene:
 
 
 def rest_configuration(robot: Robot) -> np.ndarray:
-    """The zero configuration moved into the joint ranges (nq,) [rad]: the rig's default pose
-    (the iiwa's arm straight up; the Panda's elbow, whose range excludes 0, just bent)."""
+    """The zero configuration moved into the joint ranges (nq,) [rad]: the rig's default pose."""
     return np.clip(np.zeros(robot.nq), robot.limits.position_lower, robot.limits.position_upper)
 
 
@@ -313,9 +312,8 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
     torque_limited = robot.limits.name == "datasheet"
     for name, effort in zip(arm_joints_named, robot.limits.effort):
         joint = spec.joint(name)
-        # A URDF's <dynamics> damping and friction (simulator tuning in vendor files: 10 N·m·s/rad
-        # on the xArm's shoulder) are not in the planner's model, whose torques the controller
-        # commands and the checks bound: the physics here is the planner's.
+        # A URDF's <dynamics> damping and friction (simulator tuning: 10 N·m·s/rad on the xArm's
+        # shoulder) are not in the planner's model, whose torques the controller commands.
         joint.damping = [0.0, 0.0, 0.0]
         joint.frictionloss = 0.0
         # The URDF's effort attribute becomes a joint force limit; it must follow the profile.
@@ -334,8 +332,8 @@ def build_scene(robot: Robot, options: SceneOptions | None = None) -> Scene:
         servo.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         servo.forcerange = (-options.finger_force, options.finger_force)
 
-    # A parallel gripper drives both fingers together (the WSG 50 through one belt): couple them,
-    # or a sideways load (gravity, the throw's inertia) slides the gripped ball and both fingers together across the palm.
+    # A parallel gripper drives both fingers together: couple them, or a sideways load (gravity,
+    # the throw's inertia) slides the gripped ball and both fingers together across the palm.
     spec.add_equality(
         type=mujoco.mjtEq.mjEQ_JOINT, name1=finger_names[0], name2=finger_names[1],
         objtype=mujoco.mjtObj.mjOBJ_JOINT, data=[0.0, 1.0] + [0.0] * 10,
