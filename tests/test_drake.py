@@ -157,3 +157,23 @@ def test_drake_result_carries_the_drake_step_and_the_recorded_motion(both) -> No
     steps = np.diff(drake_result.joint_times)
     np.testing.assert_allclose(steps, DrakeSettings().time_step, rtol=1e-6)
     assert drake_result.joint_positions.shape[1] == 7
+
+
+def test_seed_release_in_drake_commands_on_the_grippers_20_hz_clock(plan, pydrake) -> None:
+    result = simulate(plan, engine="drake", release="seed", threshold_deg=0.0)
+    assert result.released and result.landed
+    ticks = result.open_command_time / 0.05
+    assert ticks == pytest.approx(round(ticks), abs=1e-6)
+    assert math.isnan(result.opening_delay)
+
+
+@pytest.mark.slow
+def test_a_late_gripper_moves_the_landing_alike_in_both_engines(plan, both) -> None:
+    late = Perturbation(opening_delay=0.01)
+    mujoco_late, drake_late = simulate(plan, perturbation=late), simulate(plan, engine="drake", perturbation=late)
+    mujoco_result, drake_result = both
+    # 10 ms late at the throw's hand acceleration is several centimetres, in each engine the same way.
+    shifts = [late.landing[:2] - nominal.landing[:2] for late, nominal in
+              ((mujoco_late, mujoco_result), (drake_late, drake_result))]
+    assert float(np.linalg.norm(shifts[0])) > 0.03
+    assert float(np.linalg.norm(shifts[0] - shifts[1])) < 0.01
