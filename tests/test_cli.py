@@ -122,7 +122,7 @@ def test_a_png_option_wants_a_png_file(tmp_path, capsys, no_work):
     (["plan", "1.5", "0.8", "0", "--budget", "0"], ["--budget", "'none'"]),
     (["plan", "1.5", "0.8", "0", "--budget", "lots"], ["--budget", "'none'"]),
     (["plan", "nan", "0.8", "0"], ["argument x", "finite"]),
-    (["plan", "1.5", "0.8", "0", "--robot", "ur5"], ["--robot", "iiwa7"]),
+    (["plan", "1.5", "0.8", "0", "--robot", "ur10"], ["--robot", "iiwa7"]),
     (["plan", "1.5", "0.8", "0", "--limits", "loose"], ["--limits", "datasheet"]),
     (["throw", "1.5", "0.8", "0", "--stroke", "whip"], ["--stroke", "free"]),
     (["eval", "--grid", "moon"], ["--grid", "reach"]),

@@ -198,7 +198,7 @@ def test_records_and_rows_have_short_readable_reprs():
     (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "drake", -0.7),
      ["method", "'tossopt'"]),
     (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,
-                                                                            robot="ur5"), ["robot", "'iiwa7'"]),
+                                                                            robot="ur10"), ["robot", "'iiwa7'"]),
     (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", 0.7),
      ["approach_angle"]),
     (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "tossopt", -0.7,

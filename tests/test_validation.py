@@ -41,7 +41,7 @@ def test_an_inverted_range_is_refused():
 
 def test_unknown_robot_and_limits_and_stroke_names_are_refused():
     with pytest.raises(tossopt.UnknownRobot):
-        tossopt.plan((1.5, 0.0, 0.0), -0.7, robot="ur5")
+        tossopt.plan((1.5, 0.0, 0.0), -0.7, robot="ur10")
     with pytest.raises(tossopt.UnknownRobot):
         tossopt.plan((1.5, 0.0, 0.0), -0.7, limits="fast")
     with pytest.raises(tossopt.InvalidRequest):
