@@ -172,7 +172,8 @@ def _stub_plan() -> SimpleNamespace:
         flight_time=0.72, stroke="free", robot=SimpleNamespace(name="iiwa7", limits=limits),
         release=SimpleNamespace(time=0.47, position=np.array([0.38, -1e-9, 0.42]), speed=5.07, fraction=0.56,
                                 throw_time=0.48),
-        checks=SimpleNamespace(landing_error=1e-12, max_speed_ratio=1.0, max_torque_ratio=0.79),
+        checks=SimpleNamespace(landing_error=1e-12, max_speed_ratio=1.0, max_torque_ratio=0.79,
+                               release_sensitivity=3.71, release_jitter=0.0, jitter_shift=0.0),
         trajectory=SimpleNamespace(duration=0.89),
         solver=SimpleNamespace(total_time=0.3, iterations=22, status="Solve_Succeeded", starts_tried=2),
     )

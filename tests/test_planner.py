@@ -237,3 +237,20 @@ def test_a_malformed_initial_guess_or_multipliers_is_an_invalid_request(plan):
         planner.plan((1.8, 0.6, 0.0), -0.785, initial_guess=np.zeros(3))
     with pytest.raises(tossopt.InvalidRequest, match="initial_multipliers"):
         planner.plan((1.8, 0.6, 0.0), -0.785, initial_guess=plan.solution, initial_multipliers={"lam_x": [0.0]})
+
+
+def test_plan_takes_a_robot_object_and_each_arm_keeps_its_own_gripper_figures():
+    from tossopt.planning.planner import Planner, get_planner
+
+    robot = tossopt.load_robot("iiwa7")
+    by_object = tossopt.plan((1.5, 0.2, 0.0), np.radians(-45), robot=robot)
+    by_name = tossopt.plan((1.5, 0.2, 0.0), np.radians(-45))
+    np.testing.assert_array_equal(by_object.solution, by_name.solution)
+    with pytest.raises(tossopt.InvalidRequest, match="carries its own limits"):
+        tossopt.plan((1.5, 0.2, 0.0), np.radians(-45), robot=robot, limits="seed")
+    panda = tossopt.load_robot("panda")
+    # The drift bound is half the fingers' opening acceleration: the Panda hand's is slower than a WSG 50's.
+    assert Planner(panda).problem.settings.max_finger_drift == pytest.approx(0.5 * panda.gripper.max_acceleration)
+    assert get_planner().problem.settings.max_finger_drift == pytest.approx(2.5)
+    with pytest.raises(tossopt.InvalidRequest, match="seed stroke"):
+        Planner(panda, stroke="seed")

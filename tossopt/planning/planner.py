@@ -15,19 +15,18 @@ import math
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..arrays import readonly
-from ..checks import safety_checker, verify_plan
+from ..checks import verify_plan
 from ..checks import wait_compiled as verify_compiled
-from ..errors import InfeasibleThrow, InvalidRequest
+from ..errors import InfeasibleThrow, InvalidRequest, TossoptError
 from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
-from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Limits, Robot, load_robot
+from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Robot, load_robot
 from ..trajectory import ThrowTrajectory
 from ..validation import (
     AngleRequest,
@@ -39,6 +38,7 @@ from ..validation import (
     parse_approach_angle,
 )
 from . import diagnosis, reach, search
+from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
 from .table import ReleaseTable
@@ -49,49 +49,6 @@ fieldbus: a few milliseconds; the robustness benchmark's studied range: ±20 ms)
 SEARCH_BUDGET = 2000
 """IPOPT iterations one :meth:`Planner.plan` call may spend on its starts (each polish takes
 10–60; the budget bounds work, not time, so a request always gets the same answer)."""
-
-
-def _collision_free_limits(robot: Robot) -> Limits:
-    """The robot's limits with each joint range narrowed to where the links that joint alone
-    moves stay clear of each other, so that the collision check after a solve seldom refuses."""
-    lower, upper = robot.limits.position_lower.copy(), robot.limits.position_upper.copy()
-    for joint, (low, high) in safety_checker(robot).joint_ranges().items():
-        lower[joint], upper[joint] = max(lower[joint], low), min(upper[joint], high)
-    return replace(robot.limits, position_lower=lower, position_upper=upper)
-
-
-def _relaxes(loose: Limits, strict: Limits) -> bool:
-    """Whether every limit of ``loose`` is at least that of ``strict``, on the same joint ranges."""
-    return bool(np.array_equal(loose.position_lower, strict.position_lower)
-                and np.array_equal(loose.position_upper, strict.position_upper)
-                and all(np.all(getattr(loose, k) >= getattr(strict, k)) for k in ("velocity", "acceleration", "jerk",
-                                                                                   "effort")))
-
-
-def _base_turns_throws(robot: Robot) -> bool:
-    """Whether the first joint turns the whole arm about the vertical axis through the origin."""
-    model = robot.model
-    if model.njoints < 2 or model.joints[1].nq != 1:
-        return False
-    placement = model.jointPlacements[1]
-    name = model.joints[1].shortname()
-    axis = {"JointModelRZ": np.array([0.0, 0.0, 1.0])}.get(name)
-    if axis is None and name == "JointModelRevoluteUnaligned":
-        axis = np.asarray(model.joints[1].extract().axis, float)
-    if axis is None:
-        return False
-    world_axis = placement.rotation @ axis
-    return bool(abs(abs(world_axis[2]) - 1.0) < 1e-9 and np.allclose(placement.translation[:2], 0.0, atol=1e-9))
-
-
-def seed_stroke_line(robot: Robot) -> Stroke:
-    """The seed's A4/A6 stroke (between its pre- and post-throw poses, the base joint for heading)."""
-    from ..baselines.seed import SEED_POST, SEED_PRE
-
-    if robot.nq != len(SEED_PRE):
-        raise InvalidRequest(f"the seed stroke is the iiwa's 7-joint stroke; {robot.name} has {robot.nq} joints: "
-                             "use stroke='free'")
-    return Stroke("seed", np.array(SEED_PRE, float), np.array(SEED_POST, float))
 
 
 class Planner:
@@ -117,14 +74,15 @@ class Planner:
         elif not isinstance(robot, Robot):
             raise InvalidRequest(f"robot must be a Robot (tossopt.load_robot(name, limits)) or a robot's name, "
                                  f"got {type(robot).__name__}")
-        if not _base_turns_throws(robot):
+        if not base_turns_throws(robot):
             raise InvalidRequest(f"{robot.name}: the planner needs a first joint that turns the arm about the "
                                  "vertical axis through the base origin")
         self.robot, self.stroke, self.robust = robot, stroke, bool(robust)
         self.kinematics = frame_kinematics(robot.model, robot.object_frame)
         line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
-        self.problem = ThrowProblem(self.kinematics, _collision_free_limits(robot), line,
-                                    settings or ProblemSettings(), robust=self.robust)
+        settings = settings or ProblemSettings.for_gripper(robot.gripper.max_acceleration)
+        self.problem = ThrowProblem(self.kinematics, collision_free_limits(robot), line, settings,
+                                    robust=self.robust)
         self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size
@@ -143,8 +101,11 @@ class Planner:
         for profile in LIMIT_PROFILES:
             if profile == mine.name:
                 continue
-            other = load_robot(self.robot.name, profile).limits
-            if _relaxes(mine, other):
+            try:
+                other = load_robot(self.robot.name, profile).limits
+            except TossoptError:  # this robot ships no such profile
+                continue
+            if relaxes(mine, other):
                 out.append(get_planner(self.robot.name, profile, self.stroke, robust=self.robust))
         return out
 
@@ -345,7 +306,7 @@ def load_plan(path: str | Path) -> Plan:
     return planner.plan(target, request, initial_guess=solution, initial_multipliers=multipliers)
 
 
-def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str = "iiwa7",
+def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str | Robot = "iiwa7",
          limits: str = "datasheet", stroke: str = "free", warm_start: Plan | None = None,
          budget: int | None = SEARCH_BUDGET, release_jitter: float = 0.0) -> Plan:
     """Plan a throw of the grasped ball to ``target``.
@@ -355,7 +316,9 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
         approach_angle: angle of the ball's velocity at the target [rad], negative when descending:
             a float (exact), a ``(low, high)`` pair (a bound, like the seed's "at most −45°":
             ``(-1.5, -0.785)``), or ``None`` (any descending angle; the planner chooses).
-        robot: ``"iiwa7"`` (default, the seed's arm) or ``"iiwa14"``.
+        robot: a shipped arm's name (``"iiwa7"``, the seed's arm and the default; ``"iiwa14"``,
+            ``"panda"``, ``"ur5"``, ``"xarm7"``) or a :class:`Robot` (``Robot.from_urdf``), which
+            carries its own limits (then ``limits`` stays at its default).
         limits: ``"datasheet"`` (the real limits) or ``"seed"`` (relaxed, NOT physical: for
             comparison with the seed's published table).
         stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
@@ -381,5 +344,27 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
     Thread safety: the planners are shared per (robot, limits, stroke) and safe to call from
     many threads at once (see :class:`Planner`).
     """
-    return get_planner(robot, limits, stroke, robust=check_jitter(release_jitter) > 0).plan(
-        target, approach_angle, warm_start=warm_start, budget=budget, release_jitter=release_jitter)
+    robust = check_jitter(release_jitter) > 0
+    if isinstance(robot, Robot):
+        if limits != "datasheet":
+            raise InvalidRequest("a Robot carries its own limits: load it with them (tossopt.load_robot(name, "
+                                 "limits), Robot.from_urdf(..., limits=...)) instead of passing limits=")
+        planner = _robot_planner(robot, stroke, robust)
+    else:
+        planner = get_planner(robot, limits, stroke, robust=robust)
+    return planner.plan(target, approach_angle, warm_start=warm_start, budget=budget, release_jitter=release_jitter)
+
+
+def _robot_planner(robot: Robot, stroke: str, robust: bool) -> Planner:
+    """The planner of a :class:`Robot` given by object, built once per robot (a shipped one's is
+    the shared planner)."""
+    check_stroke(stroke)
+    if robot.name in ROBOT_NAMES and robot is load_robot(robot.name, robot.limits.name):
+        return get_planner(robot.name, robot.limits.name, stroke, robust=robust)
+    with _PLANNERS_LOCK:
+        return _build_robot_planner(robot, stroke, robust)
+
+
+@functools.lru_cache(maxsize=16)
+def _build_robot_planner(robot: Robot, stroke: str, robust: bool) -> Planner:
+    return Planner(robot, stroke=stroke, robust=robust)

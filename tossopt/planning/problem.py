@@ -62,6 +62,8 @@ OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
 N_PARAMETERS = 11
 MAX_REACH = 50.0
 """Upper bound [m] of the reach variable in the reach problem."""
+DRIFT_SHARE = 0.5
+"""The ball's sideways drift at release is kept to this share of the fingers' opening acceleration."""
 SMOOTH_NORM = 8
 """The ``p`` of the smooth maxima (``‖x‖_8`` is within 28 % of ``max |x_i|`` for 7 joints, above it)."""
 IPOPT_LOCK = threading.Lock()
@@ -95,6 +97,12 @@ class ProblemSettings:
     min_flight_time: float = 0.05
     stroke_margin: float = 0.005
     max_stroke_time: float = 10.0
+
+    @classmethod
+    def for_gripper(cls, finger_acceleration: float) -> ProblemSettings:
+        """The default settings with the drift bound at half the fingers' opening acceleration
+        [m/s²] (a WSG 50's 5 m/s² gives the default 2.5)."""
+        return cls(max_finger_drift=DRIFT_SHARE * float(finger_acceleration))
 
 
 def smooth_max(x: ca.SX) -> ca.SX:
