@@ -35,6 +35,7 @@ SECTIONS = (
     ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
     ("robustness", "python benchmarks/robustness.py"),
+    ("robust_plans", "python benchmarks/robust_plans.py"),
     ("viz_export", "python benchmarks/viz_export.py"),
     ("export_speed", "python benchmarks/export_speed.py"),
 )
@@ -173,6 +174,22 @@ def headline() -> str:
         rows.append(("simulated throws that land in MuJoCo",
                      f"{summary['landed']}/{summary['targets']}, RMS {summary['rms_xy_error_cm']:.2f} cm", ""))
         sources.append("the simulated throws: `benchmarks/sim_throws.py`")
+    robust = _load("robust_plans")
+    if robust is not None:
+        data, kind = robust
+        summary, jitter = data["summary"], data["jitter"] * 1e3
+        paired = summary["robust"]["paired_rms_cm"]
+        plain = summary["plain"]["paired_rms_cm"]
+        worst20 = max(paired["delay -20 ms"], paired["delay +20 ms"])
+        rows.append((f"plans robust to {jitter:g} ms of release error: RMS XY in MuJoCo with the gripper 20 ms early "
+                     "or late, open loop (plain plans of the same targets)",
+                     f"{worst20:.2f} cm ({max(plain['delay -20 ms'], plain['delay +20 ms']):.2f} cm)",
+                     "≤ 3 cm: " + ("met" if worst20 <= 3 else "NOT met")))
+        reach_row = summary["reach"]
+        rows.append(("reach robust plans keep at z = 0, −45°",
+                     f"{reach_row['robust']:.2f} of {reach_row['plain']:.2f} m = {reach_row['share']:.0%}",
+                     "≥ 80 %: " + ("met" if reach_row["met"] else "NOT met")))
+        sources.append(f"the robust plans: the {kind} of `benchmarks/robust_plans.py`")
     threads = _load("planner_threads")
     if threads is not None:
         data, kind = threads
