@@ -1,0 +1,394 @@
+"""The seed's own cell in Drake: its arm controller, its WSG gripper controller and its release, as Drake systems.
+
+The seed ran its throws in Drake's ``ManipulationStation``. This module builds that cell's parts
+from the same Drake systems, around the planner's URDF and the seed's ball:
+
+* **Plant**: a discrete ``MultibodyPlant`` at 1 ms, point contact with Drake's TAMSI solver and
+  its penalty defaults (stiffness and damping estimated from the 1 mm penetration allowance,
+  1e-4 m/s stiction tolerance): the station's plant of 2020, which had no other solver. Only
+  the ball collides, and only with the gripper (the seed's arm was ``iiwa7_no_collision``).
+  No effort limits (the seed's Drake ignored them); the URDF's position ranges stay, as the
+  seed's SDF had them.
+* **Arm**: the joint-position command goes through a ``StateInterpolatorWithDiscreteDerivative``
+  at the plant's step (the desired velocity is the command's backward difference) into Drake's
+  ``InverseDynamicsController`` with kp 100, ki 1, kd 20 and no reference acceleration, on a
+  controller plant of the arm with the fingers welded shut (the station's controller plant,
+  which did not know the ball).
+* **Gripper**: Drake's ``SchunkWsgPositionController`` (its defaults: 40 N, kp 200, kd 5,
+  time step 0.05 s). Its desired width passes straight through to the PD law; only the
+  desired *velocity* is a discrete derivative updated at 20 Hz. The seed commanded a width of
+  0 (closed on the ball) and 0.5 m (open).
+* **Release**: :class:`SeedReleaseSystem`, the seed's ``GripperControllerUsingIiwaStateV3``
+  in its throw phase: from the measured joint positions and velocities it computes the ball's
+  velocity and opens when ``atan2(|v_z|, |v_xy|)`` exceeds the planned launch angle plus the
+  threshold, evaluated whenever the gripper controller reads it (every plant step).
+
+:class:`SeedCellOptions` names each of these choices, so that the difference between this cell
+and tossopt's own Drake cell can be changed one piece at a time (``benchmarks/seed_drake.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..ballistics import GRAVITY
+from ..errors import InvalidRequest
+from ..robot import Robot
+from ..sim.gripper import GripperSettings, opening_profile
+from ..sim.release import launch_angle
+from .cell import require_drake
+
+GRIPPER_CLOSED = 0.0
+"""The seed's closed width command [m] (the ball stops the fingers at its diameter)."""
+GRIPPER_OPEN = 0.5
+"""The seed's open width command [m] (beyond the WSG's stroke, so the force limit saturates)."""
+GRIPPERS = ("wsg", "profile")
+"""``"wsg"``: Drake's WSG position controller (the seed's). ``"profile"``: tossopt's gripper, whose
+fingers follow the WSG 50's datasheet opening (0.42 m/s, 5 m/s²) under a 40 N servo."""
+CONTACT_SOLVERS = ("tamsi", "sap")
+REST_SPEED = 0.01
+"""Below this ball speed [m/s] the release does not read the launch angle: the direction of a ball
+at rest is noise. The seed's state machine was armed during its 1 s hold at the pre-throw pose and
+never opened there in its runs; here the arm's rest noise would open it at random."""
+
+
+@dataclass(frozen=True)
+class SeedCellOptions:
+    """The seed cell's choices; the defaults are the seed's.
+
+    Attributes:
+        time_step: plant and arm-controller step [s] (the seed's 1 ms).
+        contact_solver: ``"tamsi"`` (the seed's Drake) or ``"sap"``.
+        point_stiffness: contact stiffness [N/m]; ``None`` for the plant's penalty default
+            (TAMSI) — with SAP, ``None`` means tossopt's Drake cell's 1e5 N/m and 1 ms relaxation.
+        friction: ball–finger Coulomb friction.
+        gripper: one of :data:`GRIPPERS`.
+        gripper_period: the WSG controller's time step [s] (20 Hz).
+        command_on_tick: the release decision reaches the gripper only on its 20 Hz clock
+            (a zero-order hold), instead of passing straight through to the finger PD.
+        velocity_estimate: ``"true"`` (the station's estimated velocity was the plant's) or
+            ``"difference"`` (a backward difference of the measured positions over one step).
+        analytic_reference: the arm tracks the stroke's own velocity and acceleration (as
+            tossopt's controller does) instead of the command's backward difference.
+        kp, ki, kd: the inverse-dynamics controller's gains.
+    """
+
+    time_step: float = 1e-3
+    contact_solver: str = "tamsi"
+    point_stiffness: float | None = None
+    friction: float = 1.0
+    gripper: str = "wsg"
+    gripper_period: float = 0.05
+    command_on_tick: bool = False
+    velocity_estimate: str = "true"
+    analytic_reference: bool = False
+    kp: float = 100.0
+    ki: float = 1.0
+    kd: float = 20.0
+
+    def __post_init__(self) -> None:
+        if not 1e-5 <= self.time_step <= 1e-2:
+            raise InvalidRequest(f"time_step must lie in [1e-5, 1e-2] s, got {self.time_step!r}")
+        for name, allowed in (("contact_solver", CONTACT_SOLVERS), ("gripper", GRIPPERS),
+                              ("velocity_estimate", ("true", "difference"))):
+            if getattr(self, name) not in allowed:
+                raise InvalidRequest(f"{name} must be one of {', '.join(map(repr, allowed))}, "
+                                     f"got {getattr(self, name)!r}")
+        if not self.gripper_period > 0:
+            raise InvalidRequest(f"gripper_period must be positive [s], got {self.gripper_period!r}")
+
+    def changed(self, **changes: Any) -> SeedCellOptions:
+        """These options with ``changes`` applied."""
+        return replace(self, **changes)
+
+
+class SeedReleaseSystem:
+    """Factory of the seed's release LeafSystem (built lazily: pydrake is optional)."""
+
+    @staticmethod
+    def build(robot: Robot, planned_launch: float, threshold: float, start_time: float,
+              arm_positions: list[int], arm_velocities: list[int], n_state: int) -> Any:
+        """The LeafSystem: input the robot instance's state, output the commanded width (1,).
+
+        Args:
+            robot: gives the ball frame's kinematics (the seed used the plant's own Jacobian).
+            planned_launch: the plan's launch angle [rad]. threshold: [rad].
+            start_time: the stroke's start [s]: the seed's state machine was armed then.
+            arm_positions, arm_velocities: indices of the arm's q and v in the state vector.
+            n_state: the state vector's size.
+        """
+        from pydrake.systems.framework import BasicVector, LeafSystem
+
+        class _Release(LeafSystem):  # type: ignore[misc]
+            def __init__(self) -> None:
+                super().__init__()
+                self.state_port = self.DeclareVectorInputPort("robot_state", BasicVector(n_state))
+                self.DeclareVectorOutputPort("wsg_position", BasicVector(1), self._calc)
+                self.decided_at: float | None = None
+                self.last_speed = 0.0
+
+            def _calc(self, context: Any, output: Any) -> None:
+                t = context.get_time()
+                if self.decided_at is None and t >= start_time:
+                    x = self.state_port.Eval(context)
+                    velocity = robot.object_state(x[arm_positions], x[arm_velocities])[1]
+                    self.last_speed = float(np.linalg.norm(velocity))
+                    if self.last_speed < REST_SPEED:
+                        output.SetFromVector([GRIPPER_CLOSED])
+                        return
+                    # The seed's angle: |v_z| (it threw upwards only) over the horizontal speed.
+                    angle = math.atan2(abs(float(velocity[2])), math.hypot(float(velocity[0]), float(velocity[1])))
+                    if angle - planned_launch > threshold:
+                        self.decided_at = t
+                output.SetFromVector([GRIPPER_CLOSED if self.decided_at is None else GRIPPER_OPEN])
+
+        return _Release()
+
+
+class ProfileGripperSystem:
+    """Factory of tossopt's gripper as a LeafSystem: a 40 N PD servo on each finger, opening on the datasheet profile."""
+
+    @staticmethod
+    def build(settings: GripperSettings, grip: float, finger_mass: float, finger_q: list[int],
+              finger_v: list[int], n_state: int, kp: float = 2000.0, kd: float = 20.0) -> Any:
+        """Inputs: the width command (1,) and the robot state; output: the two finger forces (2,) [N]."""
+        from pydrake.systems.framework import BasicVector, LeafSystem
+
+        class _Profile(LeafSystem):  # type: ignore[misc]
+            def __init__(self) -> None:
+                super().__init__()
+                self.command_port = self.DeclareVectorInputPort("wsg_position", BasicVector(1))
+                self.state_port = self.DeclareVectorInputPort("robot_state", BasicVector(n_state))
+                self.DeclareVectorOutputPort("finger_force", BasicVector(2), self._calc)
+                self.opened_at: float | None = None
+                self.start = np.zeros(2)
+
+            def _calc(self, context: Any, output: Any) -> None:
+                t = context.get_time()
+                x = self.state_port.Eval(context)
+                q, v = x[finger_q], x[finger_v]
+                if self.opened_at is None and self.command_port.Eval(context)[0] > GRIPPER_CLOSED:
+                    self.opened_at, self.start = t, np.array(q, dtype=float)
+                if self.opened_at is None:
+                    target, speed, acc = np.full(2, grip), np.zeros(2), np.zeros(2)
+                else:
+                    profile = [opening_profile(t - self.opened_at, float(s), settings) for s in self.start]
+                    target, speed, acc = (np.array(values) for values in zip(*profile))
+                force = kp * (target - q) + kd * (speed - v) + finger_mass * acc
+                output.SetFromVector(np.clip(force, -40.0, 40.0))
+
+        return _Profile()
+
+
+@dataclass(frozen=True, eq=False)
+class SeedCell:
+    """A built seed cell: the diagram, its plant, and where to read what the measurement needs."""
+
+    robot: Robot
+    options: SeedCellOptions
+    diagram: Any
+    plant: Any
+    release: Any
+    ball_log: Any
+    robot_log: Any
+    robot_instance: Any
+    ball_body: Any
+    arm_joints: tuple[Any, ...]
+    finger_joints: tuple[Any, ...]
+    grasp_frame: Any
+    start_time: float
+
+
+def _welded_controller_plant(robot: Robot, grip: float) -> Any:
+    """The arm with its fingers welded shut on the ball's width: the inverse-dynamics model."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
+    plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
+    for name in robot.gripper["finger_joints"]:
+        joint = plant.GetJointByName(name, instance)
+        parent, child, axis = joint.frame_on_parent(), joint.frame_on_child(), np.asarray(joint.translation_axis())
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(parent, child, RigidTransform(grip * axis))
+    for name in list(robot.model.names)[1:]:
+        joint = plant.GetJointByName(name, instance)
+        plant.AddJointActuator(f"{name}_motor", joint, math.inf)
+    plant.Finalize()
+    return plant
+
+
+def _root(plant: Any, instance: Any) -> Any:
+    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices(instance)}
+    return next(plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children)
+
+
+def _ball_properties(options: SeedCellOptions) -> Any:
+    from pydrake.geometry import AddContactMaterial, ProximityProperties
+    from pydrake.multibody.plant import CoulombFriction
+
+    properties = ProximityProperties()
+    stiffness = options.point_stiffness
+    if options.contact_solver == "sap" and stiffness is None:
+        stiffness = 1e5  # tossopt's Drake cell (tossopt.drake.DrakeSettings)
+    AddContactMaterial(dissipation=None, point_stiffness=stiffness,
+                       friction=CoulombFriction(options.friction, options.friction), properties=properties)
+    if options.contact_solver == "sap":
+        properties.AddProperty("material", "relaxation_time", 1e-3)
+    return properties
+
+
+def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch: float, threshold: float,
+                    options: SeedCellOptions | None = None) -> SeedCell:
+    """Build the seed's cell for one throw (its release system carries the plan's launch angle).
+
+    Args:
+        robot: the arm (its URDF, ball and gripper facts).
+        q_traj: the arm's joint command, a pydrake ``PiecewisePolynomial`` (7 rows).
+        start_time: when the stroke starts [s]. planned_launch, threshold: [rad].
+        options: default :class:`SeedCellOptions()`, the seed's.
+
+    Raises:
+        EngineUnavailable: pydrake is not installed.
+    """
+    require_drake()
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, RoleAssign, Sphere
+    from pydrake.manipulation import SchunkWsgPositionController
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.controllers import InverseDynamicsController
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import (
+        MatrixGain,
+        Multiplexer,
+        StateInterpolatorWithDiscreteDerivative,
+        TrajectorySource,
+        VectorLogSink,
+        ZeroOrderHold,
+    )
+
+    options = options or SeedCellOptions()
+    h = options.time_step
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=h, contact_model="point",
+                                  discrete_contact_approximation=options.contact_solver)
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY])
+    instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
+    plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
+    ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
+                              SpatialInertia.SolidSphereWithMass(robot.ball.mass, robot.ball.radius))
+    plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(robot.ball.radius), "ball",
+                                    _ball_properties(options))
+    arm = tuple(plant.GetJointByName(name, instance) for name in list(robot.model.names)[1:])
+    fingers = tuple(plant.GetJointByName(name, instance) for name in robot.gripper["finger_joints"])
+    for joint in (*arm, *fingers):
+        plant.AddJointActuator(f"{joint.name()}_motor", joint, math.inf)  # no effort limits, as in the seed
+    plant.Finalize()
+
+    # Only the gripper (its palm and fingers) collides with the ball, as on iiwa7_no_collision.
+    gripper_bodies = {j.child_body().index() for j in fingers} | {fingers[0].parent_body().index()}
+    robot_geometries, arm_geometries = [], []
+    for index in plant.GetBodyIndices(instance):
+        for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            robot_geometries.append(geometry)
+            if index not in gripper_bodies:
+                arm_geometries.append(geometry)
+            scene_graph.AssignRole(plant.get_source_id(), geometry, _ball_properties(options), RoleAssign.kReplace)
+    filters = CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_geometries))
+    filters.ExcludeBetween(GeometrySet(arm_geometries), GeometrySet(plant.GetCollisionGeometriesForBody(ball)))
+    scene_graph.collision_filter_manager().Apply(filters)
+
+    n = plant.num_positions(instance)
+    n_state = 2 * n
+    start = min(j.position_start() for j in (*arm, *fingers))
+    arm_q = [j.position_start() - start for j in arm]
+    arm_v = [n + j.velocity_start() - start for j in arm]
+    finger_q = [j.position_start() - start for j in fingers]
+    finger_v = [n + j.velocity_start() - start for j in fingers]
+    state = plant.get_state_output_port(instance)
+
+    def selector(rows: list[int], signs: list[float] | None = None) -> Any:
+        matrix = np.zeros((len(rows), n_state))
+        for k, row in enumerate(rows):
+            matrix[k, row] = 1.0 if signs is None else signs[k]
+        return builder.AddSystem(MatrixGain(matrix))
+
+    arm_state = selector(arm_q + arm_v)
+    builder.Connect(state, arm_state.get_input_port())
+    grip = robot.ball.radius
+    controller_plant = _welded_controller_plant(robot, grip)
+    nq = len(arm)
+    idc = builder.AddSystem(InverseDynamicsController(controller_plant, np.full(nq, options.kp),
+                                                      np.full(nq, options.ki), np.full(nq, options.kd),
+                                                      options.analytic_reference))
+    measured = arm_state
+    if options.velocity_estimate == "difference":
+        position_only = selector(arm_q)
+        builder.Connect(state, position_only.get_input_port())
+        measured = builder.AddSystem(StateInterpolatorWithDiscreteDerivative(nq, h, True))
+        builder.Connect(position_only.get_output_port(), measured.get_input_port())
+    builder.Connect(measured.get_output_port(), idc.get_input_port_estimated_state())
+    if options.analytic_reference:
+        velocity = q_traj.MakeDerivative(1)
+        reference = builder.AddSystem(TrajectorySource(q_traj, output_derivative_order=1))
+        acceleration = builder.AddSystem(TrajectorySource(velocity.MakeDerivative(1)))
+        builder.Connect(reference.get_output_port(), idc.get_input_port_desired_state())
+        builder.Connect(acceleration.get_output_port(), idc.get_input_port_desired_acceleration())
+    else:
+        source = builder.AddSystem(TrajectorySource(q_traj))
+        interpolator = builder.AddSystem(StateInterpolatorWithDiscreteDerivative(nq, h, True))
+        builder.Connect(source.get_output_port(), interpolator.get_input_port())
+        builder.Connect(interpolator.get_output_port(), idc.get_input_port_desired_state())
+
+    planned = float(planned_launch)
+    release = builder.AddSystem(SeedReleaseSystem.build(robot, planned, threshold, start_time, arm_q, arm_v, n_state))
+    builder.Connect(state, release.get_input_port())
+    command = release.get_output_port()
+    if options.command_on_tick:
+        hold = builder.AddSystem(ZeroOrderHold(options.gripper_period, 1))
+        builder.Connect(command, hold.get_input_port())
+        command = hold.get_output_port()
+    actuation = builder.AddSystem(Multiplexer([nq, 2]))
+    builder.Connect(idc.get_output_port_control(), actuation.get_input_port(0))
+    if options.gripper == "wsg":
+        wsg = builder.AddSystem(SchunkWsgPositionController(time_step=options.gripper_period))
+        # Drake's WSG convention: width = q_right − q_left; this URDF opens both fingers positive.
+        wsg_state = selector(finger_q + finger_v, [-1.0, 1.0, -1.0, 1.0])
+        builder.Connect(state, wsg_state.get_input_port())
+        builder.Connect(wsg_state.get_output_port(), wsg.get_state_input_port())
+        builder.Connect(command, wsg.get_desired_position_input_port())
+        flip = builder.AddSystem(MatrixGain(np.diag([-1.0, 1.0])))
+        builder.Connect(wsg.get_generalized_force_output_port(), flip.get_input_port())
+        builder.Connect(flip.get_output_port(), actuation.get_input_port(1))
+    else:
+        finger_mass = float(fingers[0].child_body().default_mass())
+        profile = builder.AddSystem(ProfileGripperSystem.build(
+            GripperSettings.from_robot_facts(robot.gripper), grip - 0.002, finger_mass, finger_q, finger_v, n_state))
+        builder.Connect(command, profile.get_input_port(0))
+        builder.Connect(state, profile.get_input_port(1))
+        builder.Connect(profile.get_output_port(), actuation.get_input_port(1))
+    builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port(instance))
+    ball_log = builder.AddSystem(VectorLogSink(13, 1e-3))
+    builder.Connect(plant.get_state_output_port(plant.GetModelInstanceByName("ball")), ball_log.get_input_port())
+    robot_log = builder.AddSystem(VectorLogSink(n_state, 1e-3))
+    builder.Connect(state, robot_log.get_input_port())
+    diagram = builder.Build()
+    return SeedCell(robot=robot, options=options, diagram=diagram, plant=plant, release=release, ball_log=ball_log,
+                    robot_log=robot_log, robot_instance=instance, ball_body=ball, arm_joints=arm,
+                    finger_joints=fingers, grasp_frame=plant.GetFrameByName(robot.object_frame, instance),
+                    start_time=float(start_time))
+
+
+def planned_launch_angle(velocity: np.ndarray) -> float:
+    """The plan's launch angle [rad] of its release velocity (3,) [m/s], as the seed's planner returned it."""
+    return launch_angle(np.asarray(velocity, dtype=float))
