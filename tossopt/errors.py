@@ -82,3 +82,8 @@ class UnknownScenario(InvalidRequest, KeyError):
 
 class EngineUnavailable(TossoptError, ImportError):
     """A simulation engine was asked for whose Python package is not installed (an ``ImportError`` too)."""
+
+
+class ExecutorUnavailable(TossoptError, ImportError):
+    """An executor was asked for whose Python package is not installed (``executor="ray"`` without
+    Ray; an ``ImportError`` too), or its cluster could not be reached."""

@@ -165,6 +165,18 @@ def output_path(args: argparse.Namespace, name: str, suffix: str | None = None) 
 # --- the parser --------------------------------------------------------------------------------
 
 
+def _add_executor(p: argparse.ArgumentParser, *, workers: int) -> None:
+    p.add_argument("--workers", type=_positive_int, default=workers, metavar="N",
+                   help=f"how many to run at once: processes here, or Ray tasks (default {workers})")
+    p.add_argument("--executor", default="local", choices=("local", "ray"),
+                   help="'local': processes on this machine (default); 'ray': tasks on a Ray cluster, a local one "
+                        "of N CPUs started for the run unless --ray-address names one (pip install 'tossopt[ray]'); "
+                        "the results are the same")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="with --executor ray: an existing cluster's address ('auto' for one started here with "
+                        "'ray start --head', HOST:6379, or ray://HOST:10001); every node needs tossopt installed")
+
+
 def _add_robot(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="iiwa7", choices=ROBOT_NAMES, help="the arm (default iiwa7)")
     p.add_argument("--limits", default="datasheet", choices=LIMIT_PROFILES,
@@ -247,6 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only the reach problem's optimum, without planning throws to verify it (verifying takes "
                         "a few plans per cell, a refused one up to a second or two)")
     p.add_argument("--png", default=None, metavar="FILE", help="also save the reach map as this PNG file")
+    _add_executor(p, workers=1)
 
     p = sub.add_parser("throw", help="plan a throw, simulate it in MuJoCo, optionally write an HTML playback",
                        description="Plan a throw, simulate it in MuJoCo and print where the ball lands.")
@@ -276,8 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, metavar="FILE",
                    help="write the XY error map (or, with --perturb, the error bars) to this PNG file")
     p.add_argument("--small", action="store_true", help="a 6-target grid (for CI and notebooks)")
-    p.add_argument("--workers", type=_positive_int, default=2, metavar="N",
-                   help="processes to run targets in (default 2)")
+    _add_executor(p, workers=2)
     p.add_argument("--perturb", default=None, metavar="KIND",
                    help="throw under perturbations: 'random' (one per target), 'none', one kind at an end of "
                         "the studied range ('delay -20 ms', 'delay +20 ms', 'mass x0.5', 'mass x2', "

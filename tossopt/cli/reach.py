@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from ..errors import InfeasibleThrow
 from ..validation import MAX_TARGET_DISTANCE, MIN_TARGET_DISTANCE
 from .arguments import output_path
-from .text import number, progress
+from .text import number
 
 REACH_RESOLUTION = 0.01
 """How finely [m] ``tossopt reach`` searches for the farthest throw ``tossopt plan`` finds."""
@@ -98,24 +99,49 @@ def plans_at(planner: Any, heading: float, height: float, angle: float) -> Calla
     return plans
 
 
-def cmd_reach(args: argparse.Namespace) -> int:
-    """``tossopt reach``: the farthest throw per heading and height, verified, beside the reach problem's optimum."""
+@dataclass(frozen=True)
+class ReachCell:
+    """One heading and height of the reach map: the reach problem's optimum and the verified distance [m]."""
+
+    index: int
+    optimum: float
+    verified: float
+
+
+def reach_cell(job: tuple[int, str, str, str, float, float, float, bool]) -> list[ReachCell]:
+    """One cell of the map, a job of :func:`~tossopt.eval.executors.run_pool`.
+
+    Args:
+        job: ``(index, robot, limits, stroke, heading [rad], height [m], approach angle [rad], verify)``;
+            without ``verify``, only the reach problem's optimum (the verified distance is NaN).
+    """
     from ..planning.planner import get_planner
 
+    index, robot, limits, stroke, heading, height, angle, verify = job
+    planner = get_planner(robot, limits, stroke)
+    optimum = reach_optimum(planner, heading, height, angle)
+    verified = verified_reach(optimum, plans_at(planner, heading, height, angle)) if verify else math.nan
+    return [ReachCell(index, optimum, verified)]
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    """``tossopt reach``: the farthest throw per heading and height, verified, beside the reach problem's optimum.
+
+    The cells run in this process (``--workers 1``, the default), in a pool of processes, or on Ray.
+    """
+    from ..eval.command import executor_choice
+    from ..eval.executors import run_pool
+
     png = output_path(args, "png", ".png")
-    planner = get_planner(args.robot, args.limits, args.stroke)
+    executor, address, workers = executor_choice(args)
     angle = math.radians(args.approach_deg)
     headings = np.radians(np.arange(0.0, 360.0 - 1e-9, args.heading_step))
     heights = [float(h) + 0.0 for h in args.heights]  # + 0.0: a -0 height is 0
-    optimum = np.zeros((len(heights), len(headings)))
-    verified = np.full_like(optimum, math.nan)
-    total = optimum.size
-    for i, height in enumerate(heights):
-        for j, heading in enumerate(headings):
-            optimum[i, j] = reach_optimum(planner, float(heading), height, angle)
-            if not args.quick:
-                verified[i, j] = verified_reach(optimum[i, j], plans_at(planner, float(heading), height, angle))
-            progress("reach map", i * len(headings) + j + 1, total)
+    jobs = [(i * len(headings) + j, args.robot, args.limits, args.stroke, float(heading), height, angle,
+             not args.quick) for i, height in enumerate(heights) for j, heading in enumerate(headings)]
+    cells = run_pool(reach_cell, jobs, workers=workers, label="reach map", executor=executor, address=address)
+    optimum = np.array([c.optimum for c in cells]).reshape(len(heights), len(headings))
+    verified = np.array([c.verified for c in cells]).reshape(len(heights), len(headings))
     setting = f"{args.robot}, {args.limits} limits, {args.stroke} stroke, approach {args.approach_deg:g} deg"
     header = "height [m] \\ heading [deg] " + " ".join(f"{math.degrees(h):6.0f}" for h in headings)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from typing import Any
 
 # The library's words for its Python arguments, and this command's for the same thing.
@@ -14,6 +13,9 @@ _PYTHON_TO_CLI = (
     ("limits='datasheet'", "--limits datasheet"),
     ("stroke='seed'", "--stroke seed"),
     ("stroke='free'", "--stroke free"),
+    ("executor='ray'", "--executor ray"),
+    ("executor='local'", "--executor local"),
+    ("a Ray address", "--ray-address"),
     ("at approach between", "at an approach between"),
     (" at between ", " between "),
 )
@@ -90,9 +92,3 @@ def plan_json(p: Any) -> dict[str, Any]:
     data["approach_angle_request_deg"] = [math.degrees(float(a)) for a in data["approach_angle_request"]]
     data["units"] = dict(JSON_UNITS)
     return data
-
-
-def progress(label: str, done: int, total: int) -> None:
-    """``label done/total`` on one line of stderr, rewritten in place (only on a terminal)."""
-    if sys.stderr.isatty():
-        print(f"\r  {label} {done}/{total}", end="" if done < total else "\n", file=sys.stderr, flush=True)

@@ -6,7 +6,8 @@ and reports the seed's Fig. 5 table, for tossopt and the seed's method:
 * :mod:`~tossopt.eval.grids`: the targets (``seed``: the seed's 175; ``reach``: 168 the real
   iiwa 7 can reach), each with a ``small`` subset for CI;
 * :mod:`~tossopt.eval.run`: one target planned and simulated (:func:`evaluate_target`), and a grid
-  of them (:func:`run_grid`) on :mod:`~tossopt.eval.executors`' local process pool;
+  of them (:func:`run_grid`) on :mod:`~tossopt.eval.executors`' local process pool or on Ray
+  (:mod:`~tossopt.eval.cluster`, ``executor="ray"``);
 * :mod:`~tossopt.eval.metrics`: one record per throw and the table's rows (RMS XY, angle and φ
   errors, over all targets and those within 3 m); :mod:`~tossopt.eval.report`: the Markdown
   table, the JSON of every throw, the error maps;
@@ -25,7 +26,7 @@ from __future__ import annotations
 
 from .command import main, perturbed_main
 from .correction import CorrectedThrow, correct_once, timing_fit
-from .executors import check_workers, max_workers, run_pool
+from .executors import EXECUTORS, check_executor, check_workers, max_workers, run_pool
 from .grids import GRIDS, REACH_APPROACH, SEED_APPROACH, check_targets, grid_targets, reach_grid, seed_grid
 from .metrics import NEAR_DISTANCE, RECONTACT, Row, ThrowRecord, summarize
 from .report import JSON_UNITS, markdown_report, markdown_table, report
@@ -52,6 +53,7 @@ from .scenarios import Scenario, ScenarioOutcome, outcome_table, run_scenario, r
 
 __all__ = [
     "CONTROLLERS",
+    "EXECUTORS",
     "FAST_GRIPPER_PERIOD",
     "GRIDS",
     "JSON_UNITS",
@@ -68,6 +70,7 @@ __all__ = [
     "Scenario",
     "ScenarioOutcome",
     "ThrowRecord",
+    "check_executor",
     "check_targets",
     "check_workers",
     "correct_once",

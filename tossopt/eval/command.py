@@ -1,7 +1,8 @@
 """``tossopt eval``: evaluate a grid in simulation, print the table and write the outputs.
 
 Every setting and output path is checked before the first target is planned. Targets run in a
-process pool (:mod:`tossopt.eval.executors`); each worker builds its own planner and scene.
+process pool or on a Ray cluster (:mod:`tossopt.eval.executors`); each worker builds its own
+planner and scene.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidRequest
-from .executors import check_workers
+from .executors import check_executor, check_workers
 from .grids import approach_text, grid_targets
 from .metrics import ThrowRecord, summarize
 from .report import JSON_UNITS, jsonable, markdown_report, report, write_figures
@@ -36,28 +37,37 @@ def output_paths(args: argparse.Namespace) -> dict[str, Path | None]:
     return paths
 
 
+def executor_choice(args: argparse.Namespace) -> tuple[str, str | None, int]:
+    """``(executor, address, workers)`` of ``args`` (``executor`` and ``ray_address`` optional: local), checked."""
+    executor = check_executor(getattr(args, "executor", "local"), getattr(args, "ray_address", None))
+    address = getattr(args, "ray_address", None)
+    return executor, address, check_workers(args.workers, executor, address)
+
+
 def main(args: argparse.Namespace) -> int:
     """``tossopt eval``: evaluate a grid in simulation, print the table and write the outputs.
 
     Args:
         args: ``grid`` (``"seed"``/``"reach"``), ``robot``, ``limits``, ``method``
             (``"tossopt"``, ``"seed"`` or ``"both"``), ``json``, ``markdown``, ``png`` (paths or
-            None), ``small`` (bool), ``workers`` (int); optionally ``perturb``, ``closed_loop``,
-            ``perturb_seed`` (see :func:`perturbed_main`).
+            None), ``small`` (bool), ``workers`` (int); optionally ``executor`` (``"local"``, the
+            default, or ``"ray"``) and ``ray_address`` (see :func:`~tossopt.eval.executors.run_pool`),
+            ``perturb``, ``closed_loop``, ``perturb_seed`` (see :func:`perturbed_main`).
 
     Returns:
         0.
 
     Raises:
-        InvalidRequest: an unknown grid, method, robot or scenario, fewer than one worker, or an
-            output path that cannot be written (all checked before the first target is planned).
+        InvalidRequest: an unknown grid, method, robot, scenario or executor, fewer than one worker,
+            or an output path that cannot be written (all checked before the first target is planned).
+        ExecutorUnavailable: ``--executor ray`` without Ray installed, or no cluster at the address.
     """
     check_method(args.method, METHODS)
-    workers = check_workers(args.workers)
+    executor, address, workers = executor_choice(args)
     targets, approach = grid_targets(args.grid, bool(args.small))
     check_setup(args.robot, args.limits, approach)
     outputs = output_paths(args)
-    progress = sys.stderr.isatty()
+    progress = True  # a bar on stderr when it is a terminal
     if getattr(args, "perturb", None) is not None:
         return perturbed_main(args, targets, approach)
     if getattr(args, "closed_loop", False):
@@ -68,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
     for method in methods:
         started = time.perf_counter()
         records += run_grid(targets, method, approach, robot=args.robot, limits=args.limits, workers=workers,
-                            progress=progress)
+                            progress=progress, executor=executor, address=address)
         timings[method] = time.perf_counter() - started
     data = report(records, grid=args.grid, robot=args.robot, limits=args.limits, small=bool(args.small),
                   approach=approach, timings=timings, workers=workers)
@@ -106,12 +116,12 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
         raise InvalidRequest(f"--perturb runs tossopt's plans (with its and the seed's release), "
                              f"not --method {args.method}")
     outputs = output_paths(args)
-    workers = check_workers(args.workers)
+    executor, address, workers = executor_choice(args)
     scenarios = SCENARIOS if args.perturb == "all" else (args.perturb,)
     started = time.perf_counter()
     records = run_robustness(targets, approach, tuple(scenarios), robot=args.robot, limits=args.limits,
                              closed_loop=bool(args.closed_loop), seed=getattr(args, "perturb_seed", 0),
-                             workers=workers, progress=sys.stderr.isatty())
+                             workers=workers, progress=True, executor=executor, address=address)
     rows = summarize_robustness(records)
     closed = ("; \"closed loop\": compensated, re-planned once for the target minus the first throw's miss"
               if args.closed_loop else "")

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InvalidRequest, TossoptError
 from .correction import correct_once
-from .executors import check_workers, run_pool
+from .executors import check_executor, check_workers, run_pool
 from .grids import check_targets
 from .metrics import number_text, point_text
 
@@ -218,12 +218,17 @@ def robustness_table(rows: list[RobustRow]) -> str:
 
 def run_robustness(targets: np.ndarray, approach: float | tuple[float, float], scenarios: tuple[str, ...], *,
                    robot: str = "iiwa7", limits: str = "datasheet", closed_loop: bool = True, seed: int = 0,
-                   workers: int = 2, progress: bool = True) -> list[RobustRecord]:
-    """:func:`evaluate_robustness` over every target, in a pool of ``workers`` processes.
+                   workers: int = 2, progress: bool = True, executor: str = "local",
+                   address: str | None = None) -> list[RobustRecord]:
+    """:func:`evaluate_robustness` over every target, on ``workers`` workers of ``executor``.
+
+    ``executor``, ``address``: where the targets run (:func:`~tossopt.eval.executors.run_pool`):
+    local processes (the default) or a Ray cluster; the records are the same.
 
     Raises:
-        InvalidRequest: an unknown scenario, targets that are not (N, 3), a negative or fractional
-            seed, or fewer than one worker.
+        InvalidRequest: an unknown scenario or executor, targets that are not (N, 3), a negative or
+            fractional seed, or fewer than one worker.
+        ExecutorUnavailable: ``executor="ray"`` without Ray installed, or no cluster at ``address``.
     """
     if isinstance(scenarios, str):
         raise InvalidRequest(f"scenarios must be a tuple of names, e.g. ({scenarios!r},), got the string "
@@ -232,10 +237,11 @@ def run_robustness(targets: np.ndarray, approach: float | tuple[float, float], s
         if scenario not in SCENARIOS:
             raise InvalidRequest(f"perturbation scenario must be one of {_names(SCENARIOS)}, got {scenario!r}")
     targets = check_targets(targets)
-    workers = check_workers(workers)
+    workers = check_workers(workers, check_executor(executor, address), address)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidRequest(f"seed must be a whole number >= 0, got {seed!r}")
     controllers = CONTROLLERS[:3] if closed_loop else CONTROLLERS[:2]
     jobs = [(i, tuple(map(float, t)), approach, robot, limits, tuple(scenarios), controllers, seed)
             for i, t in enumerate(targets)]
-    return run_pool(evaluate_robustness, jobs, workers=workers, label="robustness", progress=progress)
+    return run_pool(evaluate_robustness, jobs, workers=workers, label="robustness", progress=progress,
+                    executor=executor, address=address)

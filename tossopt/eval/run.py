@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidRequest, TossoptError, UnknownRobot
-from .executors import check_workers, run_pool
+from .executors import check_executor, check_workers, run_pool
 from .grids import check_targets
 from .metrics import ThrowRecord
 
@@ -128,19 +128,25 @@ def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> l
 
 
 def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, float], *, robot: str = "iiwa7",
-             limits: str = "datasheet", workers: int = 2, progress: bool = True) -> list[ThrowRecord]:
-    """Plan and simulate every target with one method, in a pool of ``workers`` processes.
+             limits: str = "datasheet", workers: int = 2, progress: bool = True, executor: str = "local",
+             address: str | None = None) -> list[ThrowRecord]:
+    """Plan and simulate every target with one method, on ``workers`` workers of ``executor``.
+
+    ``executor``, ``address``: where the targets run (:func:`~tossopt.eval.executors.run_pool`):
+    local processes (the default) or a Ray cluster; the records are the same.
 
     Returns:
         The records in target order (per target: one, or one per seed threshold).
 
     Raises:
-        InvalidRequest: targets that are not (N, 3), an unknown method or names, a malformed
-            approach, or fewer than one worker.
+        InvalidRequest: targets that are not (N, 3), an unknown method, names or executor, a
+            malformed approach, or fewer than one worker.
+        ExecutorUnavailable: ``executor="ray"`` without Ray installed, or no cluster at ``address``.
     """
     targets = check_targets(targets)
     check_method(method, ("tossopt", "seed"))
     check_setup(robot, limits, approach)
-    workers = check_workers(workers)
+    workers = check_workers(workers, check_executor(executor, address), address)
     jobs = [(i, tuple(map(float, t)), method, approach, robot, limits) for i, t in enumerate(targets)]
-    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress)
+    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress,
+                    executor=executor, address=address)
