@@ -20,7 +20,6 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,7 +27,7 @@ import numpy as np
 from ..ballistics import GRAVITY
 from ..errors import EngineUnavailable
 from ..robot import Robot
-from ..sim.scene import SceneOptions
+from ..sim.scene import SceneOptions, arm_joint_names
 from .settings import DrakeSettings
 
 
@@ -130,6 +129,30 @@ class DrakeCell:
         return on_finger, other
 
 
+DRAKE_MESHES = (".obj", ".vtk", ".gltf")
+"""Mesh files Drake can make collision geometry from; a URDF's other collision meshes are left out."""
+
+
+def urdf_for_drake(robot: Robot) -> str:
+    """The robot's URDF text for Drake: no visuals, and none of the collision meshes Drake cannot read.
+
+    Only the ball collides with the robot, and the fingers' pads are boxes on every shipped arm, so
+    what is left out (e.g. the Panda's STL links) is arm and palm geometry the ball does not reach
+    in a throw. The Drake cells draw nothing, and Drake parses no relative path from a string.
+    """
+    import xml.etree.ElementTree as ElementTree
+
+    root = ElementTree.parse(robot.urdf_path).getroot()
+    for link in root.iter("link"):
+        for visual in list(link.findall("visual")):
+            link.remove(visual)
+        for collision in list(link.findall("collision")):
+            mesh = collision.find("geometry/mesh")
+            if mesh is not None and not str(mesh.get("filename", "")).lower().endswith(DRAKE_MESHES):
+                link.remove(collision)
+    return ElementTree.tostring(root, encoding="unicode")
+
+
 def _zero_velocity() -> Any:
     from pydrake.multibody.math import SpatialVelocity
     zero: Any = np.zeros(3)  # pydrake's stubs ask for an array type numpy does not spell
@@ -168,7 +191,7 @@ def build_cell(robot: Robot, settings: DrakeSettings | None = None,
         settings: the physics options; default :class:`DrakeSettings()`.
         scene_options: the finger servo's stiffness, damping and force limit are read from it
             (the MuJoCo scene's; its MuJoCo-only contact settings are not used); default
-            :class:`tossopt.sim.SceneOptions()`.
+            :meth:`tossopt.sim.SceneOptions.for_robot` (the robot's gripper force).
 
     Raises:
         EngineUnavailable: pydrake is not installed.
@@ -182,13 +205,13 @@ def build_cell(robot: Robot, settings: DrakeSettings | None = None,
     from pydrake.systems.framework import DiagramBuilder
 
     settings = settings or DrakeSettings()
-    scene_options = scene_options or SceneOptions()
+    scene_options = scene_options or SceneOptions.for_robot(robot)
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=settings.time_step, contact_model=settings.contact_model,
                                   discrete_contact_approximation=settings.contact_solver)
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY])
-    instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
+    instance = Parser(plant).AddModelsFromString(urdf_for_drake(robot), "urdf")[0]
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices(instance)}
     root = next(plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children)
     plant.WeldFrames(plant.world_frame(), root.body_frame())  # the URDF's base link, fixed as in MuJoCo
@@ -198,7 +221,7 @@ def build_cell(robot: Robot, settings: DrakeSettings | None = None,
     ball_geometry = plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(robot.ball.radius), "ball",
                                                     _contact_properties(settings, compliant_ball=True))
     # The arm's joints are the planning model's, in its order (its fingers are locked on the ball).
-    arm = tuple(plant.GetJointByName(name, instance) for name in list(robot.model.names)[1:])
+    arm = tuple(plant.GetJointByName(name, instance) for name in arm_joint_names(robot))
     fingers = tuple(plant.GetJointByName(name, instance) for name in robot.gripper["finger_joints"])
     torque_limited = robot.limits.name == "datasheet"
     for joint, effort in zip(arm, robot.limits.effort):

@@ -83,7 +83,7 @@ def check_options(options: Any, settings: SimSettings) -> DrakeSettings:
 def set_up(plan: PlanLike, settings: SimSettings, options: DrakeSettings, open_at: float | None) -> DrakeSetup:
     """The Drake cell of one throw, its gripper, sensor and release controller (as the MuJoCo engine's)."""
     robot = plan.robot
-    cell = cell_for(robot, options, settings.scene_options or SceneOptions())
+    cell = cell_for(robot, options, settings.scene_options or SceneOptions.for_robot(robot))
     gripper_period = settings.gripper_period
     if gripper_period is None:
         gripper_period = 0.05 if settings.release == "seed" else 0.0

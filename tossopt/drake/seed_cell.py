@@ -135,7 +135,7 @@ class SeedReleaseSystem:
             def _calc(self, context: Any, output: Any) -> None:
                 t = context.get_time()
                 if self.decided_at is None and t >= start_time:
-                    x = self.state_port.Eval(context)
+                    x: Any = self.state_port.Eval(context)
                     velocity = robot.object_state(x[arm_positions], x[arm_velocities])[1]
                     self.last_speed = float(np.linalg.norm(velocity))
                     if self.last_speed < REST_SPEED:
@@ -151,7 +151,7 @@ class SeedReleaseSystem:
 
 
 class ProfileGripperSystem:
-    """Factory of tossopt's gripper as a LeafSystem: a 40 N PD servo on each finger, opening on the datasheet profile."""
+    """Factory of tossopt's gripper as a LeafSystem: a 40 N PD servo per finger, opening on the datasheet profile."""
 
     @staticmethod
     def build(settings: GripperSettings, grip: float, finger_mass: float, finger_q: list[int],
@@ -170,9 +170,10 @@ class ProfileGripperSystem:
 
             def _calc(self, context: Any, output: Any) -> None:
                 t = context.get_time()
-                x = self.state_port.Eval(context)
+                x: Any = self.state_port.Eval(context)
                 q, v = x[finger_q], x[finger_v]
-                if self.opened_at is None and self.command_port.Eval(context)[0] > GRIPPER_CLOSED:
+                command: Any = self.command_port.Eval(context)
+                if self.opened_at is None and command[0] > GRIPPER_CLOSED:
                     self.opened_at, self.start = t, np.array(q, dtype=float)
                 if self.opened_at is None:
                     target, speed, acc = np.full(2, grip), np.zeros(2), np.zeros(2)
@@ -215,9 +216,11 @@ def _welded_controller_plant(robot: Robot, grip: float) -> Any:
     plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
     for name in robot.gripper["finger_joints"]:
         joint = plant.GetJointByName(name, instance)
-        parent, child, axis = joint.frame_on_parent(), joint.frame_on_child(), np.asarray(joint.translation_axis())
+        prismatic: Any = joint
+        parent, child = joint.frame_on_parent(), joint.frame_on_child()
+        offset: Any = grip * np.asarray(prismatic.translation_axis())
         plant.RemoveJoint(joint)
-        plant.WeldFrames(parent, child, RigidTransform(grip * axis))
+        plant.WeldFrames(parent, child, RigidTransform(offset))
     for name in list(robot.model.names)[1:]:
         joint = plant.GetJointByName(name, instance)
         plant.AddJointActuator(f"{name}_motor", joint, math.inf)
@@ -318,7 +321,7 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     state = plant.get_state_output_port(instance)
 
     def selector(rows: list[int], signs: list[float] | None = None) -> Any:
-        matrix = np.zeros((len(rows), n_state))
+        matrix: Any = np.zeros((len(rows), n_state))
         for k, row in enumerate(rows):
             matrix[k, row] = 1.0 if signs is None else signs[k]
         return builder.AddSystem(MatrixGain(matrix))
@@ -328,9 +331,9 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     grip = robot.ball.radius
     controller_plant = _welded_controller_plant(robot, grip)
     nq = len(arm)
-    idc = builder.AddSystem(InverseDynamicsController(controller_plant, np.full(nq, options.kp),
-                                                      np.full(nq, options.ki), np.full(nq, options.kd),
-                                                      options.analytic_reference))
+    kp, ki, kd = (np.full(nq, value) for value in (options.kp, options.ki, options.kd))
+    make_idc: Any = InverseDynamicsController
+    idc: Any = builder.AddSystem(make_idc(controller_plant, kp, ki, kd, options.analytic_reference))
     measured = arm_state
     if options.velocity_estimate == "difference":
         position_only = selector(arm_q)
@@ -361,13 +364,14 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     actuation = builder.AddSystem(Multiplexer([nq, 2]))
     builder.Connect(idc.get_output_port_control(), actuation.get_input_port(0))
     if options.gripper == "wsg":
-        wsg = builder.AddSystem(SchunkWsgPositionController(time_step=options.gripper_period))
+        wsg: Any = builder.AddSystem(SchunkWsgPositionController(time_step=options.gripper_period))
         # Drake's WSG convention: width = q_right − q_left; this URDF opens both fingers positive.
         wsg_state = selector(finger_q + finger_v, [-1.0, 1.0, -1.0, 1.0])
         builder.Connect(state, wsg_state.get_input_port())
         builder.Connect(wsg_state.get_output_port(), wsg.get_state_input_port())
         builder.Connect(command, wsg.get_desired_position_input_port())
-        flip = builder.AddSystem(MatrixGain(np.diag([-1.0, 1.0])))
+        flip_matrix: Any = np.diag([-1.0, 1.0])
+        flip = builder.AddSystem(MatrixGain(flip_matrix))
         builder.Connect(wsg.get_generalized_force_output_port(), flip.get_input_port())
         builder.Connect(flip.get_output_port(), actuation.get_input_port(1))
     else:

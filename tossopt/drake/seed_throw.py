@@ -20,11 +20,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..baselines.seed_sim import SeedThrow
 from ..ballistics import seed_prediction
+from ..baselines.seed_sim import SeedThrow
 from ..robot import Robot
 from .seed_cell import SeedCellOptions, build_seed_cell, planned_launch_angle
 
@@ -71,7 +72,9 @@ def seed_command(throw: SeedThrow) -> tuple[object, float]:
     knots = [stroke.q_pre] * len(hold_times)
     knots += [stroke.q_pre + (t - HOLD) / stroke.throw_time * stroke.stroke for t in stroke_times]
     times = np.concatenate([hold_times, stroke_times])
-    return PiecewisePolynomial.CubicShapePreserving(times, np.array(knots).T, zero_end_point_derivatives=False), HOLD
+    samples: Any = np.array(knots).T
+    breaks: Any = times
+    return PiecewisePolynomial.CubicShapePreserving(breaks, samples, zero_end_point_derivatives=False), HOLD
 
 
 def simulate_seed_drake(throw: SeedThrow, threshold_deg: float = 0.0,

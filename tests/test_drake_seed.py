@@ -1,0 +1,84 @@
+"""The seed's own Drake cell (tossopt.drake.seed_cell, seed_throw) and the Drake engine on other arms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tossopt import InvalidRequest, load_robot
+from tossopt.baselines.seed_sim import plan_seed_throw
+
+
+@pytest.fixture(scope="module")
+def pydrake():
+    return pytest.importorskip("pydrake")
+
+
+@pytest.fixture(scope="module")
+def seed_throw():
+    return plan_seed_throw(np.array([-2.0, 2.0, 0.0]))
+
+
+def test_seed_cell_options_refuse_an_unknown_choice_saying_what_is_allowed() -> None:
+    from tossopt.drake.seed_cell import SeedCellOptions
+
+    with pytest.raises(InvalidRequest, match="'wsg', 'profile'"):
+        SeedCellOptions(gripper="robotiq")
+    with pytest.raises(InvalidRequest, match="time_step"):
+        SeedCellOptions(time_step=1.0)
+
+
+def test_seed_command_is_the_seeds_knots_through_drakes_shape_preserving_cubic(pydrake, seed_throw) -> None:
+    from tossopt.drake.seed_throw import HOLD, seed_command
+
+    q_traj, t0 = seed_command(seed_throw)
+    stroke = seed_throw.trajectory
+    assert t0 == HOLD
+    np.testing.assert_allclose(q_traj.value(0.0).ravel(), stroke.q_pre, atol=1e-12)
+    np.testing.assert_allclose(q_traj.value(HOLD + stroke.throw_time).ravel(), stroke.q_post, atol=1e-12)
+    # Mid-stroke the command is the constant-velocity line; it starts from rest (shape preserving).
+    middle = HOLD + 0.5 * stroke.throw_time
+    np.testing.assert_allclose(q_traj.value(middle).ravel(), stroke.q_pre + 0.5 * stroke.stroke, atol=1e-9)
+    np.testing.assert_allclose(q_traj.MakeDerivative(1).value(middle).ravel(), stroke.stroke / stroke.throw_time,
+                               atol=1e-9)
+    np.testing.assert_allclose(q_traj.MakeDerivative(1).value(HOLD).ravel(), 0.0, atol=1e-9)
+
+
+def test_the_seed_release_opens_after_the_planned_instant_later_for_a_larger_threshold(pydrake, seed_throw) -> None:
+    from tossopt.drake.seed_throw import simulate_seed_drake
+
+    results = [simulate_seed_drake(seed_throw, threshold) for threshold in (0.0, 6.0)]
+    for result in results:
+        assert result.released and result.landed
+        assert abs(result.heading_error) < math.radians(0.1)
+        assert result.xy_error < 1.5  # the seed's misses are tens of centimetres, not metres
+        assert abs(result.range_error) == pytest.approx(result.xy_error, abs=1e-6)
+    assert results[1].decision_delay > results[0].decision_delay > -0.01
+
+
+def test_the_seed_decision_on_the_20_hz_tick_opens_no_earlier_than_straight_through(pydrake, seed_throw) -> None:
+    from tossopt.drake.seed_cell import SeedCellOptions
+    from tossopt.drake.seed_throw import simulate_seed_drake
+
+    through = simulate_seed_drake(seed_throw, 3.0)
+    ticked = simulate_seed_drake(seed_throw, 3.0, SeedCellOptions(command_on_tick=True))
+    # On the tick the release system is read only by the hold, 20 times a second.
+    assert through.decision_delay - 1e-9 <= ticked.decision_delay <= through.decision_delay + 0.05 + 1e-3
+    assert ticked.landed and through.landed
+    assert ticked.range_error != pytest.approx(through.range_error, abs=1e-4)
+
+
+def test_a_panda_plan_throws_in_the_drake_engine_with_its_own_joints_and_gripper_force(pydrake) -> None:
+    import tossopt
+    from tossopt.drake.cell import build_cell
+
+    robot = load_robot("panda")
+    cell = build_cell(robot)
+    assert [j.name() for j in cell.arm_joints] == [f"panda_joint{k}" for k in range(1, 8)]
+    assert cell.scene_options.finger_force == pytest.approx(robot.gripper.max_force)
+    plan = tossopt.plan([1.5, 0.5, 0.0], robot=robot)
+    result = tossopt.simulate(plan, engine="drake")
+    assert result.landed
+    assert result.xy_error < 0.02
