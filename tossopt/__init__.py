@@ -1,4 +1,4 @@
-"""tossopt: throw planning for a KUKA LBR iiwa with a parallel gripper.
+"""tossopt: throw planning for robot arms with a parallel gripper (iiwa, Panda, UR5, xArm 7, any URDF).
 
 ``tossopt.plan(target, approach_angle)`` returns a checked throw within the robot's joint
 limits; ``tossopt.simulate(plan)`` replays it in MuJoCo; ``tossopt.viz`` plays it back.
