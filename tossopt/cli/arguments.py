@@ -284,6 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot(p)
     p.add_argument("--method", default="tossopt", choices=("tossopt", "seed", "both"),
                    help="'tossopt' (default), 'seed' (the rebuilt seed method) or 'both'")
+    p.add_argument("--engine", default="mujoco", choices=("mujoco", "drake", "both"),
+                   help="the simulator: 'mujoco' (default), 'drake' (the seed's throws in the seed's own Drake "
+                        "cell, needs pydrake) or 'both'; on the seed grid the paper's figures are shown beside")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON to this file (SI units)")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the table as Markdown to this file")
     p.add_argument("--png", default=None, metavar="FILE",

@@ -23,7 +23,7 @@ from .grids import approach_text, grid_targets
 from .metrics import ThrowRecord, summarize
 from .report import JSON_UNITS, jsonable, markdown_report, report, write_figures
 from .robustness import SCENARIOS, robustness_table, run_robustness, summarize_robustness
-from .run import METHODS, check_method, check_setup, run_grid
+from .run import ENGINES, METHODS, check_engine, check_method, check_setup, run_grid
 
 
 def output_paths(args: argparse.Namespace) -> dict[str, Path | None]:
@@ -44,13 +44,24 @@ def executor_choice(args: argparse.Namespace) -> tuple[str, str | None, int]:
     return executor, address, check_workers(args.workers, executor, address)
 
 
+def engine_choice(args: argparse.Namespace) -> tuple[str, ...]:
+    """The engines of ``args.engine`` (optional: MuJoCo): ``"mujoco"``, ``"drake"`` or ``"both"``, checked."""
+    engine = getattr(args, "engine", "mujoco")
+    engines = ENGINES if engine == "both" else (engine,)
+    for name in engines:
+        check_engine(name)
+    return engines
+
+
 def main(args: argparse.Namespace) -> int:
     """``tossopt eval``: evaluate a grid in simulation, print the table and write the outputs.
 
     Args:
         args: ``grid`` (``"seed"``/``"reach"``), ``robot``, ``limits``, ``method``
             (``"tossopt"``, ``"seed"`` or ``"both"``), ``json``, ``markdown``, ``png`` (paths or
-            None), ``small`` (bool), ``workers`` (int); optionally ``executor`` (``"local"``, the
+            None), ``small`` (bool), ``workers`` (int); optionally ``engine`` (``"mujoco"``, the
+            default, ``"drake"`` or ``"both"``: on the seed's grid the table puts the paper's figures
+            beside each engine's rows); ``executor`` (``"local"``, the
             default, or ``"ray"``) and ``ray_address`` (see :func:`~tossopt.eval.executors.run_pool`),
             ``perturb``, ``closed_loop``, ``perturb_seed`` (see :func:`perturbed_main`).
 
@@ -73,17 +84,22 @@ def main(args: argparse.Namespace) -> int:
     if getattr(args, "closed_loop", False):
         raise InvalidRequest("--closed-loop corrects perturbed throws: give --perturb too")
     methods = ("tossopt", "seed") if args.method == "both" else (args.method,)
-    records: list[ThrowRecord] = []
+    engines = engine_choice(args)
+    by_engine: dict[str, list[ThrowRecord]] = {engine: [] for engine in engines}
     timings: dict[str, float] = {}
-    for method in methods:
-        started = time.perf_counter()
-        records += run_grid(targets, method, approach, robot=args.robot, limits=args.limits, workers=workers,
-                            progress=progress, executor=executor, address=address)
-        timings[method] = time.perf_counter() - started
+    for engine in engines:
+        for method in methods:
+            started = time.perf_counter()
+            by_engine[engine] += run_grid(targets, method, approach, robot=args.robot, limits=args.limits,
+                                          workers=workers, progress=progress, executor=executor, address=address,
+                                          engine=engine)
+            timings[method if engines == ("mujoco",) else f"{method} ({engine})"] = time.perf_counter() - started
+    records = by_engine["mujoco" if "mujoco" in by_engine else engines[0]]
+    compare = by_engine if args.grid == "seed" or engines != ("mujoco",) else None
     data = report(records, grid=args.grid, robot=args.robot, limits=args.limits, small=bool(args.small),
-                  approach=approach, timings=timings, workers=workers)
+                  approach=approach, timings=timings, workers=workers, by_engine=compare)
     rows = summarize(records)
-    text = markdown_report(data, rows)
+    text = markdown_report(data, rows, compare)
     print(text)
     if outputs["json"] is not None:
         outputs["json"].write_text(json.dumps(data, indent=1))

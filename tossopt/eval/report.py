@@ -39,6 +39,35 @@ def markdown_table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
+def comparison_table(by_engine: dict[str, list[ThrowRecord]]) -> str:
+    """The paper's Fig. 5 beside each engine's rows (the rebuilt seed's and tossopt's), XY in cm.
+
+    The paper's figures are read from :mod:`tossopt.baselines.seed_paper` (data with its source).
+    """
+    from ..baselines.seed_paper import paper_rows
+
+    num = number_text
+    head = ("| source | method | release | landed | RMS XY [cm] | RMS angle [°] | RMS φ [°] | ≤ 3 m: RMS XY [cm] "
+            "| RMS angle [°] | RMS φ [°] | short |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for p in paper_rows():
+        lines.append(f"| paper (Fig. 5, its Drake) | seed | launch angle {p.threshold_deg:+g}° | — "
+                     f"| {num(100 * p.rms_xy, 1)} | {num(p.rms_angle_deg, 2)} | {num(p.rms_phi_deg, 3)} "
+                     f"| {num(100 * p.near_rms_xy, 1)} | {num(p.near_rms_angle_deg, 2)} "
+                     f"| {num(p.near_rms_phi_deg, 3)} | — |")
+    for engine, records in by_engine.items():
+        for r in summarize(records):
+            lines.append(f"| {ENGINE_NAMES.get(engine, engine)} | {r.method} | {r.release} | {r.landed}/{r.planned} "
+                         f"| {num(r.rms_xy_cm, 1)} | {num(r.rms_angle_deg, 2)} | {num(r.rms_phi_deg, 3)} "
+                         f"| {num(r.near_rms_xy_cm, 1)} | {num(r.near_rms_angle_deg, 2)} "
+                         f"| {num(r.near_rms_phi_deg, 3)} | {num(100 * r.short_fraction, 0)}% |")
+    return "\n".join(lines)
+
+
+ENGINE_NAMES = {"mujoco": "rebuilt, MuJoCo", "drake": "rebuilt, Drake"}
+"""How the comparison table names each engine's rows (in Drake the seed's are its own cell's)."""
+
+
 def jsonable(value: Any) -> Any:
     """``value`` with every non-finite float replaced by None (JSON has no NaN), through dicts and lists."""
     if isinstance(value, float) and not math.isfinite(value):
@@ -51,10 +80,23 @@ def jsonable(value: Any) -> Any:
 
 
 def report(records: list[ThrowRecord], *, grid: str, robot: str, limits: str, small: bool,
-           approach: float | tuple[float, float], timings: dict[str, float], workers: int) -> dict[str, Any]:
-    """Everything ``tossopt eval`` writes as JSON: settings, the table's rows, every throw."""
+           approach: float | tuple[float, float], timings: dict[str, float], workers: int,
+           by_engine: dict[str, list[ThrowRecord]] | None = None) -> dict[str, Any]:
+    """Everything ``tossopt eval`` writes as JSON: settings, the table's rows, every throw.
+
+    ``by_engine``: the records of each engine, when more than MuJoCo ran (``rows`` and ``throws``
+    then carry an ``engine`` key, and ``paper`` the seed paper's figures with their source).
+    """
     refused = [r for r in records if not r.planned]
-    return jsonable({
+    extra: dict[str, Any] = {}
+    if by_engine is not None:
+        from ..baselines.seed_paper import paper_rows, paper_source
+
+        extra = {"engines": list(by_engine),
+                 "engine_rows": [{"engine": e, **asdict(r)} for e, rs in by_engine.items() for r in summarize(rs)],
+                 "engine_throws": [{"engine": e, **asdict(r)} for e, rs in by_engine.items() for r in rs],
+                 "paper": {"source": paper_source(), "rows": [asdict(p) for p in paper_rows()]}}
+    return jsonable({**extra,
         "grid": grid, "robot": robot, "limits": limits, "small": small, "workers": workers,
         "approach_deg": np.degrees(approach).tolist(), "approach_text": approach_text(approach),
         "near_distance": NEAR_DISTANCE, "units": JSON_UNITS,
@@ -64,8 +106,13 @@ def report(records: list[ThrowRecord], *, grid: str, robot: str, limits: str, sm
     })
 
 
-def markdown_report(data: dict[str, Any], rows: list[Row]) -> str:
-    """The Markdown file: what was run, the table, and the refused targets."""
+def markdown_report(data: dict[str, Any], rows: list[Row],
+                    by_engine: dict[str, list[ThrowRecord]] | None = None) -> str:
+    """The Markdown file: what was run, the table(s), and the refused targets.
+
+    On the seed's grid, with ``by_engine``, the paper's Fig. 5 comes first beside every engine's
+    rows, then each engine's full table.
+    """
     times = ", ".join(f"{m} {t:.0f} s" for m, t in data["wall_time_s"].items())
     lines = [
         f"# tossopt eval: {data['grid']} grid{' (small)' if data['small'] else ''}, {data['robot']}, "
@@ -79,8 +126,17 @@ def markdown_report(data: dict[str, Any], rows: list[Row]) -> str:
         f"leaving the fingers. Wall time on "
         f"{data['workers']} worker(s): {times}.",
         "",
-        markdown_table(rows),
     ]
+    if by_engine is not None and data["grid"] == "seed":
+        from ..baselines.seed_paper import paper_source
+
+        lines += ["The paper's figures beside the rebuilt seed's and tossopt's (XY in cm; the seed's own Drake "
+                  f"cell for its throws in Drake). The paper's: {paper_source()}", "", comparison_table(by_engine), ""]
+    if by_engine is not None and (len(by_engine) > 1 or "mujoco" not in by_engine):
+        for engine, records in by_engine.items():
+            lines += [f"### {engine}", "", markdown_table(summarize(records)), ""]
+    else:
+        lines.append(markdown_table(rows))
     if data["refused"]:
         lines += ["", f"Refused by the planner: {len(data['refused'])} targets."]
         lines += [f"- {tuple(r['target'])} ({r['method']}): {r['reason']}" for r in data["refused"]]

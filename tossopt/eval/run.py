@@ -20,6 +20,9 @@ from .grids import check_targets
 from .metrics import ThrowRecord
 
 METHODS = ("tossopt", "seed", "both")
+ENGINES = ("mujoco", "drake")
+"""The simulators an evaluation throws in: MuJoCo, or Drake (tossopt's Drake cell for tossopt's plans,
+the seed's own Drake cell, :mod:`tossopt.drake.seed_cell`, for the seed's)."""
 SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
 FAST_GRIPPER_PERIOD = 1e-3
 """Command period [s] of the extra seed row: its launch-angle release with the gripper taking
@@ -79,33 +82,61 @@ def make_throw(method: str, target: np.ndarray, approach: float | tuple[float, f
     return SeedThrow.from_seed_plan(seed_plan(target, arm), arm)
 
 
+def check_engine(engine: Any) -> None:
+    """Raise :class:`InvalidRequest` unless ``engine`` is one of :data:`ENGINES`."""
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise InvalidRequest(f"engine must be one of {', '.join(repr(e) for e in ENGINES)}, got {engine!r}")
+
+
+def seed_drake_record(record: ThrowRecord, result: Any) -> ThrowRecord:
+    """``record`` with the measurements of a seed throw in the seed's Drake cell (a ``SeedDrakeResult``)."""
+    record.sim_time = float(result.wall_time)
+    record.landed, record.released = bool(result.landed), bool(result.released)
+    record.xy_error, record.range_error = float(result.xy_error), float(result.range_error)
+    record.angle_error_deg = math.degrees(result.angle_error)
+    record.heading_error_deg = math.degrees(result.heading_error)
+    record.release_time_error = float(result.decision_delay)
+    return record
+
+
 def simulate_throw(method: str, throw: Any, threshold_deg: float | None,
-                   gripper_period: float | None = None) -> Any:
+                   gripper_period: float | None = None, engine: str = "mujoco") -> Any:
     """Simulate a throw the way its method releases: compensated (tossopt) or launch angle (seed).
 
+    With ``engine="drake"`` tossopt's plans are thrown in tossopt's Drake cell and the seed's in
+    the seed's own (:func:`tossopt.drake.seed_throw.simulate_seed_drake`, a ``SeedDrakeResult``).
+
     Raises:
-        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``.
+        InvalidRequest: a method other than ``"tossopt"`` or ``"seed"``, or an unknown engine.
     """
     from ..sim import simulate
 
     check_method(method, ("tossopt", "seed"))
+    check_engine(engine)
     if method == "tossopt":
-        return simulate(throw)
+        return simulate(throw, engine=engine)
+    if engine == "drake":
+        from ..drake.seed_throw import simulate_seed_drake
+
+        return simulate_seed_drake(throw, float(threshold_deg or 0.0))
     return simulate(throw, release="seed", threshold_deg=float(threshold_deg or 0.0), gripper_period=gripper_period)
 
 
-def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> list[ThrowRecord]:
+def evaluate_target(job: tuple[Any, ...]) -> list[ThrowRecord]:
     """Plan and simulate one target: one record for tossopt, one per threshold for the seed.
 
     Args:
-        job: ``(index, target, method, approach, robot, limits)``; ``method`` is ``"tossopt"``
-            or ``"seed"``.
+        job: ``(index, target, method, approach, robot, limits[, engine])``; ``method`` is
+            ``"tossopt"`` or ``"seed"``; ``engine`` one of :data:`ENGINES` (default MuJoCo). In
+            Drake the seed's throws are its own cell's, whose gripper has no 20 Hz command clock,
+            so there is no extra row with a faster one.
     """
-    index, target_t, method, approach, robot, limits = job
+    index, target_t, method, approach, robot, limits = job[:6]
+    engine = job[6] if len(job) > 6 else "mujoco"
     target = np.asarray(target_t, dtype=float)
     distance = math.hypot(target[0], target[1])
     variants: list[tuple[float | None, float | None]] = [(None, None)] if method == "tossopt" else [
-        *((t, None) for t in SEED_THRESHOLDS_DEG), (0.0, FAST_GRIPPER_PERIOD)]
+        *((t, None) for t in SEED_THRESHOLDS_DEG), *([(0.0, FAST_GRIPPER_PERIOD)] if engine == "mujoco" else [])]
     start = time.perf_counter()
     try:
         throw = make_throw(method, target, approach, robot, limits)
@@ -120,7 +151,9 @@ def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> l
                              plan_time=plan_time, planned_approach_deg=math.degrees(throw.approach_angle),
                              within_datasheet=within)
         try:
-            records.append(record.fill(simulate_throw(method, throw, threshold, period)))
+            result = simulate_throw(method, throw, threshold, period, engine)
+            records.append(seed_drake_record(record, result) if method == "seed" and engine == "drake"
+                           else record.fill(result))
         except Exception as exc:  # noqa: BLE001 - one broken throw must not lose the grid; it is counted
             record.error = f"{type(exc).__name__}: {exc}"
             records.append(record)
@@ -129,8 +162,10 @@ def evaluate_target(job: tuple[int, tuple[float, ...], str, Any, str, str]) -> l
 
 def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, float], *, robot: str = "iiwa7",
              limits: str = "datasheet", workers: int = 2, progress: bool = True, executor: str = "local",
-             address: str | None = None) -> list[ThrowRecord]:
+             address: str | None = None, engine: str = "mujoco") -> list[ThrowRecord]:
     """Plan and simulate every target with one method, on ``workers`` workers of ``executor``.
+
+    ``engine``: the simulator, one of :data:`ENGINES` (:func:`simulate_throw`).
 
     ``executor``, ``address``: where the targets run (:func:`~tossopt.eval.executors.run_pool`):
     local processes (the default) or a Ray cluster; the records are the same.
@@ -146,7 +181,8 @@ def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, fl
     targets = check_targets(targets)
     check_method(method, ("tossopt", "seed"))
     check_setup(robot, limits, approach)
+    check_engine(engine)
     workers = check_workers(workers, check_executor(executor, address), address)
-    jobs = [(i, tuple(map(float, t)), method, approach, robot, limits) for i, t in enumerate(targets)]
-    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method}", progress=progress,
+    jobs = [(i, tuple(map(float, t)), method, approach, robot, limits, engine) for i, t in enumerate(targets)]
+    return run_pool(evaluate_target, jobs, workers=workers, label=f"eval {method} ({engine})", progress=progress,
                     executor=executor, address=address)
