@@ -106,12 +106,13 @@ def simulate_seed_drake(throw: SeedThrow, threshold_deg: float = 0.0,
     target = np.asarray(throw.target, dtype=float)
     _, planned_angle = seed_prediction(np.asarray(throw.release.position), release_velocity, target)
     end = t0 + throw.trajectory.throw_time + max(throw.flight_time if math.isfinite(throw.flight_time) else 0, 1) + 1
-    t = 0.0
+    t, risen = 0.0, False
     while t < end:
         t = min(t + 0.05, end)
         simulator.AdvanceTo(t)
         z = plant.EvalBodyPoseInWorld(plant_context, cell.ball_body).translation()[2]
-        if cell.release.decided_at is not None and z < target[2] - 0.05:
+        risen = risen or (cell.release.decided_at is not None and z > target[2])
+        if risen and z < target[2] - 0.05:
             break
     ball = cell.ball_log.FindLog(context)
     times, positions = ball.sample_times(), ball.data()[4:7].T
