@@ -134,20 +134,25 @@ def header(title: str, command: str, env: dict[str, Any]) -> str:
 
 
 class Progress:
-    """Prints ``k/n`` with elapsed time every few seconds (long runs only)."""
+    """A progress bar over ``total`` steps with their rate and the time left (tqdm's; only on a terminal).
 
-    def __init__(self, total: int, label: str, every: float = 10.0) -> None:
-        self.total, self.label, self.every = total, label, every
-        self.start = self.last = time.perf_counter()
-        self.done = 0
+    ``step(note)`` counts one done; the bar closes itself at the last. ``every``: the least time
+    [s] between two redraws.
+    """
+
+    def __init__(self, total: int, label: str, every: float = 1.0) -> None:
+        from tossopt.progress import progress_bar
+
+        self.total, self.done = total, 0
+        self.bar = progress_bar(total, label, every=every)
 
     def step(self, note: str = "") -> None:
         self.done += 1
-        now = time.perf_counter()
-        if now - self.last >= self.every or self.done == self.total:
-            self.last = now
-            print(f"  [{self.label}] {self.done}/{self.total} after {now - self.start:.0f} s {note}",
-                  flush=True)
+        if note:
+            self.bar.set_postfix_str(note, refresh=False)
+        self.bar.update()
+        if self.done >= self.total:
+            self.bar.close()
 
 
 def _where(source: Path) -> str:

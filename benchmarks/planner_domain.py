@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_common import environment, header, markdown_table, percentile, write_results  # noqa: E402
+from planner_common import Progress, environment, header, markdown_table, percentile, write_results  # noqa: E402
 
 ROBOTS = ("iiwa7", "iiwa14")
 PROFILES = ("datasheet", "seed")
@@ -312,29 +312,11 @@ def grid_job(job: tuple[int, Request]) -> dict[str, Any]:
     return {"index": index, "request": asdict(request), "plan": follow_up(request, summary(attempt(request)))}
 
 
-class Ticker:
-    """Prints a line each time another tenth of ``total`` is done, with the time taken and left."""
-
-    def __init__(self, total: int, label: str) -> None:
-        self.total, self.label, self.done, self.tenth = total, label, 0, 0
-        self.start = time.perf_counter()
-
-    def step(self) -> None:
-        self.done += 1
-        tenth = 10 * self.done // max(self.total, 1)
-        if tenth > self.tenth or self.done == self.total:
-            self.tenth = tenth
-            spent = time.perf_counter() - self.start
-            left = spent / self.done * (self.total - self.done)
-            print(f"  [{self.label}] {self.done}/{self.total} ({100 * self.done // self.total} %) after "
-                  f"{spent:.0f} s, about {left:.0f} s left", flush=True)
-
-
 def run_pool(function: Any, jobs: list[Any], workers: int, label: str) -> list[dict[str, Any]]:
     """``function`` over ``jobs`` on ``workers`` processes, results sorted by their index."""
     from multiprocessing import Pool
 
-    ticker, results = Ticker(len(jobs), label), []
+    ticker, results = Progress(len(jobs), label), []
     if workers > 1:
         with Pool(workers) as pool:
             for result in pool.imap_unordered(function, jobs, chunksize=1):
@@ -449,7 +431,7 @@ def speed(n: int, seed: int) -> dict[str, Any]:
     setup = warm_up()
     robots = {(r, p): load_robot(r, p) for r in ROBOTS for p in PROFILES}
     seed_plan(np.array([1.5, -0.5, 0.1]), robot=robots[("iiwa7", "seed")])
-    ticker, rows = Ticker(n, "speed"), []
+    ticker, rows = Progress(n, "speed"), []
     for index, request in enumerate(requests):
         robot = robots[(request.robot, request.limits)]
         target = np.array(request.target)

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_common import environment, header, markdown_table, write_results  # noqa: E402
-from planner_domain import Request, Ticker, clean_traceback, sample_requests  # noqa: E402
+from planner_common import Progress, environment, header, markdown_table, write_results  # noqa: E402
+from planner_domain import Request, clean_traceback, sample_requests  # noqa: E402
 
 
 def answer(planner: Any, request: Request) -> tuple[str, Any]:
@@ -58,7 +58,7 @@ def threaded(planner: Any, requests: list[Request], threads: int) -> tuple[list[
     ``threads``-th request from k), and the wall time from the barrier to the last answer."""
     answers: list[tuple[str, Any] | None] = [None] * len(requests)
     barrier = threading.Barrier(threads + 1)
-    lock, ticker = threading.Lock(), Ticker(len(requests), "threads")
+    lock, ticker = threading.Lock(), Progress(len(requests), "threads")
 
     def work(k: int) -> None:
         barrier.wait()
@@ -99,7 +99,7 @@ def main() -> None:
                                ((args.robot, args.limits, args.stroke),))
     print(f"threads: {len(requests)} requests to {args.robot}/{args.limits}/{args.stroke}, first one after the "
           f"other, then {args.threads} threads at once", flush=True)
-    ticker, reference = Ticker(len(requests), "sequential"), []
+    ticker, reference = Progress(len(requests), "sequential"), []
     t0 = time.perf_counter()
     for request in requests:
         reference.append(answer(planner, request))

@@ -36,7 +36,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from planner_common import environment, header, markdown_table, write_results  # noqa: E402
+from planner_common import Progress, environment, header, markdown_table, write_results  # noqa: E402
 
 LANDING_TOL = 1e-3  # m
 ANGLE_TOL = math.radians(0.1)
@@ -222,10 +222,10 @@ def main() -> None:
           flush=True)
     with get_context("spawn").Pool(args.workers, initializer=warm_up) as pool:
         started = time.perf_counter()
-        for i, res in enumerate(pool.imap_unordered(check, reqs, chunksize=4), 1):
+        progress = Progress(n, "properties")
+        for res in pool.imap_unordered(check, reqs, chunksize=4):
             results.append(res)
-            if i % max(n // 20, 1) == 0 or i == n:
-                print(f"  {i}/{n} after {time.perf_counter() - started:.0f} s", flush=True)
+            progress.step()
         wall = time.perf_counter() - started
         results.sort(key=lambda r: r["k"])
         spent = [reqs[r["k"]] for r in results if r["budget_spent"]][:args.unbounded_sample]

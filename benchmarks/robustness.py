@@ -2,6 +2,7 @@
 
     python benchmarks/robustness.py            # the reach grid, 168 targets (about 10 minutes on 2 cores)
     python benchmarks/robustness.py --quick    # its 6-target CI subset, written as robustness_quick.*
+    python benchmarks/robustness.py --executor ray [--ray-address ADDR]   # the same jobs on Ray
 
 Every target of the reach grid (datasheet limits, approach −45°) is planned once and thrown in
 simulation under each scenario of :data:`tossopt.eval.robustness.SCENARIOS`: ``none``; ``random``, one
@@ -21,10 +22,12 @@ import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_common import RESULTS, Progress, environment, header, run_jobs, write_results  # noqa: E402
+from planner_common import RESULTS, environment, header, write_results  # noqa: E402
 
+from tossopt.eval.executors import run_pool  # noqa: E402
 from tossopt.eval.grids import REACH_APPROACH, reach_grid  # noqa: E402
 from tossopt.eval.robustness import (  # noqa: E402
     CONTROLLERS,
@@ -39,30 +42,46 @@ TARGET_CM = 5.0
 """The bound wanted on the closed loop's RMS XY error under random perturbations [cm]."""
 
 
+def robustness_jobs(targets: Any, controllers: tuple[str, ...], seed: int) -> list[tuple[Any, ...]]:
+    """The jobs of :func:`tossopt.eval.robustness.evaluate_robustness`: every target under every scenario."""
+    return [(i, tuple(map(float, t)), REACH_APPROACH, "iiwa7", "datasheet", SCENARIOS, controllers, seed)
+            for i, t in enumerate(targets)]
+
+
+def run(jobs: list[tuple[Any, ...]], workers: int, executor: str = "local", address: str | None = None) -> list[Any]:
+    """The jobs' records, by target and scenario, on ``workers`` workers of ``executor`` (tossopt's own executors)."""
+    records = run_pool(evaluate_robustness, jobs, workers=workers, label="robustness", executor=executor,
+                       address=address)
+    return sorted(records, key=lambda r: (r.index, SCENARIOS.index(r.scenario)))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the 6-target small reach grid (CI)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random perturbations")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--executor", default="local", choices=("local", "ray"),
+                        help="local processes (default) or Ray tasks (a local cluster of --workers CPUs)")
+    parser.add_argument("--ray-address", default=None, help="with --executor ray: an existing cluster's address")
     parser.add_argument("--timing-fit", action="store_true",
                         help="also the closed loop that corrects a fitted release-time error first (slower)")
     args = parser.parse_args()
     controllers = CONTROLLERS if args.timing_fit else CONTROLLERS[:3]
     env = environment()
     targets = reach_grid(small=args.quick)
-    jobs = [(i, tuple(map(float, t)), REACH_APPROACH, "iiwa7", "datasheet", SCENARIOS, controllers, args.seed)
-            for i, t in enumerate(targets)]
-    print(f"robustness: {len(jobs)} targets × {len(SCENARIOS)} scenarios, {args.workers} process(es)", flush=True)
+    jobs = robustness_jobs(targets, controllers, args.seed)
+    where = f"{args.workers} {'process(es)' if args.executor == 'local' else 'Ray worker(s)'}"
+    print(f"robustness: {len(jobs)} targets × {len(SCENARIOS)} scenarios, {where}", flush=True)
     started = time.perf_counter()
-    results = run_jobs(evaluate_robustness, jobs, args.workers, Progress(len(jobs), "robustness"))
+    records = run(jobs, args.workers, args.executor, args.ray_address)
     wall = time.perf_counter() - started
-    records = sorted((r for batch in results for r in batch), key=lambda r: (r.index, SCENARIOS.index(r.scenario)))
     rows = summarize_robustness(records)
     by = {(r.scenario, r.controller): r for r in rows}
     closed = by[("random", "closed loop")]
     planned = by[("none", "compensated")].planned
     command = "python benchmarks/robustness.py" + (" --quick" if args.quick else "") + (
-        f" --seed {args.seed}" if args.seed else "") + (" --timing-fit" if args.timing_fit else "")
+        f" --seed {args.seed}" if args.seed else "") + (" --timing-fit" if args.timing_fit else "") + (
+        f" --executor {args.executor}" if args.executor != "local" else "")
     md = header("Robustness in simulation", command, env)
     timing = ("; \"closed loop, timing fit\": the same, but the part of the miss a release-time error "
               "explains is put down to timing and the controller opens that much earlier") if args.timing_fit else ""
@@ -79,7 +98,7 @@ def main() -> None:
         f"launch-angle release (threshold 0°, 20 Hz gripper) on the same plans; \"closed loop\": "
         f"compensated, re-planned once for the target minus the first throw's horizontal miss and thrown "
         f"again in the same cell (fresh sensor noise){timing}. XY error to the original target over the landed "
-        f"throws. Wall time {wall:.0f} s on {args.workers} process(es).\n\n"
+        f"throws. Wall time {wall:.0f} s on {where}.\n\n"
         f"**Random perturbations: RMS XY {closed.rms_xy_cm:.2f} cm closed loop (wanted: ≤ {TARGET_CM:g} cm, "
         f"{'met' if closed.rms_xy_cm <= TARGET_CM else 'NOT met'}); open loop "
         f"{by[('random', 'compensated')].rms_xy_cm:.2f} cm compensated, "
@@ -101,6 +120,7 @@ def main() -> None:
     print()
     print(md)
     data = {"benchmark": "robustness", "quick": args.quick, "seed": args.seed, "workers": args.workers,
+            "executor": args.executor,
             "wall_time": wall, "environment": env, "command": command, "scenarios": list(SCENARIOS),
             "summary": {"random_closed_loop_rms_xy_cm": closed.rms_xy_cm,
                         "random_compensated_rms_xy_cm": by[("random", "compensated")].rms_xy_cm,

@@ -35,6 +35,7 @@ SECTIONS = (
     ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
     ("robustness", "python benchmarks/robustness.py"),
+    ("ray_scale", "python benchmarks/ray_scale.py"),
     ("robust_plans", "python benchmarks/robust_plans.py"),
     ("viz_export", "python benchmarks/viz_export.py"),
     ("export_speed", "python benchmarks/export_speed.py"),
@@ -207,6 +208,16 @@ def headline() -> str:
                      "≤ 50 ms: " + "; ".join(f"{what} {'met' if value <= 50 else 'NOT met'}"
                                               for what, value in (("CPU", cpu), ("wall", wall)))))
         sources.append(f"the export: the {kind} of `benchmarks/export_speed.py`")
+    scale = _load("ray_scale")
+    if scale is not None:
+        data = scale[0]
+        summary = data["summary"]
+        rows.append((f"the robustness benchmark on a local Ray cluster of {data['workers']} workers: wall time, "
+                     "its start included, over the local pool's; throws/s per Ray worker; records identical",
+                     f"{summary['ratio']:.2f}×; {summary['throws_per_second_per_worker_ray']:.2f}; "
+                     f"{'yes' if data['identical'] else 'NO'}",
+                     f"≤ {data['bound']:g}×: " + ("met" if summary["ratio"] <= data["bound"] else "NOT met")))
+        sources.append(f"Ray: `benchmarks/ray_scale.py` ({data['targets']} targets)")
     lines = ["| result | value | target |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     lines += ["", "From " + "; ".join(sources) + "."] if sources else []

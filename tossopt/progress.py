@@ -26,4 +26,4 @@ def progress_bar(total: int, label: str, *, enabled: bool = True, unit: str = "j
     from tqdm import tqdm
 
     return tqdm(total=total, desc=f"  {label}", unit=unit, disable=None if enabled else True, mininterval=every,
-                dynamic_ncols=True, leave=True)
+                dynamic_ncols=True)

@@ -139,7 +139,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
     heights = [float(h) + 0.0 for h in args.heights]  # + 0.0: a -0 height is 0
     jobs = [(i * len(headings) + j, args.robot, args.limits, args.stroke, float(heading), height, angle,
              not args.quick) for i, height in enumerate(heights) for j, heading in enumerate(headings)]
-    cells = run_pool(reach_cell, jobs, workers=workers, label="reach map", executor=executor, address=address)
+    cells = run_pool(reach_cell, jobs, workers=workers, label="reach map", unit="cell", executor=executor,
+                     address=address)
     optimum = np.array([c.optimum for c in cells]).reshape(len(heights), len(headings))
     verified = np.array([c.verified for c in cells]).reshape(len(heights), len(headings))
     setting = f"{args.robot}, {args.limits} limits, {args.stroke} stroke, approach {args.approach_deg:g} deg"

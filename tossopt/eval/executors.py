@@ -60,14 +60,15 @@ def check_workers(workers: Any, executor: str = "local", address: str | None = N
 
 
 def run_pool(function: Callable[[Any], list[Any]], jobs: list[Any], *, workers: int = 2, label: str = "eval",
-             progress: bool = True, executor: str = "local", address: str | None = None) -> list[Any]:
+             progress: bool = True, unit: str = "target", executor: str = "local",
+             address: str | None = None) -> list[Any]:
     """``function(job)`` (a list of records whose first has ``index``) over ``jobs`` on ``workers`` workers.
 
     Args:
         function: a module-level function (the workers import it by name).
         jobs: tuples whose first item is the job's index.
         workers: jobs run at once: processes here, or Ray tasks.
-        label: the progress bar's name.
+        label: the progress bar's name; ``unit``: what one job is, for its rate.
         progress: a bar with the rate and time left on stderr, when it is a terminal.
         executor: ``"local"`` (one process with ``workers=1``, else a spawned pool) or ``"ray"``.
         address: with ``"ray"``, an existing cluster's address; None starts a local cluster of
@@ -83,7 +84,7 @@ def run_pool(function: Callable[[Any], list[Any]], jobs: list[Any], *, workers: 
     executor = check_executor(executor, address)
     workers = check_workers(workers, executor, address)
     results: dict[int, list[Any]] = {}
-    with progress_bar(len(jobs), label, enabled=progress) as bar:
+    with progress_bar(len(jobs), label, enabled=progress, unit=unit) as bar:
         def collect(records: list[Any]) -> None:
             results[records[0].index] = records
             bar.update()
