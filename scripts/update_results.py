@@ -34,6 +34,7 @@ SECTIONS = (
     ("sim_throws", "python benchmarks/sim_throws.py"),
     ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
+    ("seed_drake", "python benchmarks/seed_drake.py"),
     ("robustness", "python benchmarks/robustness.py"),
     ("ray_scale", "python benchmarks/ray_scale.py"),
     ("robust_plans", "python benchmarks/robust_plans.py"),
