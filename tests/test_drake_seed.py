@@ -82,3 +82,22 @@ def test_a_panda_plan_throws_in_the_drake_engine_with_its_own_joints_and_gripper
     result = tossopt.simulate(plan, engine="drake")
     assert result.landed
     assert result.xy_error < 0.02
+
+
+def test_the_papers_figures_are_read_from_data_with_their_source() -> None:
+    from tossopt.baselines.seed_paper import paper_rows, paper_source
+
+    rows = {r.threshold_deg: r for r in paper_rows()}
+    assert sorted(rows) == [-3.0, 0.0, 3.0, 6.0]
+    assert rows[3.0].rms_xy == pytest.approx(0.475) and rows[3.0].near_rms_xy == pytest.approx(0.187)
+    assert rows[0.0].rms_xy == pytest.approx(0.497)
+    assert "Fig. 5" in paper_source()
+
+
+def test_eval_throws_the_seed_in_its_own_drake_cell_and_refuses_an_unknown_engine(pydrake, seed_throw) -> None:
+    from tossopt.drake.seed_throw import SeedDrakeResult
+    from tossopt.eval.run import simulate_throw
+
+    assert isinstance(simulate_throw("seed", seed_throw, 0.0, engine="drake"), SeedDrakeResult)
+    with pytest.raises(InvalidRequest, match="'mujoco', 'drake'"):
+        simulate_throw("seed", seed_throw, 0.0, engine="bullet")
