@@ -16,6 +16,7 @@ worker, the figure to size a cluster by. Writes ``benchmarks/results/ray_scale[_
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -108,14 +109,19 @@ def main() -> None:
         f"pool of spawned processes, and a local Ray {env['ray']} cluster of {args.workers} CPUs started for the "
         f"run (`executor=\"ray\"`; the start is Ray's own, paid once per process; on an existing cluster it is "
         f"a connection). Throughput per worker: throws per second of the run per worker (a closed-loop throw "
-        f"is two simulations and a re-plan), and targets per minute per worker: a cluster of N workers runs "
-        f"about N times as many.\n\n"
+        f"is two simulations and a re-plan), and targets per minute per worker, to size a cluster by: N "
+        f"workers this fast run about N times as many, while there are more targets than workers (a job is one "
+        f"target; this machine cannot measure more than 2).\n\n"
         f"**Ray's wall time, its cluster's start included: {ratio:.2f}× the local pool's (wanted: ≤ {BOUND:g}×, "
         f"{'met' if ratio <= BOUND else 'NOT met'}); records identical to the local pool's but for their "
         f"measured times: {'yes' if identical else 'NO'} ({throws} throws); "
         f"{throws / ray_run_time / args.workers:.2f} throws/s per Ray worker.**\n\n"
         + markdown_table(["executor", "wall [s]", "of which cluster start [s]", "run [s]", "wall / local pool's",
                           "throws/s per worker", "targets/min per worker"], rows) + "\n"
+        + "\nEach run [s], in order: " + "; ".join(f"local {lo['run']:.1f}, Ray {ra['start']:.1f} + {ra['run']:.1f}"
+                                                     for lo, ra in zip(runs["local"], runs["ray"]))
+        + f". Load average at the end {os.getloadavg()[0]:.2f}: on a shared machine wall times drift with the "
+        f"others' load, so compare the two executors within a run.\n"
     )
     print()
     print(md)
