@@ -1,11 +1,12 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
 1. The caller's warm start (a previous plan), turned to the new target's heading, with its
-   multipliers (and its tighter release first, if it needed one); for a throw robust to the
-   release instant, then the plain throw of the same request.
+   multipliers (and its tighter release first, if it needed one).
 2. The release table's best throws for the request (:mod:`.table`), from distinct
    configurations, each polished by IPOPT under every constraint; the first that passes the
-   checks is the plan.
+   checks is the plan. For a throw robust to the release instant, then the plain throw of the
+   same request (after the table's, whose robust scoring already meets the timing equations:
+   the plain throw seldom lies near a robust one, and it costs a whole plain plan first).
 3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
    as a start in turn: the farthest throw at the target's heading and height (the reach
    problem), then throws to the target itself at any approach angle, pushed to the steepest
@@ -96,8 +97,8 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
     if not given and out_of_reach(planner, record):
         return None
     # The table is scored only if the given starts do not plan.
-    plan = run(planner, record, itertools.chain(given, plain_starts(planner, record),
-                                                lazy_table_starts(planner, record)))
+    plan = run(planner, record, itertools.chain(given, lazy_table_starts(planner, record),
+                                                plain_starts(planner, record)))
     if plan is not None or record.budget_spent:
         return plan
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
