@@ -49,7 +49,7 @@ def _where(source: Path) -> str:
 def git_state() -> dict[str, Any]:
     """The tossopt measured: its folder, commit, and whether ``tossopt/`` differs from the commit."""
     source = Path(tossopt.__file__).resolve().parent.parent
-    if source != REPO:
+    if source != REPO or ((REPO / ".commit").is_file() and not (REPO / ".git").exists()):
         stamp = source / ".commit"
         return {"tossopt_source": _where(source), "commit": stamp.read_text().strip() if stamp.is_file() else "",
                 "tossopt_dirty": False, "snapshot": True}
