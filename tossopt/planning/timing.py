@@ -57,12 +57,6 @@ def pushed_ramp(push: Any, by_acceleration: Any, by_jerk: Any) -> Any:
     return 0.5 * peak**2 * by_acceleration + 0.5 * peak * by_jerk / by_acceleration + size * by_jerk * peak
 
 
-def landing_drift(acceleration: Any, velocity: Any, vz_land: Any) -> Any:
-    """``dL/dδ / T`` (see the module's docstring) for a hand acceleration ``a`` at release:
-    ``a_xy + v_xy (a_z + g)/(−v_z,land)``, in m/s² (works on CasADi and NumPy values alike)."""
-    return (acceleration[0:2] * (-vz_land) + velocity[0:2] * (acceleration[2] + GRAVITY)) / (-vz_land)
-
-
 def constraints(push: ca.SX, by_acceleration: ca.SX, by_jerk: ca.SX, speed_ratios: ca.SX, velocity: ca.SX,
                 vz_land: ca.SX, centripetal: ca.SX) -> list[tuple[str, ca.SX, Any, Any]]:
     """The robust problem's extra constraint groups ``(name, expression, low, high)``, given the
@@ -120,11 +114,12 @@ def robust_release(velocity: np.ndarray, ratios: np.ndarray, flight: np.ndarray,
     disc = b * b - 4.0 * m2 * c0
     root = -2.0 * c0 / (b + np.sqrt(np.maximum(disc, 0.0)) + 1e-300)  # the smaller root (b >= 0)
     t = np.where(disc >= 0.0, root, -b / (2.0 * m2 - 1e-300))
-    r = r0 + t[:, None] * unit
+    r = r0 + t[:, None] * unit  # where the quadratic has no root, its vertex
     residual = np.abs(c0 + b * t + m2 * t * t)  # what is left of the sideways acceleration [m/s²]
     dq = r * w
     push, acceleration, violation = line_push(velocity, dq, np.einsum("mn,minj,mj->mi", dq, hessians, dq), flight,
                                               limits)
+    # (line_push counts the sideways acceleration it finds too: what is left weighs twice in the order)
     return r, acceleration, push, violation + residual / GRAVITY
 
 
