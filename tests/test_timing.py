@@ -78,3 +78,12 @@ def test_release_jitter_is_checked_and_picks_the_robust_planner():
     plain, robust = get_planner(), get_planner(robust=True)
     assert plain.variant(True) is robust and robust.variant(False) is plain
     assert robust.problem.size == plain.problem.size + 1 and "release_timing" in robust.problem.groups
+
+
+def test_a_saved_robust_plan_replays_as_a_robust_plan(plans, tmp_path):
+    _, robust = plans
+    path = tmp_path / "robust.json"
+    robust.save(path)
+    again = tossopt.load_plan(path)
+    assert again.checks.release_jitter == robust.checks.release_jitter
+    np.testing.assert_allclose(again.solution, robust.solution, atol=1e-9)

@@ -294,16 +294,18 @@ def load_plan(path: str | Path) -> Plan:
         low, high = (float(v) for v in data["approach_angle_request"])
         target, solution = data["target"], np.asarray(data["solution"], float)
         multipliers = {k: np.asarray(v, float) for k, v in data.get("multipliers", {}).items()} or None
+        jitter = float(data.get("checks", {}).get("release_jitter", 0.0))
     except OSError as exc:
         raise InvalidRequest(f"cannot read a saved plan from {str(path)!r}: {exc.strerror or exc}") from None
     except (ValueError, KeyError, TypeError) as exc:
         raise InvalidRequest(f"{str(path)!r} is not a plan saved by Plan.save ({type(exc).__name__}: {exc})") from None
     request: float | tuple[float, float] = low if low == high else (low, high)
-    planner = get_planner(robot, limits, stroke)
+    planner = get_planner(robot, limits, stroke, robust=jitter > 0)
     if multipliers is not None and {k: v.shape for k, v in multipliers.items()} != {
             "lam_x": (planner.problem.size,), "lam_g": (planner.problem.lbg.size,)}:
         multipliers = None  # saved by another version of the problem: the solution alone
-    return planner.plan(target, request, initial_guess=solution, initial_multipliers=multipliers)
+    return planner.plan(target, request, initial_guess=solution, initial_multipliers=multipliers,
+                        release_jitter=jitter)
 
 
 def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str | Robot = "iiwa7",
