@@ -94,7 +94,7 @@ class Planner:
         """The shared planners of this robot and stroke under the shipped limit profiles that
         this one relaxes (every limit at least as loose, the same joint ranges): a throw found
         under one of those is a throw here too, so the search tries them before refusing."""
-        if self.robot.name not in ROBOT_NAMES:
+        if not self._shipped():
             return []
         mine = self.robot.limits
         out = []
@@ -109,6 +109,17 @@ class Planner:
                 out.append(get_planner(self.robot.name, profile, self.stroke, robust=self.robust))
         return out
 
+    def _shipped(self) -> bool:
+        """Whether the robot is a shipped one as :func:`load_robot` gives it (not another arm that
+        took a shipped one's name)."""
+        robot = self.robot
+        if robot.name not in ROBOT_NAMES:
+            return False
+        try:
+            return robot is load_robot(robot.name, robot.limits.name)
+        except TossoptError:
+            return False
+
     def variant(self, robust: bool) -> Planner:
         """The planner of the same robot, limits and stroke whose throws are (``robust=True``) or
         are not robust to the release instant (shared for the shipped robots, built once here
@@ -117,8 +128,7 @@ class Planner:
         if robust not in self._variants:
             with self._lock:
                 if robust not in self._variants:
-                    if self.robot.name in ROBOT_NAMES and self.robot is load_robot(self.robot.name,
-                                                                                   self.robot.limits.name):
+                    if self._shipped():
                         found = get_planner(self.robot.name, self.robot.limits.name, self.stroke, robust=robust)
                     else:
                         found = Planner(self.robot, stroke=self.stroke, settings=self.problem.settings,
