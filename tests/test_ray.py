@@ -65,7 +65,8 @@ def cluster() -> Any:
     ray = pytest.importorskip("ray")
     if ray.is_initialized():
         ray.shutdown()
-    ray.init(num_cpus=2, include_dashboard=False, runtime_env=worker_environment(), logging_level="warning")
+    ray.init(address="local", num_cpus=2, include_dashboard=False, runtime_env=worker_environment(),
+             logging_level="warning")
     yield ray
     ray.shutdown()
 

@@ -56,7 +56,8 @@ def connect(address: str | None, workers: int) -> Any:
         return ray
     try:
         if address is None:
-            ray.init(num_cpus=workers, include_dashboard=False, runtime_env=worker_environment(),
+            # "local": a new cluster even where one started with `ray start` runs (ray.init() would join it).
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, runtime_env=worker_environment(),
                      logging_level=logging.WARNING)
         else:
             ray.init(address=address, logging_level=logging.WARNING)
