@@ -111,6 +111,8 @@ class Plan:
         release_tightening: the share of the default finger cone and finger drift bound the
             throw was solved with: 1, or less where the default's ball would have grazed a finger
             on its way out (a warm start from this plan tries the same share first).
+        acceleration_share: the share of the joints' acceleration limits the stroke's ramps were
+            planned at: 1, or less where the full ramps' torques exceeded their limits.
     """
 
     target: np.ndarray
@@ -127,6 +129,7 @@ class Plan:
     solution: np.ndarray
     multipliers: dict[str, np.ndarray] = field(repr=False)
     release_tightening: float = 1.0
+    acceleration_share: float = 1.0
 
     @property
     def heading(self) -> float:
@@ -182,6 +185,7 @@ class Plan:
             "solution": self.solution.tolist(),
             "multipliers": {k: v.tolist() for k, v in self.multipliers.items()},
             "release_tightening": self.release_tightening,
+            "acceleration_share": self.acceleration_share,
         }
 
     def save(self, path: str | Path) -> None:

@@ -15,6 +15,7 @@ import math
 import threading
 import time
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -208,8 +209,10 @@ class Planner:
                 raise InvalidRequest("warm_start is a plan of another robot or problem; plan without it")
             x = search.turned(self, warm_start.solution, warm_start.heading, heading)
             x[self.problem.layout["reach"]] = 0.0
-            if warm_start.release_tightening < 1.0:  # its neighbours usually need the same
-                yield search.Start(x, "warm start", dict(warm_start.multipliers), warm_start.release_tightening)
+            share = warm_start.acceleration_share
+            if warm_start.release_tightening < 1.0 or share < 1.0:  # its neighbours usually need the same
+                yield search.Start(x, "warm start", dict(warm_start.multipliers), warm_start.release_tightening,
+                                   acceleration_share=share)
             yield search.Start(x, "warm start", dict(warm_start.multipliers))
 
     def finish(self, record: search.Record, solution: Solution, start: search.Start) -> Plan:
@@ -217,7 +220,10 @@ class Planner:
         target, request = record.target, record.request
         q_pre, q_post, lam, tau = self.problem.stroke_of(solution.x)
         push = self.problem.push_of(solution.x)
-        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, self.robot.limits, release_acceleration=push / tau)
+        limits = self.robot.limits
+        if start.acceleration_share != 1.0:  # the ramps the problem was solved for
+            limits = replace(limits, acceleration=limits.acceleration * start.acceleration_share)
+        trajectory = ThrowTrajectory.build(q_pre, q_post, lam, tau, limits, release_acceleration=push / tau)
         checks = verify_plan(self.robot, trajectory, target, request, self.problem.settings,
                              release_jitter=record.jitter)
         q_rel, dq_rel = q_pre + lam * (q_post - q_pre), (q_post - q_pre) / tau
@@ -231,7 +237,7 @@ class Planner:
                     approach_angle=checks.approach_angle, requested_angle=request, landing=readonly(checks.landing),
                     trajectory=trajectory, robot=self.robot, stroke=self.stroke, checks=checks, solver=report,
                     solution=readonly(solution.x), multipliers={k: v.copy() for k, v in solution.multipliers.items()},
-                    release_tightening=start.tightening)
+                    release_tightening=start.tightening, acceleration_share=start.acceleration_share)
 
     # -- what the robot can do ------------------------------------------------------------------
     def reach_at(self, heading: float, height: float, request: AngleRequest) -> Reach:

@@ -59,7 +59,7 @@ WARM_OPTIONS: dict[str, Any] = {
 OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
               "steepest": (0.0, 0.0, 1.0), "shallowest": (0.0, 0.0, -1.0)}
 """Weights of (gentleness, reach, approach slope) for each objective of :func:`parameters`."""
-N_PARAMETERS = 11
+N_PARAMETERS = 12
 MAX_REACH = 50.0
 """Upper bound [m] of the reach variable in the reach problem."""
 DRIFT_SHARE = 0.5
@@ -180,7 +180,7 @@ class ThrowProblem:
         add("approach_low", vz_land - p[4] * horizontal, 0.0, ca.inf)
         add("approach_high", vz_land - p[5] * horizontal, -ca.inf, 0.0)
         ratios = (dq / lim.velocity) ** 2
-        by_acceleration = smooth_max(dq / lim.acceleration)  # = 1 / A
+        by_acceleration = smooth_max(dq / lim.acceleration) / p[11]  # = 1 / A, at a share p[11] of the limits
         ramp = 0.5 * by_acceleration + 0.5 * smooth_max(dq / lim.jerk) / by_acceleration  # 1/(2A) + A/(2J)
         if self.robust:
             push = v["push"]
@@ -364,7 +364,7 @@ class Solution:
 
 def parameters(target: np.ndarray, tan_low: float, tan_high: float, *, heading: float = 0.0,
                objective: str = "gentle", settings: ProblemSettings | None = None,
-               tightening: float = 1.0) -> np.ndarray:
+               tightening: float = 1.0, acceleration_share: float = 1.0) -> np.ndarray:
     """The parameter vector of a solve.
 
     Args:
@@ -375,10 +375,13 @@ def parameters(target: np.ndarray, tan_low: float, tan_high: float, *, heading: 
             limits), ``"reach"`` (farthest target), ``"steepest"``/``"shallowest"`` (angle range).
         settings: the margins (the finger cone and drift bound come from them).
         tightening: share of the finger cone and drift bound to allow (1: the settings').
+        acceleration_share: share of the joints' acceleration limits the stroke's ramps may use
+            (1: all; less where a throw's torques exceed their limits).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {sorted(OBJECTIVES)}, got {objective!r}")
     st = settings or ProblemSettings()
     x, y, z = (float(c) for c in np.asarray(target, float).reshape(3))
     return np.array([x, y, z, heading, tan_low, tan_high, *OBJECTIVES[objective],
-                     tightening * st.max_finger_drift, math.sin(tightening * st.clean_release_angle)])
+                     tightening * st.max_finger_drift, math.sin(tightening * st.clean_release_angle),
+                     float(acceleration_share)])

@@ -48,6 +48,9 @@ MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
 RELEASE_TIGHTENING = (0.4, 0.12)
 """Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
+TORQUE_SHARES = (0.6, 0.3)
+"""Shares of the acceleration limits the stroke's ramps are solved again at, in turn, when a
+throw's torques exceed their limits (the new arms' refusals failed on torque most of all)."""
 AS_IS_VIOLATION = 1e-9
 """A start that violates no constraint of the problem by more than this (a table throw often
 does: the closed form is exact in the landing and the angle) is checked as it stands before
@@ -160,7 +163,7 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
                 continue
         cap = max_iter if left is None else min(max_iter, left)
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-                            tightening=start.tightening)
+                            tightening=start.tightening, acceleration_share=start.acceleration_share)
         if start.multipliers is None and planner.problem.violation(
                 start.x, params, exact_angle=request.exact) <= AS_IS_VIOLATION:
             try:
@@ -181,9 +184,12 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
             return planner.finish(record, solution, start)
         except PlanCheckFailed as exc:
             record.failures.append(f"{start.source}: check failed: {exc}")
-            if "after release" not in str(exc) or start.tightening < 1.0:
+            if "torque" in str(exc) and start.acceleration_share == 1.0:
+                plan = _slowed(planner, record, solution, start)
+            elif "after release" in str(exc) and start.tightening == 1.0:
+                plan = _tightened(planner, record, solution, start)
+            else:
                 continue
-        plan = _tightened(planner, record, solution, start)
         if plan is not None:
             return plan
     return None
@@ -203,16 +209,41 @@ def _tightened(planner: PlannerParts, record: Record, solution: Solution, start:
     x = solution.x
     for share in RELEASE_TIGHTENING:
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-                            tightening=share)
+                            tightening=share, acceleration_share=start.acceleration_share)
         tight = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
         record.iterations += tight.iterations
         if not tight.success:
             continue
         try:
-            return planner.finish(record, tight, Start(x, f"{start.source}, tightened", tightening=share))
+            return planner.finish(record, tight, Start(x, f"{start.source}, tightened", tightening=share,
+                                                       acceleration_share=start.acceleration_share))
         except PlanCheckFailed as exc:
             record.failures.append(f"{start.source}, tightened to {share}: check failed: {exc}")
             x = tight.x
+    return None
+
+
+def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
+    """The same throw solved with its stroke's ramps at a share of the acceleration limits
+    (:data:`TORQUE_SHARES`, in turn): the torque check refused it, and torques are checked,
+    not constrained, in the problem."""
+    request, target = record.request, record.target
+    x = solution.x
+    for share in TORQUE_SHARES:
+        params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
+                            tightening=start.tightening, acceleration_share=share)
+        slow = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
+        record.iterations += slow.iterations
+        if not slow.success:
+            continue
+        try:
+            return planner.finish(record, slow, Start(x, f"{start.source}, slowed to {share:g}",
+                                                      tightening=start.tightening, acceleration_share=share))
+        except PlanCheckFailed as exc:
+            record.failures.append(f"{start.source}, slowed to {share:g}: check failed: {exc}")
+            if "torque" not in str(exc):
+                return None
+            x = slow.x
     return None
 
 

@@ -59,6 +59,8 @@ class Start:
     source: str
     multipliers: dict[str, np.ndarray] | None = None
     tightening: float = 1.0
+    acceleration_share: float = 1.0
+    """The share of the acceleration limits its stroke may use (see :data:`.search.TORQUE_SHARES`)."""
     as_is: bool = False
     """A throw already solved under every constraint of this request: checked as it stands."""
 
