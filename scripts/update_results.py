@@ -170,6 +170,21 @@ def headline() -> str:
                              f"{row['cold']:.2f} m", "≥ 3.1 m: " + ("met" if row["cold"] >= 3.1 else "NOT met")))
                 sources.append(f"the reach: the {kind} of `benchmarks/planner_reach.py`")
                 break
+    arms = _load("arm_reach_coverage")
+    if arms is not None:
+        data, kind = arms
+        for name, arm in data["arms"].items():
+            level = [r for r in arm["reach"]
+                     if r["height"] == 0.0 and r["angle"] == -45.0 and r.get("cold") is not None]
+            if level:
+                least = min(r["cold"] for r in level)
+                headings = ", ".join(f"{r['heading']:.0f}°" for r in level)
+                rows.append((f"verified reach of {name} at z = 0, −45° (least over headings {headings})",
+                             f"{least:.2f} m", ""))
+            cov = arm["coverage"]
+            rows.append((f"{name}: reference hits that plan() hits too", f"{cov['both']}/{cov['reference_hits']} = "
+                         f"{100 * cov['share']:.1f} %", "≥ 99 %: " + ("met" if cov["share"] >= 0.99 else "NOT met")))
+        sources.append(f"the arms: the {kind} of `benchmarks/arm_reach_coverage.py`")
     sim = _load("sim_throws")
     if sim is not None:
         summary = sim[0]["summary"]
