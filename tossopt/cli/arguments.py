@@ -14,7 +14,7 @@ from typing import NoReturn
 
 from ..errors import InvalidRequest
 from ..robot import LIMIT_PROFILES, ROBOT_NAMES
-from ..validation import MAX_TARGET_HEIGHT
+from ..validation import MAX_JITTER, MAX_TARGET_HEIGHT
 from ..viz.output import writable_file
 
 STEEPEST_DEG = -89.0
@@ -57,21 +57,22 @@ def _heading_step(text: str) -> float:
     return value
 
 
-def _positive_int(text: str) -> int:
+def _whole(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def _positive_int(text: str) -> int:
+    value = _whole(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
     return value
 
 
 def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    value = _whole(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"a seed must be 0 or more, got {text}")
     return value
@@ -79,8 +80,8 @@ def _seed(text: str) -> int:
 
 def _jitter_ms(text: str) -> float:
     value = _finite(text)
-    if not 0.0 <= value <= 100.0:
-        raise argparse.ArgumentTypeError(f"the release jitter must lie in [0, 100] ms, got {text}")
+    if not 0.0 <= value <= MAX_JITTER * 1e3:
+        raise argparse.ArgumentTypeError(f"the release jitter must lie in [0, {MAX_JITTER * 1e3:g}] ms, got {text}")
     return value
 
 

@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..checks import safety_checker
-from ..errors import InvalidRequest
-from ..robot import Limits, Robot
+from ..errors import InvalidRequest, TossoptError
+from ..robot import ROBOT_NAMES, Limits, Robot, load_robot
 from .problem import Stroke
 
 
@@ -55,3 +55,14 @@ def seed_stroke_line(robot: Robot) -> Stroke:
         raise InvalidRequest(f"the seed stroke is the iiwa's A4/A6 stroke, outside {robot.name}'s joint ranges: "
                              "use stroke='free'")
     return Stroke("seed", np.array(SEED_PRE, float), np.array(SEED_POST, float))
+
+
+def shipped(robot: Robot) -> bool:
+    """Whether ``robot`` is a shipped arm as :func:`load_robot` gives it (not another arm that took
+    a shipped one's name): then the shared planners of its name serve it."""
+    if robot.name not in ROBOT_NAMES:
+        return False
+    try:
+        return robot is load_robot(robot.name, robot.limits.name)
+    except TossoptError:
+        return False

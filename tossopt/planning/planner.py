@@ -27,7 +27,7 @@ from ..checks import wait_compiled as verify_compiled
 from ..errors import InfeasibleThrow, InvalidRequest, TossoptError
 from ..kinematics import frame_kinematics
 from ..plans import Plan, Release, SolverReport
-from ..robot import LIMIT_PROFILES, ROBOT_NAMES, Robot, load_robot
+from ..robot import LIMIT_PROFILES, Robot, load_robot
 from ..trajectory import ThrowTrajectory
 from ..validation import (
     AngleRequest,
@@ -39,7 +39,7 @@ from ..validation import (
     parse_approach_angle,
 )
 from . import diagnosis, reach, search
-from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line
+from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
 from .table import ReleaseTable
@@ -95,7 +95,7 @@ class Planner:
         """The shared planners of this robot and stroke under the shipped limit profiles that
         this one relaxes (every limit at least as loose, the same joint ranges): a throw found
         under one of those is a throw here too, so the search tries them before refusing."""
-        if not self._shipped():
+        if not shipped(self.robot):
             return []
         mine = self.robot.limits
         out = []
@@ -110,17 +110,6 @@ class Planner:
                 out.append(get_planner(self.robot.name, profile, self.stroke, robust=self.robust))
         return out
 
-    def _shipped(self) -> bool:
-        """Whether the robot is a shipped one as :func:`load_robot` gives it (not another arm that
-        took a shipped one's name)."""
-        robot = self.robot
-        if robot.name not in ROBOT_NAMES:
-            return False
-        try:
-            return robot is load_robot(robot.name, robot.limits.name)
-        except TossoptError:
-            return False
-
     def variant(self, robust: bool) -> Planner:
         """The planner of the same robot, limits and stroke whose throws are (``robust=True``) or
         are not robust to the release instant (shared for the shipped robots, built once here
@@ -129,7 +118,7 @@ class Planner:
         if robust not in self._variants:
             with self._lock:
                 if robust not in self._variants:
-                    if self._shipped():
+                    if shipped(self.robot):
                         found = get_planner(self.robot.name, self.robot.limits.name, self.stroke, robust=robust)
                     else:
                         found = Planner(self.robot, stroke=self.stroke, settings=self.problem.settings,
@@ -377,7 +366,7 @@ def _robot_planner(robot: Robot, stroke: str, robust: bool) -> Planner:
     """The planner of a :class:`Robot` given by object, built once per robot (a shipped one's is
     the shared planner)."""
     check_stroke(stroke)
-    if robot.name in ROBOT_NAMES and robot is load_robot(robot.name, robot.limits.name):
+    if shipped(robot):
         return get_planner(robot.name, robot.limits.name, stroke, robust=robust)
     with _PLANNERS_LOCK:
         return _build_robot_planner(robot, stroke, robust)

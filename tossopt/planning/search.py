@@ -25,7 +25,7 @@ import itertools
 import math
 import time
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -205,45 +205,41 @@ def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlie
 
 def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with a tighter finger cone and drift bound (the ball grazed a finger)."""
-    request, target = record.request, record.target
-    x = solution.x
-    for share in RELEASE_TIGHTENING:
-        params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-                            tightening=share, acceleration_share=start.acceleration_share)
-        tight = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
-        record.iterations += tight.iterations
-        if not tight.success:
-            continue
-        try:
-            return planner.finish(record, tight, Start(x, f"{start.source}, tightened", tightening=share,
-                                                       acceleration_share=start.acceleration_share))
-        except PlanCheckFailed as exc:
-            record.failures.append(f"{start.source}, tightened to {share}: check failed: {exc}")
-            x = tight.x
-    return None
+    return _retried(planner, record, solution, start, "tightening", RELEASE_TIGHTENING, "tightened")
 
 
 def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with its stroke's ramps at a share of the acceleration limits
     (:data:`TORQUE_SHARES`, in turn): the torque check refused it, and torques are checked,
-    not constrained, in the problem."""
+    not constrained, in the problem. Stops at a failure that is not the torques'."""
+    return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed",
+                    stop_unless="torque")
+
+
+def _retried(planner: PlannerParts, record: Record, solution: Solution, start: Start, share_of: str,
+             shares: tuple[float, ...], verb: str, *, stop_unless: str | None = None) -> Plan | None:
+    """A refused throw solved again from its solution with the start's ``share_of`` (one of its
+    shares: ``tightening`` or ``acceleration_share``) set to each of ``shares`` in turn, each
+    from the last one solved; the first that passes the checks, or ``None`` (at once when a
+    failure's message lacks ``stop_unless``)."""
     request, target = record.request, record.target
     x = solution.x
-    for share in TORQUE_SHARES:
+    for share in shares:
+        varied = replace(start, x=x, source=f"{start.source}, {verb} to {share:g}", multipliers=None,
+                         as_is=False, **{share_of: share})
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-                            tightening=start.tightening, acceleration_share=share)
-        slow = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
-        record.iterations += slow.iterations
-        if not slow.success:
+                            tightening=varied.tightening, acceleration_share=varied.acceleration_share)
+        solved = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
+        record.iterations += solved.iterations
+        if not solved.success:
             continue
         try:
-            return planner.finish(record, slow, Start(x, f"{start.source}, slowed to {share:g}",
-                                                      tightening=start.tightening, acceleration_share=share))
+            return planner.finish(record, solved, varied)
         except PlanCheckFailed as exc:
-            record.failures.append(f"{start.source}, slowed to {share:g}: check failed: {exc}")
-            if "torque" not in str(exc):
+            record.failures.append(f"{varied.source}: check failed: {exc}")
+            if stop_unless is not None and stop_unless not in str(exc):
                 return None
-            x = slow.x
+            x = solved.x
     return None
 
 
