@@ -10,16 +10,13 @@ feed-forward, the force the MuJoCo scene's shifted servo set-point gives.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..errors import InvalidRequest
-from ..sim.gripper import GripperSettings, opening_profile
+from ..sim.gripper import GripperClock, GripperSettings, opening_profile
 from .cell import DrakeCell
 
 
-class DrakeGripper:
+class DrakeGripper(GripperClock):
     """Holds the grip until told to open, then runs the opening profile (as :class:`tossopt.sim.Gripper`).
 
     Args:
@@ -29,15 +26,10 @@ class DrakeGripper:
     """
 
     def __init__(self, cell: DrakeCell, settings: GripperSettings, latency: float = 0.0) -> None:
-        if not latency >= 0 or not math.isfinite(latency):
-            raise InvalidRequest(f"a gripper latency must be a finite number of seconds >= 0, got {latency}")
+        super().__init__(settings, latency)
         self.cell = cell
-        self.settings = settings
-        self.latency = float(latency)
         self.grip_setpoint = cell.robot.ball.radius - settings.squeeze
         self.finger_mass = float(cell.plant.get_body(cell.finger_bodies[0]).default_mass())
-        self.requested_at: float | None = None
-        self.opened_at: float | None = None
         self.slipped_at: float | None = None  # the Drake cell has no grip lock to slip from
         self._start = np.zeros(2)
 
@@ -46,18 +38,6 @@ class DrakeGripper:
                  f"open requested at {self.requested_at:.4f} s" if self.opened_at is None else
                  f"opened at {self.opened_at:.4f} s")
         return f"DrakeGripper({self.settings.max_speed:g} m/s, {self.settings.max_acceleration:g} m/s², {state})"
-
-    def request_open(self, t: float) -> None:
-        """Ask the gripper to open at time ``t`` [s]; it acts on its next clock tick."""
-        if self.requested_at is None:
-            self.requested_at = t
-
-    @property
-    def command_time(self) -> float | None:
-        """When the opening actually starts [s] (the clock tick after the request, plus any latency), or ``None``."""
-        if self.requested_at is None:
-            return None
-        return self.settings.next_command_time(self.requested_at) + self.latency
 
     def update(self, t: float, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The finger servos' set-points at ``t`` [s], from the measured finger positions (2,) [m].

@@ -96,7 +96,37 @@ def opening_profile(elapsed: float, start: float, settings: GripperSettings) -> 
     return start + travel, speed, acc
 
 
-class Gripper:
+class GripperClock:
+    """When a gripper controller opens: a request, acted on at the command clock's next tick
+    plus a latency (the part every engine's gripper shares).
+
+    Args:
+        settings: motion limits, grip and command clock.
+        latency: how long after its clock tick the opening really starts [s] (>= 0).
+    """
+
+    def __init__(self, settings: GripperSettings, latency: float = 0.0) -> None:
+        if not latency >= 0 or not math.isfinite(latency):
+            raise InvalidRequest(f"a gripper latency must be a finite number of seconds >= 0, got {latency}")
+        self.settings = settings
+        self.latency = float(latency)
+        self.requested_at: float | None = None
+        self.opened_at: float | None = None
+
+    def request_open(self, t: float) -> None:
+        """Ask the gripper to open at time ``t`` [s]; it acts on its next clock tick."""
+        if self.requested_at is None:
+            self.requested_at = t
+
+    @property
+    def command_time(self) -> float | None:
+        """When the opening actually starts [s] (the clock tick after the request, plus any latency), or ``None``."""
+        if self.requested_at is None:
+            return None
+        return self.settings.next_command_time(self.requested_at) + self.latency
+
+
+class Gripper(GripperClock):
     """The gripper controller: holds the grip until told to open, then runs the opening profile.
 
     Args:
@@ -110,17 +140,12 @@ class Gripper:
 
     def __init__(self, scene: Scene, settings: GripperSettings | None = None,
                  model: mujoco.MjModel | None = None, latency: float = 0.0) -> None:
-        if not latency >= 0 or not math.isfinite(latency):
-            raise InvalidRequest(f"a gripper latency must be a finite number of seconds >= 0, got {latency}")
+        super().__init__(settings or GripperSettings.from_robot_facts(scene.robot.gripper), latency)
         self.scene = scene
-        self.latency = float(latency)
         self.model = scene.model if model is None else model
-        self.settings = settings or GripperSettings.from_robot_facts(scene.robot.gripper)
         self.grip_setpoint = scene.robot.ball.radius - self.settings.squeeze
         finger_body = scene.model.jnt_bodyid[scene.model.dof_jntid[scene.finger_dof[0]]]
         self.finger_mass = float(scene.model.body_mass[finger_body])
-        self.requested_at: float | None = None
-        self.opened_at: float | None = None
         self.slipped_at: float | None = None
         self._start = np.zeros(2)
 
@@ -156,18 +181,6 @@ class Gripper:
             self.slipped_at = t
             self.scene.set_grip_lock(self.model, data, False)
         return use
-
-    def request_open(self, t: float) -> None:
-        """Ask the gripper to open at time ``t`` [s]; it acts on its next clock tick."""
-        if self.requested_at is None:
-            self.requested_at = t
-
-    @property
-    def command_time(self) -> float | None:
-        """When the opening actually starts [s] (the clock tick after the request, plus any latency), or ``None``."""
-        if self.requested_at is None:
-            return None
-        return self.settings.next_command_time(self.requested_at) + self.latency
 
     def update(self, t: float, data: mujoco.MjData) -> None:
         """Write the finger set-points for time ``t`` [s] into ``data.ctrl``."""
