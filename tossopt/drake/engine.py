@@ -32,7 +32,7 @@ from ..sim.measure import measure
 from ..sim.perturb import JointSensor
 from ..sim.release import CompensatedRelease, LaunchAngleRelease, ReleaseController
 from ..sim.result import SimResult
-from ..sim.rollout import Recording, ThrowSetup, scene_for
+from ..sim.rollout import ContactLog, Recording, ThrowSetup, scene_for
 from ..sim.scene import SceneOptions
 from ..sim.schedule import joint_reference
 from ..sim.settings import PlanLike, SimSettings
@@ -130,10 +130,7 @@ def step_through(plan: PlanLike, settings: SimSettings, setup: DrakeSetup) -> Re
     cell.place(context, q_ref[0])
     names = ("ball_p", "ball_v", "q", "dq", "tau", "cmd", "fingers")
     rec: dict[str, list[np.ndarray]] = {name: [] for name in names}
-    on_finger_l: list[bool] = []
-    on_robot_l: list[bool] = []
-    separation_k: int | None = None
-    last_contact_t = -math.inf
+    contacts = ContactLog()
     k = 0
     while k < n_total:
         t = float(times[k])
@@ -149,30 +146,24 @@ def step_through(plan: PlanLike, settings: SimSettings, setup: DrakeSetup) -> Re
         finger_q, finger_v, finger_f = gripper.update(t, fingers)
         v_before = dq_mid[k - 1] if k > 0 else dq_ref[0]
         command = arm.torque(q_seen, dq_seen, q_ref[k], v_before, (dq_mid[k] - v_before) / h,
-                             holding=separation_k is None)
+                             holding=contacts.separation is None)
         applied = command if limit is None else np.clip(command, -limit, limit)
         rec["cmd"].append(command)
         rec["tau"].append(applied)
         stepper.set_inputs(applied, finger_q, finger_v, finger_f)
         # Contact in the state the step starts from, as MuJoCo's contacts after mj_step are.
-        on_finger, other = cell.ball_touches(context)
-        on_finger_l.append(on_finger)
-        on_robot_l.append(on_finger or other)
-        if on_finger or other:
-            last_contact_t = t
-        if separation_k is None and gripper.opened_at is not None and not on_finger:
-            separation_k = k
+        contacts.add(k, t, *cell.ball_touches(context), opened=gripper.opened_at is not None)
         stepper.step()
         k += 1
-        if t >= trajectory.duration and separation_k is not None and t - last_contact_t >= settings.hold - 1e-9:
+        if contacts.done(t, trajectory.duration, settings.hold):
             break
-    m = len(on_finger_l)
+    m = len(contacts.finger)
     return Recording(
         times=times[:m], ball_positions=np.array(rec["ball_p"]), ball_velocities=np.array(rec["ball_v"]),
         joint_positions=np.array(rec["q"]), joint_velocities=np.array(rec["dq"]), joint_references=q_ref[:m],
         joint_torques=np.array(rec["tau"]), commanded_torques=np.array(rec["cmd"]),
-        finger_positions=np.array(rec["fingers"]), finger_contact=np.array(on_finger_l),
-        robot_contact=np.array(on_robot_l), separation=separation_k, friction_use=math.nan)
+        finger_positions=np.array(rec["fingers"]), finger_contact=np.array(contacts.finger),
+        robot_contact=np.array(contacts.robot), separation=contacts.separation, friction_use=math.nan)
 
 
 def run_drake_throw(plan: PlanLike, settings: SimSettings, started: float, *, open_at: float | None,

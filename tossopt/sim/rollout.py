@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -139,6 +139,31 @@ class Recording:
     friction_use: float
 
 
+@dataclass
+class ContactLog:
+    """The ball's contacts after each step of a throw, when it separated from the fingers, and
+    whether the throw may end (shared by every engine's step loop)."""
+
+    finger: list[bool] = field(default_factory=list)
+    robot: list[bool] = field(default_factory=list)
+    separation: int | None = None
+    """The step after which the ball first touched no finger once the fingers opened."""
+    last_contact: float = -math.inf
+
+    def add(self, k: int, t: float, on_finger: bool, other: bool, opened: bool) -> None:
+        """Step ``k`` at ``t`` [s]: the ball touches a finger / another robot part; the fingers opened."""
+        self.finger.append(on_finger)
+        self.robot.append(on_finger or other)
+        if on_finger or other:
+            self.last_contact = t
+        if self.separation is None and opened and not on_finger:
+            self.separation = k
+
+    def done(self, t: float, duration: float, hold: float) -> bool:
+        """Whether the motion has ended and the ball has been clear of the robot for ``hold`` [s]."""
+        return t >= duration and self.separation is not None and t - self.last_contact >= hold - 1e-9
+
+
 def step_through(plan: PlanLike, settings: SimSettings, setup: ThrowSetup, clock: StepClock) -> Recording:
     """Settle, throw and hold: every step, the release controller, the gripper, the arm and MuJoCo."""
     scene, model, gripper, sensor, controller = setup.scene, setup.model, setup.gripper, setup.sensor, setup.controller
@@ -153,10 +178,7 @@ def step_through(plan: PlanLike, settings: SimSettings, setup: ThrowSetup, clock
     rec_t: list[float] = []
     rec: dict[str, list[np.ndarray]] = {k: [] for k in ("ball_p", "ball_v", "q", "dq", "q_ref", "tau", "cmd",
                                                       "fingers")}
-    on_finger_l: list[bool] = []
-    on_robot_l: list[bool] = []
-    separation_k: int | None = None
-    last_contact_t = -math.inf
+    contacts = ContactLog()
     friction_use = 0.0
     k = 0
     while k < len(clock.times) - 1:
@@ -185,7 +207,7 @@ def step_through(plan: PlanLike, settings: SimSettings, setup: ThrowSetup, clock
         # cost ~3 mm/s of release speed, and jumps when the step changes).
         v_before = dq_mid[k - 1] if k > 0 else clock.dq_ref[0]
         rec["tau"].append(arm.apply(data, clock.q_ref[k], v_before, (dq_mid[k] - v_before) / h,
-                                    holding=separation_k is None,
+                                    holding=contacts.separation is None,
                                     measured=(q_seen, dq_seen) if perturbation.noisy else None))
         rec["cmd"].append(arm.last_command)
         model.opt.timestep = float(times[k + 1] - t)
@@ -194,20 +216,14 @@ def step_through(plan: PlanLike, settings: SimSettings, setup: ThrowSetup, clock
         use = gripper.check_stiction(t, data) if t >= 0.0 else math.nan
         if math.isfinite(use):
             friction_use = max(friction_use, use)
-        on_finger, other = scene.ball_touches(data)
-        on_finger_l.append(on_finger)
-        on_robot_l.append(on_finger or other)
-        if on_finger or other:
-            last_contact_t = t
-        if separation_k is None and gripper.opened_at is not None and not on_finger:
-            separation_k = k
+        contacts.add(k, t, *scene.ball_touches(data), opened=gripper.opened_at is not None)
         k += 1
-        if t >= trajectory.duration and separation_k is not None and t - last_contact_t >= settings.hold - 1e-9:
+        if contacts.done(t, trajectory.duration, settings.hold):
             break
     return Recording(
         times=np.array(rec_t), ball_positions=np.array(rec["ball_p"]), ball_velocities=np.array(rec["ball_v"]),
         joint_positions=np.array(rec["q"]), joint_velocities=np.array(rec["dq"]),
         joint_references=np.array(rec["q_ref"]), joint_torques=np.array(rec["tau"]),
         commanded_torques=np.array(rec["cmd"]), finger_positions=np.array(rec["fingers"]),
-        finger_contact=np.array(on_finger_l), robot_contact=np.array(on_robot_l), separation=separation_k,
-        friction_use=friction_use)
+        finger_contact=np.array(contacts.finger), robot_contact=np.array(contacts.robot),
+        separation=contacts.separation, friction_use=friction_use)
