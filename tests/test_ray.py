@@ -6,6 +6,7 @@ executor and the error without Ray run everywhere.
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import asdict
 from typing import Any
@@ -14,7 +15,7 @@ import pytest
 
 from tossopt.cli import main as cli_main
 from tossopt.errors import ExecutorUnavailable, InvalidRequest
-from tossopt.eval.cluster import require_ray, worker_environment
+from tossopt.eval.cluster import connect, require_ray
 from tossopt.eval.executors import check_executor, check_workers, max_workers, run_pool
 from tossopt.eval.grids import REACH_APPROACH, grid_targets, reach_grid
 from tossopt.eval.robustness import run_robustness
@@ -65,10 +66,24 @@ def cluster() -> Any:
     ray = pytest.importorskip("ray")
     if ray.is_initialized():
         ray.shutdown()
-    ray.init(address="local", num_cpus=2, include_dashboard=False, runtime_env=worker_environment(),
-             logging_level="warning")
-    yield ray
+    yield connect(None, 2)
     ray.shutdown()
+
+
+def test_a_local_clusters_workers_import_this_tossopt_at_normal_priority(cluster):
+    # Ray's default worker niceness (15) lets any other load on the machine take the workers' CPU.
+    import tossopt
+
+    def where() -> tuple[str, int]:
+        import os
+
+        import tossopt
+
+        return tossopt.__file__, os.nice(0)
+
+    source, niceness = cluster.get(cluster.remote(where).remote())
+    assert source == tossopt.__file__
+    assert niceness == os.nice(0)
 
 
 @pytest.mark.slow

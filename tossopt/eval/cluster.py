@@ -6,7 +6,9 @@ are the local run's, bit for bit (only their measured times differ). Ray's worke
 kept between tasks, so each builds its planner and scene once, as a pool's process does.
 
 Without an address, a local cluster of ``workers`` CPUs is started for the run (once per process,
-stopped when it ends), its workers importing tossopt from where this process does. With one
+stopped when it ends), its workers importing tossopt from where this process does and running at
+normal priority (Ray's default lowers its workers to niceness 15, so that on a shared machine any
+other load took their CPU: the same throws ran 28 % slower than in the local pool's processes). With one
 (``"auto"`` for a cluster started on this machine with ``ray start --head``, ``"HOST:6379"``, or
 ``"ray://HOST:10001"`` for Ray Client), every node needs the same tossopt and its dependencies
 installed. If this process is already connected (``ray.init`` called before), that connection is used.
@@ -14,10 +16,11 @@ installed. If this process is already connected (``ray.init`` called before), th
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -36,13 +39,27 @@ def require_ray() -> Any:
     return ray
 
 
-def worker_environment() -> dict[str, Any]:
-    """Ray's ``runtime_env`` for a local cluster: its workers import tossopt from where this process does."""
+def worker_path() -> str:
+    """The ``PYTHONPATH`` of a local cluster's workers: where this process imports tossopt from, then its own."""
     import tossopt
 
     source = str(Path(tossopt.__file__).resolve().parent.parent)
     paths = [source, *(p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p)]
-    return {"env_vars": {"PYTHONPATH": os.pathsep.join(dict.fromkeys(paths))}}
+    return os.pathsep.join(dict.fromkeys(paths))
+
+
+@contextlib.contextmanager
+def inherited(python_path: str) -> Iterator[None]:
+    """``PYTHONPATH`` set to ``python_path`` while a local cluster starts: its processes inherit it."""
+    before = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = python_path
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = before
 
 
 def connect(address: str | None, workers: int) -> Any:
@@ -57,8 +74,9 @@ def connect(address: str | None, workers: int) -> Any:
     try:
         if address is None:
             # "local": a new cluster even where one started with `ray start` runs (ray.init() would join it).
-            ray.init(address="local", num_cpus=workers, include_dashboard=False, runtime_env=worker_environment(),
-                     logging_level=logging.WARNING)
+            with inherited(worker_path()):
+                ray.init(address="local", num_cpus=workers, include_dashboard=False, logging_level=logging.WARNING,
+                         _system_config={"worker_niceness": 0})
         else:
             ray.init(address=address, logging_level=logging.WARNING)
     except ConnectionError as exc:
