@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import tossopt
@@ -266,3 +267,28 @@ def test_a_throw_whose_torques_exceed_their_limits_is_planned_again_with_gentler
     assert any("torque" in reason for reason in plan.solver.rejected)
     assert plan.checks.max_torque_ratio <= 1.0
     assert plan.checks.max_acceleration_ratio <= plan.acceleration_share + 1e-6
+
+
+def test_the_problem_bounds_the_torques_at_release_as_pinocchio_computes_them(plan):
+    from tossopt.planning.planner import get_planner
+    from tossopt.planning.problem import RELEASE_TORQUE_SHARE
+
+    problem = get_planner().problem
+    ratios = problem.release_torque_ratios(plan.solution)
+    q, dq = plan.release.q, plan.release.dq
+    expected = np.abs(pin.rnea(plan.robot.model, plan.robot.model.createData(), q, dq, np.zeros(q.size)))
+    assert np.allclose(ratios, expected / plan.robot.limits.effort, atol=1e-9)
+    assert np.all(ratios <= RELEASE_TORQUE_SHARE + 1e-6)
+
+
+def test_an_xarm_throw_whose_table_throws_all_exceed_a_torque_is_planned_within_it():
+    from tossopt.planning.planner import get_planner
+    from tossopt.planning.problem import RELEASE_TORQUE_SHARE
+
+    # Every throw of the table (and each slowed again) asked more of A2 than its 50 N·m, near the
+    # release: the problem now bounds the torques there, and IPOPT finds a throw within them.
+    planner = get_planner("xarm7")
+    plan = planner.plan(np.array([0.10513616623284446, 3.1068636385366424, -0.3734205338541141]),
+                        -0.8375774923615251)
+    assert plan.checks.max_torque_ratio <= 1.0
+    assert np.all(planner.problem.release_torque_ratios(plan.solution) <= RELEASE_TORQUE_SHARE + 1e-6)

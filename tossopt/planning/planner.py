@@ -39,7 +39,7 @@ from ..validation import (
     parse_approach_angle,
 )
 from . import diagnosis, reach, search
-from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped
+from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped, torque_function
 from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
 from .table import ReleaseTable
@@ -83,7 +83,7 @@ class Planner:
         line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
         settings = settings or ProblemSettings.for_gripper(robot.gripper.max_acceleration)
         self.problem = ThrowProblem(self.kinematics, collision_free_limits(robot), line, settings,
-                                    robust=self.robust)
+                                    robust=self.robust, torques=torque_function(robot.model))
         self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size

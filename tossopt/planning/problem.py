@@ -66,6 +66,9 @@ DRIFT_SHARE = 0.5
 """The ball's sideways drift at release is kept to this share of the fingers' opening acceleration."""
 SMOOTH_NORM = 8
 """The ``p`` of the smooth maxima (``‖x‖_8`` is within 28 % of ``max |x_i|`` for 7 joints, above it)."""
+RELEASE_TORQUE_SHARE = 0.95
+"""The share of the effort limits the torques at release may use (the checks sample the whole
+stroke: the torques near the release, a little faster or slower, are not the release's)."""
 IPOPT_LOCK = threading.Lock()
 """IPOPT solves take turns, process-wide: MUMPS, its linear solver, is not thread-safe."""
 
@@ -145,6 +148,11 @@ class ThrowProblem:
     robust: bool = False
     """A throw whose landing does not move, to first order, when the ball leaves a little early
     or late (see :mod:`.timing`): the path accelerates at release (the variable ``push``)."""
+    torques: ca.Function | None = None
+    """``(q, dq, ddq) -> τ`` [N·m], the arm's inverse dynamics with the ball
+    (:func:`tossopt.checks.dynamics.rnea_expression`): the torques at release are kept within
+    :data:`RELEASE_TORQUE_SHARE` of the effort limits (the group ``release_torque``). ``None``:
+    torques are only checked."""
 
     def __post_init__(self) -> None:
         self.n = int(self.kinematics.nq)
@@ -190,6 +198,12 @@ class ThrowProblem:
             for group in timing.constraints(push, by_acceleration, by_jerk, dq / lim.velocity, velocity,
                                             vz_land, rotation @ kin.local_centripetal(q, dq)):
                 add(*group)
+        if self.torques is not None:
+            # At release the stroke runs at constant speed (or accelerates at the push): there the
+            # arm's heaviest pose meets its highest speed, where the new arms' torque checks failed.
+            release_ddq = v["push"] * dq if self.robust else ca.SX.zeros(n)
+            add("release_torque", self.torques(q, dq, release_ddq) / lim.effort, -RELEASE_TORQUE_SHARE,
+                RELEASE_TORQUE_SHARE)
         spare = st.stroke_margin * (wind + follow)
         add("ramp", ramp - wind + spare, -ca.inf, 0.0)
         add("stop", ramp - follow + spare, -ca.inf, 0.0)
@@ -332,6 +346,15 @@ class ThrowProblem:
         """The named variable of ``x``: an array for ``q``/``dq``, a float otherwise."""
         value = x[self.layout[name]]
         return value if value.size > 1 or name in ("q", "dq") else float(value[0])
+
+    def release_torque_ratios(self, x: np.ndarray) -> np.ndarray | None:
+        """The torques at a solution's release over the effort limits (n,), or ``None`` when the
+        problem does not bound them."""
+        if self.torques is None:
+            return None
+        q, dq = x[self.layout["q"]], x[self.layout["dq"]]
+        ddq = self.push_of(x) * dq if self.robust else np.zeros(self.n)
+        return np.abs(np.array(self.torques(q, dq, ddq)).ravel()) / self.limits.effort
 
     def push_of(self, x: np.ndarray) -> float:
         """The path's acceleration at release [1/s, the path in seconds at the release speed]

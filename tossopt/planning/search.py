@@ -14,7 +14,8 @@
    just tried them as starts); the searches are local, so they are lower bounds, not limits.
 
 A throw whose ball would graze a finger on its way out is solved again with a tighter finger
-cone and drift bound (:data:`RELEASE_TIGHTENING`).
+cone and drift bound (:data:`RELEASE_TIGHTENING`); one whose torques exceed their limits, with
+slower ramps (:data:`TORQUE_SHARES`); a retried throw refused for the other reason, both.
 
 The constants below are the whole of the search's tuning.
 """
@@ -51,6 +52,10 @@ RELEASE_TIGHTENING = (0.4, 0.12)
 TORQUE_SHARES = (0.6, 0.3)
 """Shares of the acceleration limits the stroke's ramps are solved again at, in turn, when a
 throw's torques exceed their limits (the new arms' refusals failed on torque most of all)."""
+MORE_STARTS = 8
+"""Table throws tried after the first :data:`~.starts.STARTS` when every one of those solved and
+failed a check (on the Panda and the xArm 7 the torques and the fingers refused whole batches of
+throws that the coverage benchmark's reference found beyond them, its 10th and 14th starts)."""
 AS_IS_VIOLATION = 1e-9
 """A start that violates no constraint of the problem by more than this (a table throw often
 does: the closed form is exact in the landing and the angle) is checked as it stands before
@@ -111,8 +116,14 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
-    """:func:`table_starts` of the record's request, scored when the first is asked for."""
-    yield from table_starts(planner, record.target, record.request)
+    """:func:`table_starts` of the record's request, scored when the first is asked for; then,
+    if each of them solved but failed a check that the problem does not model (the torques,
+    the ball's way out past the fingers), the next :data:`MORE_STARTS`."""
+    starts = table_starts(planner, record.target, record.request, count=STARTS + MORE_STARTS)
+    yield from starts[:STARTS]
+    tried = record.failures[-STARTS:]
+    if len(tried) == STARTS and all("check failed" in f for f in tried):
+        yield from starts[STARTS:]
 
 
 def plain_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
@@ -184,14 +195,22 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
             return planner.finish(record, solution, start)
         except PlanCheckFailed as exc:
             record.failures.append(f"{start.source}: check failed: {exc}")
-            if "torque" in str(exc) and start.acceleration_share == 1.0:
-                plan = _slowed(planner, record, solution, start)
-            elif "after release" in str(exc) and start.tightening == 1.0:
-                plan = _tightened(planner, record, solution, start)
-            else:
-                continue
+            plan = _recovered(planner, record, solution, start, str(exc))
         if plan is not None:
             return plan
+    return None
+
+
+def _recovered(planner: PlannerParts, record: Record, solution: Solution, start: Start,
+               failure: str) -> Plan | None:
+    """The throw a check refused, solved again for what refused it, unless the start has been
+    already: slowed (:func:`_slowed`) for its torques, tightened (:func:`_tightened`) for a
+    ball that grazes a finger. A slowed throw may graze a finger and a tightened one exceed a
+    torque: each retry recovers from the other's failure in turn (so at most both, once)."""
+    if "torque" in failure and start.acceleration_share == 1.0:
+        return _slowed(planner, record, solution, start)
+    if "after release" in failure and start.tightening == 1.0:
+        return _tightened(planner, record, solution, start)
     return None
 
 
@@ -237,6 +256,9 @@ def _retried(planner: PlannerParts, record: Record, solution: Solution, start: S
             return planner.finish(record, solved, varied)
         except PlanCheckFailed as exc:
             record.failures.append(f"{varied.source}: check failed: {exc}")
+            plan = _recovered(planner, record, solved, varied, str(exc))
+            if plan is not None:
+                return plan
             if stop_unless is not None and stop_unless not in str(exc):
                 return None
             x = solved.x
