@@ -3,11 +3,14 @@
 ``seed``: the 175 integer targets of the seed's Fig. 5 in [−5,−1]×[1,5]×[−3,3] m, thrown at with
 the seed's request (an approach angle of at most −45°). ``reach``: radii 0.8–3 m at 8 headings and
 heights −0.5/0/0.5 m at approach −45°. Each has a ``small`` subset of 6 targets for CI.
+:func:`scaled_reach_grid` is the ``reach`` grid of another arm: the same headings, heights and
+number of radii, the radii running from 0.8 m up to that arm's own reach at each height.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -45,6 +48,38 @@ def reach_grid(small: bool = False) -> np.ndarray:
     else:
         picks = [(r, h, z) for z in REACH_HEIGHTS for r in REACH_RADII for h in REACH_HEADINGS_DEG]
     return np.array([(r * math.cos(math.radians(h)), r * math.sin(math.radians(h)), z) for r, h, z in picks])
+
+
+def scaled_reach_grid(reach: Mapping[float, float], small: bool = False) -> np.ndarray:
+    """(N, 3) targets [m]: the ``reach`` grid with its radii running up to an arm's reach at each height.
+
+    At each height ``z`` of :data:`REACH_HEIGHTS`: :data:`REACH_RADII`'s number of radii evenly
+    from its first (0.8 m) to ``reach[z]``, at the 8 headings of :data:`REACH_HEADINGS_DEG`
+    (168 targets, as the iiwa's grid). ``small`` gives 6 of them at headings 45°, 180° and 270°:
+    the outermost radius at each height, the second and the fifth radius once each.
+
+    Args:
+        reach: the arm's reach [m] at each height [m] of :data:`REACH_HEIGHTS` (at least the
+            first radius; other heights are ignored).
+
+    Raises:
+        InvalidRequest: a height missing, or a reach that is not a finite number of at least 0.8 m.
+    """
+    radii: dict[float, np.ndarray] = {}
+    for z in REACH_HEIGHTS:
+        value = reach.get(z) if isinstance(reach, Mapping) else None
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < REACH_RADII[0]:
+            raise InvalidRequest(f"reach must give a finite reach of at least {REACH_RADII[0]:g} m at each height "
+                                 f"{REACH_HEIGHTS} m, got {value!r} at {z:g} m")
+        radii[z] = np.linspace(REACH_RADII[0], float(value), len(REACH_RADII))
+    if small:
+        last = len(REACH_RADII) - 1
+        picks = [(1, 45, 0.0), (last, 45, -0.5), (4, 180, 0.5), (last, 180, 0.0), (1, 270, -0.5),
+                 (last, 270, 0.5)]
+    else:
+        picks = [(k, h, z) for z in REACH_HEIGHTS for k in range(len(REACH_RADII)) for h in REACH_HEADINGS_DEG]
+    return np.array([(radii[z][k] * math.cos(math.radians(h)), radii[z][k] * math.sin(math.radians(h)), z)
+                     for k, h, z in picks])
 
 
 def grid_targets(grid: str, small: bool = False) -> tuple[np.ndarray, float | tuple[float, float]]:
