@@ -56,6 +56,35 @@ def test_reach_grid_spans_radii_from_0_8_to_3_m_at_8_headings_and_3_heights():
     assert sorted(set(grid[:, 2])) == [-0.5, 0.0, 0.5]
 
 
+def test_a_scaled_reach_grid_runs_its_radii_from_0_8_m_to_the_arms_reach_at_each_height():
+    from tossopt.eval.grids import scaled_reach_grid
+
+    reach = {-0.5: 3.19, 0.0: 3.13, 0.5: 2.46}
+    grid = scaled_reach_grid(reach)
+    radii = np.hypot(grid[:, 0], grid[:, 1])
+    assert grid.shape == reach_grid().shape
+    for z, farthest in reach.items():
+        at = np.isclose(grid[:, 2], z)
+        assert at.sum() == 7 * 8
+        assert np.unique(np.round(radii[at], 9)) == pytest.approx(np.linspace(0.8, farthest, 7))
+        headings = np.round(np.degrees(np.arctan2(grid[at, 1], grid[at, 0])) % 360, 6)
+        assert sorted(set(headings)) == pytest.approx(list(range(0, 360, 45)))
+    small = scaled_reach_grid(reach, small=True)
+    assert len(small) == 6
+    assert all(np.min(np.linalg.norm(grid - t, axis=1)) < 1e-12 for t in small)
+    for z, farthest in reach.items():  # the small grid throws to the arm's reach at every height
+        assert np.hypot(small[:, 0], small[:, 1])[np.isclose(small[:, 2], z)].max() == pytest.approx(farthest)
+
+
+@pytest.mark.parametrize("reach", [{-0.5: 3.0, 0.0: 3.0}, {-0.5: 3.0, 0.0: math.nan, 0.5: 2.0},
+                                   {-0.5: 3.0, 0.0: 0.5, 0.5: 2.0}, [3.0, 3.0, 3.0]])
+def test_a_scaled_reach_grid_wants_a_finite_reach_of_at_least_0_8_m_at_every_height(reach):
+    from tossopt.eval.grids import scaled_reach_grid
+
+    with pytest.raises(InvalidRequest, match="at least 0.8 m at each height"):
+        scaled_reach_grid(reach)
+
+
 def test_small_grids_are_subsets_of_the_full_ones():
     for small, full in ((seed_grid(True), seed_grid()), (reach_grid(True), reach_grid())):
         assert 0 < len(small) < len(full)
@@ -176,6 +205,36 @@ def test_eval_command_rejects_bad_perturbation_options_with_a_typed_error(method
         main(args)
 
 
+@pytest.mark.parametrize(("robot", "method"), [("xarm7", "seed"), ("panda", "both"), ("ur5", "seed")])
+def test_eval_refuses_the_seeds_method_on_an_arm_other_than_the_iiwa_before_any_work(robot, method, monkeypatch):
+    from tossopt.eval import command
+
+    monkeypatch.setattr(command, "run_grid", lambda *a, **k: pytest.fail("the evaluation started"))
+    args = argparse.Namespace(grid="reach", robot=robot, limits="datasheet", method=method, json=None,
+                              markdown=None, png=None, small=True, workers=1)
+    with pytest.raises(InvalidRequest, match=f"iiwa's stroke .* got robot '{robot}': use method 'tossopt'"):
+        main(args)
+
+
+def test_the_eval_report_lists_throws_that_failed_in_the_simulator_and_names_datasheet_speeds():
+    from tossopt.eval import markdown_report, report
+
+    failed = ThrowRecord(0, [0.85, -1e-16, 0.0], 0.85, "tossopt", None, True, error="StopIteration: ")
+    good = _record(1, [1.2, 0.0, 0.5], 0.001, 0.0, 0.0, False)
+    data = report([failed, good], grid="reach", robot="xarm7", limits="datasheet", small=True,
+                  approach=math.radians(-45), timings={"tossopt": 1.0}, workers=1)
+    text = markdown_report(data, summarize([failed, good]))
+    assert "Failed in the simulator: 1 planned throws.\n- (0.85, 0.00, 0.00) m (tossopt): StopIteration" in text
+    assert "| within datasheet speeds |" in text and "iiwa" not in text
+
+
+@pytest.mark.slow
+def test_an_xarm7_throw_of_the_reach_grid_lands_within_a_centimetre_in_mujoco():
+    (record,) = evaluate_target((0, (0.85, 0.85, 0.0), "tossopt", math.radians(-45), "xarm7", "datasheet"))
+    assert record.planned and record.landed and record.error is None, record
+    assert record.xy_error < 0.01 and not record.violations
+
+
 # --- reprs and input checks ----------------------------------------------------------------------
 
 
@@ -205,6 +264,8 @@ def test_records_and_rows_have_short_readable_reprs():
                                                                             workers=0), ["workers", ">= 1"]),
     (lambda: __import__("tossopt.eval", fromlist=["make_throw"]).make_throw(
         "both", np.ones(3), -0.7, "iiwa7", "datasheet"), ["method", "'seed'"]),
+    (lambda: __import__("tossopt.eval", fromlist=["run_grid"]).run_grid(np.ones((1, 3)), "seed", -0.7,
+                                                                            robot="xarm7"), ["iiwa", "'xarm7'"]),
 ])
 def test_a_grid_run_checks_its_arguments_before_any_worker_starts(call, words, monkeypatch):
     from tossopt.eval import run

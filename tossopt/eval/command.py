@@ -76,7 +76,7 @@ def main(args: argparse.Namespace) -> int:
     check_method(args.method, METHODS)
     executor, address, workers = executor_choice(args)
     targets, approach = grid_targets(args.grid, bool(args.small))
-    check_setup(args.robot, args.limits, approach)
+    check_setup(args.robot, args.limits, approach, args.method)
     outputs = output_paths(args)
     progress = True  # a bar on stderr when it is a terminal
     if getattr(args, "perturb", None) is not None:

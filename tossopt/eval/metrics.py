@@ -45,7 +45,7 @@ class ThrowRecord:
     ``release_slip_velocity``: ball velocity at separation minus the planned one at that instant
     (tracking and slip without timing) [m/s]. ``contact_after_separation``: how long the ball
     still touched the robot after it left the fingers [s]. ``within_datasheet``: the planned
-    joint speeds are within the real iiwa's velocity limits.
+    joint speeds are within the arm's datasheet velocity limits.
     """
 
     index: int

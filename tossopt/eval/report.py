@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .grids import approach_text
-from .metrics import NEAR_DISTANCE, RECONTACT, Row, ThrowRecord, number_text, summarize
+from .metrics import NEAR_DISTANCE, RECONTACT, Row, ThrowRecord, number_text, point_text, summarize
 from .run import make_throw, simulate_throw
 
 JSON_UNITS = ("SI: lengths and errors [m] (targets, distances, xy_error, range_error, release_position_error, "
@@ -25,7 +25,7 @@ def markdown_table(rows: list[Row]) -> str:
     num = number_text
     head = ("| method | release | planned | landed | RMS XY [cm] | RMS angle [°] | RMS φ [°] "
             "| ≤ 3 m: RMS XY [cm] | RMS angle [°] | RMS φ [°] | worst XY [cm] | short | release Δt [ms] "
-            "| release Δp [mm] | release Δv [mm/s] | recontact | limit/torque violations | within real iiwa speeds |")
+            "| release Δp [mm] | release Δv [mm/s] | recontact | limit/torque violations | within datasheet speeds |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         lines.append(
@@ -139,7 +139,11 @@ def markdown_report(data: dict[str, Any], rows: list[Row],
         lines.append(markdown_table(rows))
     if data["refused"]:
         lines += ["", f"Refused by the planner: {len(data['refused'])} targets."]
-        lines += [f"- {tuple(r['target'])} ({r['method']}): {r['reason']}" for r in data["refused"]]
+        lines += [f"- {point_text(r['target'])} m ({r['method']}): {r['reason']}" for r in data["refused"]]
+    failed = [t for t in data["throws"] if t.get("error") is not None]
+    if failed:  # planned, then broke in the simulator: counted nowhere else in the table
+        lines += ["", f"Failed in the simulator: {len(failed)} planned throws."]
+        lines += [f"- {point_text(t['target'])} m ({t['method']}): {t['error']}" for t in failed]
     return "\n".join(lines) + "\n"
 
 

@@ -24,6 +24,8 @@ ENGINES = ("mujoco", "drake")
 """The simulators an evaluation throws in: MuJoCo, or Drake (tossopt's Drake cell for tossopt's plans,
 the seed's own Drake cell, :mod:`tossopt.drake.seed_cell`, for the seed's)."""
 SEED_THRESHOLDS_DEG = (-3.0, 0.0, 3.0, 6.0)
+SEED_ROBOTS = ("iiwa7", "iiwa14")
+"""The arms the seed's method throws with: its stroke (eq. 10–11, A4 and A6 swing) is the iiwa's."""
 FAST_GRIPPER_PERIOD = 1e-3
 """Command period [s] of the extra seed row: its launch-angle release with the gripper taking
 commands every step instead of at the seed's 20 Hz (which alone costs it ~30 ms of release timing)."""
@@ -35,12 +37,15 @@ def check_method(method: Any, allowed: tuple[str, ...]) -> None:
         raise InvalidRequest(f"method must be one of {', '.join(repr(m) for m in allowed)}, got {method!r}")
 
 
-def check_setup(robot: Any, limits: Any, approach: Any) -> None:
+def check_setup(robot: Any, limits: Any, approach: Any, method: str = "tossopt") -> None:
     """Names and approach request of a grid run, checked before any worker starts.
+
+    ``method``: ``"tossopt"``, ``"seed"`` or ``"both"``; the seed's method throws only with the
+    arms of :data:`SEED_ROBOTS` (its stroke is the iiwa's: on another arm every throw would fail).
 
     Raises:
         UnknownRobot: an unknown robot or limits profile.
-        InvalidRequest: a malformed approach request.
+        InvalidRequest: a malformed approach request, or the seed's method with another arm.
     """
     from ..robot import LIMIT_PROFILES, ROBOT_NAMES
     from ..validation import parse_approach_angle
@@ -48,6 +53,10 @@ def check_setup(robot: Any, limits: Any, approach: Any) -> None:
     for value, names, what in ((robot, ROBOT_NAMES, "robot"), (limits, LIMIT_PROFILES, "limits profile")):
         if not isinstance(value, str) or value not in names:
             raise UnknownRobot(f"unknown {what} {value!r}: choose one of {', '.join(repr(n) for n in names)}")
+    if method in ("seed", "both") and robot not in SEED_ROBOTS:
+        raise InvalidRequest(f"the seed's method throws the iiwa's stroke (A4 and A6 swing), so method {method!r} "
+                             f"runs only with {' or '.join(SEED_ROBOTS)}, got robot {robot!r}: use method "
+                             f"'tossopt' for this arm")
     parse_approach_angle(approach)
 
 
@@ -180,7 +189,7 @@ def run_grid(targets: np.ndarray, method: str, approach: float | tuple[float, fl
     """
     targets = check_targets(targets)
     check_method(method, ("tossopt", "seed"))
-    check_setup(robot, limits, approach)
+    check_setup(robot, limits, approach, method)
     check_engine(engine)
     workers = check_workers(workers, check_executor(executor, address), address)
     jobs = [(i, tuple(map(float, t)), method, approach, robot, limits, engine) for i, t in enumerate(targets)]
