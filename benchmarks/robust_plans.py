@@ -4,15 +4,17 @@
     python benchmarks/robust_plans.py            # the reach grid (168 targets) and the reach at 0° and 90°
 
 Every target of the reach grid (iiwa 7, datasheet limits, approach −45°) is planned twice:
-plainly (``tossopt.plan``) and robust to ``--jitter`` seconds of release error
-(``release_jitter=``; default 20 ms). Each plan is thrown in MuJoCo (the compensated release,
-open loop) with the gripper's opening delay off by −20, −10, 0, +10 and +20 ms, and under one
-random perturbation per target (the robustness benchmark's: delay ±20 ms, mass ×0.5–×2, a 1 cm
-grasp offset, friction 0.3–1.0, sensor noise), open loop and corrected once (closed loop). The
-XY errors are summarised over the targets both kinds planned (paired) and over all each
-planned. The reach is the farthest distance ``plan()`` plans at z = 0, −45° (the reach
-benchmark's verified figure, ``benchmarks/planner_reach.py``), plain and robust; the plan times
-are the two calls' wall times on the targets both planned, in one process, interleaved.
+plainly and robust to ``--jitter`` seconds of release error (``release_jitter=``; default 20 ms).
+The throws are the robustness benchmark's (:func:`tossopt.eval.robustness.evaluate_robustness`,
+the same code ``benchmarks/robustness.py`` runs, where they sit beside every other perturbation):
+each plan thrown in MuJoCo (the compensated release, open loop) with the gripper's opening delay
+off by −20, −10, 0, +10 and +20 ms, and under the robustness benchmark's random perturbation of
+the target (delay ±20 ms, mass ×0.5–×2, a 1 cm grasp offset, friction 0.3–1.0, sensor noise),
+open loop and corrected once (closed loop). The XY errors are summarised over the targets both
+kinds planned (paired) and over all each planned. What only this benchmark measures: the reach,
+the farthest distance ``plan()`` plans at z = 0, −45° (the reach benchmark's verified figure,
+``benchmarks/planner_reach.py``), plain and robust; and the plan times, the two plans' wall times
+on the targets both planned, one after the other in the same process.
 """
 
 from __future__ import annotations
@@ -21,64 +23,40 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from planner_common import Progress, environment, header, markdown_table, percentile, run_jobs, write_results  # noqa: E402
 from planner_reach import measure  # noqa: E402
 
+from tossopt.eval.executors import run_pool  # noqa: E402
 from tossopt.eval.grids import REACH_APPROACH, reach_grid  # noqa: E402
+from tossopt.eval.robustness import evaluate_robustness, planned_by_all, summarize_robustness  # noqa: E402
 
-DELAYS = (-0.02, -0.01, 0.0, 0.01, 0.02)
-"""Extra gripper opening delays [s] each plan is thrown with, one at a time."""
+DELAYS = {"delay -20 ms": "delay -20 ms", "delay -10 ms": "delay -10 ms", "delay +0 ms": "none",
+          "delay +10 ms": "delay +10 ms", "delay +20 ms": "delay +20 ms"}
+"""The table's columns of extra gripper opening delay, each the robustness scenario it is."""
+COLUMNS = {**{column: (scenario, "compensated") for column, scenario in DELAYS.items()},
+           "random": ("random", "compensated"), "closed loop": ("random", "closed loop")}
+"""The table's columns: the (scenario, controller) of the robustness benchmark each shows."""
 WANTED = {-0.02: 3.0, 0.02: 3.0, -0.01: 1.0, 0.01: 1.0, "random": 5.0, "closed loop": 2.0}
 """The RMS XY errors [cm] wanted of robust plans, open loop (closed loop: corrected once)."""
 REACH_SHARE = 0.8
 """The share of the plain plans' reach (z = 0, −45°) robust plans should keep."""
 
 
-def throw_target(job: tuple[int, tuple[float, float, float], float, float, int]) -> dict[str, Any]:
-    """Plan one target plainly and robustly; throw each plan under every delay and one random
-    perturbation, open loop and corrected once."""
-    from tossopt.errors import TossoptError
-    from tossopt.eval.correction import correct_once
-    from tossopt.planning.planner import get_planner
-    from tossopt.sim import simulate
-    from tossopt.sim.perturb import Perturbation
-
-    index, target_t, approach, jitter, seed = job
-    target = np.array(target_t)
-    out: dict[str, Any] = {"index": index, "target": list(target_t), "distance": math.hypot(*target_t[:2])}
-    random = Perturbation.random(np.random.default_rng([seed, index]))
-    for kind, window in (("plain", 0.0), ("robust", jitter)):
-        planner = get_planner(robust=window > 0)
-        row: dict[str, Any] = {}
-        t0 = time.perf_counter()
-        try:
-            plan = planner.plan(target, approach, release_jitter=window)
-        except TossoptError as exc:
-            row.update(planned=False, plan_time=time.perf_counter() - t0, refusal=str(exc).split("\n")[0])
-            out[kind] = row
-            continue
-        row.update(planned=True, plan_time=time.perf_counter() - t0, sensitivity=plan.checks.release_sensitivity,
-                   jitter_shift=plan.checks.jitter_shift, release_speed=plan.release.speed)
-        for delay in DELAYS:
-            result = simulate(plan, perturbation=Perturbation(opening_delay=delay))
-            row[f"delay {delay * 1e3:+.0f} ms"] = float(result.xy_error) if result.landed else math.nan
-        result = simulate(plan, perturbation=random)
-        row["random"] = float(result.xy_error) if result.landed else math.nan
-        corrected = correct_once(plan, random, planner=planner)
-        row["closed loop"] = float(corrected.xy_error) if corrected.second is not None else math.nan
-        out[kind] = row
-    return out
+GROUPS = ((tuple(DELAYS.values()), ("compensated",)), (("random",), ("compensated", "closed loop")))
+"""The robustness runs: the delays open loop; the random perturbation open loop and closed loop (a
+run of its own, so the delays are not corrected too)."""
 
 
-def rms_cm(values: list[float]) -> float:
-    values = [v for v in values if math.isfinite(v)]
-    return 100 * math.sqrt(sum(v * v for v in values) / len(values)) if values else math.nan
+def throw_jobs(targets: Any, scenarios: tuple[str, ...], controllers: tuple[str, ...], jitter: float,
+               seed: int) -> list[tuple[Any, ...]]:
+    """The robustness jobs of every target, planned plainly and robust to ``jitter`` [s]."""
+    return [(i, tuple(map(float, t)), REACH_APPROACH, "iiwa7", "datasheet", scenarios, controllers, seed,
+             (0.0, jitter)) for i, t in enumerate(targets)]
 
 
 def main() -> None:
@@ -90,41 +68,47 @@ def main() -> None:
     args = parser.parse_args()
     env = environment()
     targets = reach_grid(small=args.quick)
-    jobs = [(i, tuple(map(float, t)), REACH_APPROACH, args.jitter, args.seed) for i, t in enumerate(targets)]
     headings = (0.0,) if args.quick else (0.0, 90.0)
     reach_jobs = [("iiwa7", "datasheet", "free", 0.0, -45.0, h, robust) for robust in (False, True) for h in headings]
-    print(f"robust plans: {len(jobs)} targets, {len(reach_jobs)} reach rows, {args.workers} process(es)", flush=True)
+    print(f"robust plans: {len(targets)} targets, {len(reach_jobs)} reach rows, {args.workers} process(es)", flush=True)
     started = time.perf_counter()
-    rows = sorted(run_jobs(throw_target, jobs, args.workers, Progress(len(jobs), "targets")), key=lambda r: r["index"])
+    records = [record for scenarios, controllers in GROUPS
+               for record in run_pool(evaluate_robustness, throw_jobs(targets, scenarios, controllers, args.jitter,
+                                                                      args.seed), workers=args.workers,
+                                      label=", ".join(scenarios))]
     reach = run_jobs(measure, reach_jobs, args.workers, Progress(len(reach_jobs), "reach"))
     wall = time.perf_counter() - started
 
-    both = [r for r in rows if r["plain"]["planned"] and r["robust"]["planned"]]
-    columns = [f"delay {d * 1e3:+.0f} ms" for d in DELAYS] + ["random", "closed loop"]
+    kinds = {"plain": 0.0, "robust": args.jitter}
+    both = planned_by_all(records)
+    rms = {"paired": summarize_robustness(records, targets=both), "all": summarize_robustness(records)}
     table = []
     summary: dict[str, Any] = {}
-    for kind in ("plain", "robust"):
-        planned = [r[kind] for r in rows if r[kind]["planned"]]
-        paired = [r[kind] for r in both]
-        summary[kind] = {"planned": len(planned),
-                         "paired_rms_cm": {c: rms_cm([p[c] for p in paired]) for c in columns},
-                         "all_rms_cm": {c: rms_cm([p[c] for p in planned]) for c in columns},
-                         "sensitivity_median": percentile([p["sensitivity"] for p in planned], 50) if planned
+    for kind, jitter in kinds.items():
+        # Every record of a plan carries the plan's sensitivity.
+        sensitivity = {r.index: r.release_sensitivity for r in records if r.release_jitter == jitter and r.planned}
+        of = {which: {(r.scenario, r.controller): r.rms_xy_cm for r in rows if r.release_jitter == jitter}
+              for which, rows in rms.items()}
+        summary[kind] = {"planned": len(sensitivity),
+                         "paired_rms_cm": {c: of["paired"].get(key, math.nan) for c, key in COLUMNS.items()},
+                         "all_rms_cm": {c: of["all"].get(key, math.nan) for c, key in COLUMNS.items()},
+                         "sensitivity_median": percentile(list(sensitivity.values()), 50) if sensitivity
                          else math.nan}
         table.append([f"{kind}, the {len(both)} both planned"] + [f"{summary[kind]['paired_rms_cm'][c]:.2f}"
-                                                                   for c in columns])
-        table.append([f"{kind}, all {len(planned)} it planned"] + [f"{summary[kind]['all_rms_cm'][c]:.2f}"
-                                                                  for c in columns])
+                                                                   for c in COLUMNS])
+        table.append([f"{kind}, all {len(sensitivity)} it planned"] + [f"{summary[kind]['all_rms_cm'][c]:.2f}"
+                                                                for c in COLUMNS])
     robust_paired = summary["robust"]["paired_rms_cm"]
-    checks = {c: robust_paired.get(f"delay {c * 1e3:+.0f} ms", robust_paired.get(c)) if not isinstance(c, str)
-              else robust_paired[c] for c in WANTED}
+    checks = {c: robust_paired[c if isinstance(c, str) else f"delay {c * 1e3:+.0f} ms"] for c in WANTED}
     met = {str(c): bool(checks[c] <= WANTED[c]) for c in WANTED}
     reach_of = {(bool(r["robust"]), r["heading"]): r["cold"] for r in reach}
     plain_reach = min(reach_of[(False, h)] for h in headings)
     robust_reach = min(reach_of[(True, h)] for h in headings)
     share = robust_reach / plain_reach if plain_reach > 0 else math.nan
-    times = {kind: percentile([r[kind]["plan_time"] for r in both], 50) if both else math.nan
-             for kind in ("plain", "robust")}
+    # The first job list's plans: each target planned plainly, then robust, in one process.
+    plan_time = {(r.index, r.release_jitter): r.plan_time for r in records if r.scenario == "none"}
+    times = {kind: percentile([plan_time[(i, jitter)] for i in both], 50) if both else math.nan
+             for kind, jitter in kinds.items()}
     time_ratio = times["robust"] / times["plain"]
 
     command = "python benchmarks/robust_plans.py" + (" --quick" if args.quick else "") + (
@@ -135,9 +119,10 @@ def main() -> None:
            f"(release_jitter = {args.jitter * 1e3:g} ms) {summary['robust']['planned']}, both {len(both)}. "
            f"Wall time {wall:.0f} s on {args.workers} process(es).\n\n"
            "RMS XY error [cm] in MuJoCo, the compensated release open loop with the gripper's opening delay off "
-           "by the given amount; 'random': one random perturbation per target (the robustness benchmark's "
-           "ranges), open loop; 'closed loop': the same, corrected once:\n\n"
-           + markdown_table(["plans"] + columns, table) + "\n\n"
+           "by the given amount; 'random': the robustness benchmark's random perturbation of each target, open "
+           "loop; 'closed loop': the same, corrected once (the robustness benchmark's rows of these scenarios, "
+           "`benchmarks/robustness.py`):\n\n"
+           + markdown_table(["plans", *COLUMNS], table) + "\n\n"
            f"Landing sensitivity to the release instant (median, mm per ms): plain "
            f"{summary['plain']['sensitivity_median']:.2f}, robust {summary['robust']['sensitivity_median']:.3f}.\n\n"
            f"**Robust plans, the targets both planned: ±20 ms {checks[-0.02]:.2f} / {checks[0.02]:.2f} cm (wanted "
@@ -151,11 +136,12 @@ def main() -> None:
            f"**Plan time, median over the targets both planned: plain {times['plain'] * 1e3:.0f} ms, robust "
            f"{times['robust'] * 1e3:.0f} ms, {time_ratio:.2f}× (wanted ≤ 2×: "
            f"{'met' if time_ratio <= 2 else 'NOT met'}).**\n")
-    refused = [(r["index"], r["distance"], r["robust"]["refusal"]) for r in rows
-               if r["plain"]["planned"] and not r["robust"]["planned"]]
+    plainly = {r.index for r in records if r.release_jitter == 0 and r.planned}
+    refused = sorted({(r.index, r.distance) for r in records if r.release_jitter > 0 and not r.planned
+                      and r.index in plainly})
     if refused:
         md += (f"\nTargets planned plainly but refused robust: {len(refused)}, at "
-               f"{min(d for _, d, _ in refused):.2f}–{max(d for _, d, _ in refused):.2f} m.\n")
+               f"{min(d for _, d in refused):.2f}–{max(d for _, d in refused):.2f} m.\n")
     print(md)
     data = {"benchmark": "robust_plans", "quick": args.quick, "jitter": args.jitter, "seed": args.seed,
             "workers": args.workers, "wall_time": wall, "environment": env, "command": command,
@@ -163,7 +149,7 @@ def main() -> None:
                         "reach": {"plain": plain_reach, "robust": robust_reach, "share": share,
                                   "met": share >= REACH_SHARE},
                         "plan_time_median": times, "plan_time_ratio": time_ratio},
-            "targets": rows, "reach_rows": reach}
+            "throws": [asdict(r) for r in records], "reach_rows": reach}
     paths = write_results("robust_plans", args.quick, data, md)
     print("wrote", *(p.name for p in paths))
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -213,5 +215,86 @@ def test_a_robustness_run_checks_its_arguments_before_any_worker_starts(options,
     arguments = {"targets": np.array([[1.2, 0.5, 0.0]]), "approach": -0.7, "scenarios": ("none",), **options}
     with pytest.raises(InvalidRequest) as refused:
         run_robustness(arguments.pop("targets"), arguments.pop("approach"), arguments.pop("scenarios"), **arguments)
+    for word in words:
+        assert word in str(refused.value)
+
+
+# --- robust plans beside plain plans, engines -----------------------------------------------------
+
+
+def test_the_gripper_10_ms_off_is_a_delay_alone_inside_the_studied_range() -> None:
+    from tossopt.eval.robustness import SCENARIOS
+
+    rng = np.random.default_rng(0)
+    for scenario, delay in (("delay -10 ms", -0.01), ("delay +10 ms", 0.01)):
+        assert scenario in SCENARIOS
+        perturbation = scenario_perturbation(scenario, rng)
+        assert perturbation.opening_delay == delay
+        assert dataclasses.replace(perturbation, opening_delay=0.0).is_zero
+
+
+def test_a_robust_plan_meets_the_plain_plans_perturbation_and_a_late_gripper_moves_it_far_less() -> None:
+    from tossopt.eval.robustness import evaluate_robustness
+
+    job = (0, (1.2, 0.0, 0.0), math.radians(-45.0), "iiwa7", "datasheet", ("delay +20 ms", "sensor noise"),
+           ("compensated",), 0, (0.0, 0.02))
+    plain_late, plain_noisy, robust_late, robust_noisy = evaluate_robustness(job)
+    assert [r.release_jitter for r in (plain_late, robust_late)] == [0.0, 0.02]
+    assert all(r.planned and r.landed and r.engine == "mujoco" for r in (plain_late, robust_late))
+    # The same perturbation for both kinds of plan (the noise's seed too), drawn as for the plain run alone.
+    assert plain_noisy.perturbation == robust_noisy.perturbation != "none"
+    alone = evaluate_robustness(job[:8])
+    assert [(r.perturbation, r.xy_error) for r in alone] == [(r.perturbation, r.xy_error)
+                                                            for r in (plain_late, plain_noisy)]
+    # The robust plan's landing is first-order insensitive to the release instant, the plain one's is not.
+    assert abs(robust_late.release_sensitivity) < 0.05 * abs(plain_late.release_sensitivity)
+    assert plain_late.xy_error > 0.03 and robust_late.xy_error < 0.2 * plain_late.xy_error
+    assert plain_late.plan_time > 0 and robust_late.plan_time > 0
+
+
+def _record(index: int, jitter: float, engine: str, xy: float, planned: bool = True) -> Any:
+    from tossopt.eval import RobustRecord
+
+    return RobustRecord(index, [1.2, 0.0, 0.0], 1.2, "delay +20 ms", "delay +20.0 ms", "compensated", planned,
+                        landed=planned, xy_error=xy if planned else math.nan, engine=engine, release_jitter=jitter,
+                        refusal=None if planned else "too far")
+
+
+def test_robustness_rows_and_table_keep_engines_and_kinds_of_plan_apart() -> None:
+    from tossopt.eval.robustness import planned_by_all, robustness_table, summarize_robustness
+
+    records = [_record(0, 0.0, "mujoco", 0.03), _record(0, 0.0, "drake", 0.04), _record(0, 0.02, "mujoco", 0.003),
+               _record(1, 0.0, "mujoco", 0.05), _record(1, 0.02, "mujoco", 0.0, planned=False)]
+    rows = {(r.engine, r.release_jitter): r for r in summarize_robustness(records)}
+    assert rows[("mujoco", 0.0)].planned == 2
+    assert rows[("mujoco", 0.0)].rms_xy_cm == pytest.approx(100 * math.sqrt((0.03**2 + 0.05**2) / 2))
+    assert rows[("drake", 0.0)].rms_xy_cm == pytest.approx(4.0)
+    assert rows[("mujoco", 0.02)].planned == 1 and rows[("mujoco", 0.02)].rms_xy_cm == pytest.approx(0.3)
+    assert planned_by_all(records) == {0}
+    paired = {(r.engine, r.release_jitter): r for r in summarize_robustness(records, targets={0})}
+    assert paired[("mujoco", 0.0)].rms_xy_cm == pytest.approx(3.0)
+    lines = robustness_table(summarize_robustness(records)).splitlines()
+    assert lines[0].startswith("| perturbation | plans | engine | planned | compensated: RMS XY [cm]")
+    # Plain plans first, MuJoCo before Drake, each line its own plans and engine.
+    assert [line.split(" | ")[1:3] for line in lines[2:]] == [["plain", "MuJoCo"], ["plain", "Drake"],
+                                                              ["robust ±20 ms", "MuJoCo"]]
+    assert repr(rows[("drake", 0.0)]).startswith("RobustRow(plain in drake, delay +20 ms, compensated: 1/1 landed")
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ({"engines": ("bullet",)}, ["engine must be one of", "'drake'"]),
+    ({"engines": ("drake",), "scenarios": ("mass x2", "friction 0.3")}, ["drake cell models none", "'sensor noise'"]),
+    ({"engines": "drake"}, ["engines must be a tuple", "('drake',)"]),
+    ({"release_jitters": (0.0, 0.5)}, ["release_jitter", "[0, 0.1]"]),
+    ({"release_jitters": ()}, ["release_jitters must be a non-empty tuple"]),
+])
+def test_a_robustness_run_checks_its_engines_and_jitters_before_any_worker_starts(options, words,
+                                                                                   monkeypatch) -> None:
+    from tossopt.eval import robustness, run_robustness
+
+    monkeypatch.setattr(robustness, "run_pool", lambda *a, **k: pytest.fail("the run started"))
+    scenarios = options.pop("scenarios", ("none",))
+    with pytest.raises(InvalidRequest) as refused:
+        run_robustness(np.array([[1.2, 0.5, 0.0]]), -0.7, scenarios, **options)
     for word in words:
         assert word in str(refused.value)

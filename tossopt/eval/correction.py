@@ -135,7 +135,7 @@ def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[flo
 
 
 def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compensated",
-                 planner: Any = None, timing: bool = False) -> CorrectedThrow:
+                 planner: Any = None, timing: bool = False, engine: str = "mujoco") -> CorrectedThrow:
     """Throw, observe the miss, correct the release timing and the aim, and throw again in the same cell.
 
     By default the whole miss is aimed off: the second throw is planned for ``target − miss``.
@@ -154,6 +154,7 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
         release: the release controller of both throws.
         planner: the :class:`~tossopt.planner.Planner` to re-plan with; default the shared one
             for the plan's robot, limits and stroke.
+        engine: the simulator of both throws, ``"mujoco"`` or ``"drake"`` (:func:`tossopt.simulate`).
 
     Returns:
         The :class:`CorrectedThrow`.
@@ -174,7 +175,7 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
                              f"has none: use timing=False")
     perturbation = perturbation or Perturbation()
     target = np.asarray(plan.target, dtype=float)
-    first = simulate(plan, release=release, perturbation=perturbation)
+    first = simulate(plan, release=release, perturbation=perturbation, engine=engine)
     nan3 = np.full(3, math.nan)
     if not first.landed:
         return CorrectedThrow(target, first, nan3, None)
@@ -191,5 +192,5 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
     # The controller's delay measured for the first plan, plus the fitted release-time error.
     belief = float(first.opening_delay) + delta if delta else None
     second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1),
-                      opening_delay_s=belief)
+                      opening_delay_s=belief, engine=engine)
     return CorrectedThrow(target, first, aim, second, timing_error=delta)  # delta 0 without the fit
