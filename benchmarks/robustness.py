@@ -89,7 +89,7 @@ def headline(records: list[Any], engines: tuple[str, ...], jitter: float) -> tup
                      f"{'met' if closed <= TARGET_CM else 'NOT met'}); open loop "
                      f"{mine['random_compensated_rms_xy_cm']:.2f} cm compensated, "
                      f"{mine['random_seed_rms_xy_cm']:.2f} cm with the seed's release.**\n\n")
-        if jitter > 0:
+        if jitter > 0 and both:
             delays = {kind: {s: paired[(engine, j, s, "compensated")].rms_xy_cm
                              for s in ("delay -20 ms", "delay +20 ms")}
                       for kind, j in (("robust", jitter), ("plain", 0.0))}

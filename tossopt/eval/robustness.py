@@ -159,6 +159,7 @@ def evaluate_robustness(job: tuple[Any, ...]) -> list[RobustRecord]:
     records = []
     for jitter in map(float, jitters):
         planner = get_planner(robot, limits, robust=jitter > 0)
+        refusal: str | None = None
         started = time.perf_counter()
         try:
             # The grid's own plan offline, as in tossopt.eval.run (no iteration budget); the
