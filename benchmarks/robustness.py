@@ -164,13 +164,14 @@ def main() -> None:
         f"throws; each kind of plan over the targets it planned. Wall time {wall:.0f} s on {where}.\n\n")
     bold, summary = headline(records, engines, args.jitter if args.jitter > 0 else 0.0)
     md += bold + robustness_table(rows) + "\n"
-    refused = sorted({r.index for r in records if r.controller == "closed loop" and r.refusal})
+    refused = sorted({r.index for r in records if r.controller == "closed loop" and r.planned and r.refusal})
     errors = [r for r in records if r.error]
     if refused:
         md += f"\nShifted targets the planner refused (closed loop counted as not landed): {len(refused)} targets.\n"
     if errors:
         md += f"\nThrows that raised: {len(errors)} (first: {errors[0].error}).\n"
     stem = STEMS[args.engine] + ("_quick" if args.quick else "")
+    RESULTS.mkdir(parents=True, exist_ok=True)
     png = RESULTS / f"{stem}.png"
     from tossopt.viz.figures import robustness_bars
 
