@@ -252,6 +252,16 @@ def test_a_robust_plan_meets_the_plain_plans_perturbation_and_a_late_gripper_mov
     assert plain_late.plan_time > 0 and robust_late.plan_time > 0
 
 
+def test_a_refused_plan_leaves_one_unplanned_record_with_the_planners_reason() -> None:
+    from tossopt.eval.robustness import evaluate_robustness
+
+    job = (5, (2.4, 0.0, 0.0), math.radians(-45.0), "iiwa7", "datasheet", ("none", "delay +20 ms"),
+           ("compensated", "seed"), 0, (0.02,), ("mujoco",))
+    [record] = evaluate_robustness(job)  # robust plans do not reach 2.4 m
+    assert not record.planned and record.refusal and record.release_jitter == 0.02
+    assert (record.index, record.scenario, record.controller) == (5, "none", "compensated")
+
+
 def _record(index: int, jitter: float, engine: str, xy: float, planned: bool = True) -> Any:
     from tossopt.eval import RobustRecord
 

@@ -146,7 +146,8 @@ def evaluate_robustness(job: tuple[Any, ...]) -> list[RobustRecord]:
             which order, and are the same for every plan and engine.
 
     Returns:
-        One record per plan, scenario, engine and controller (for a refused plan too, unplanned).
+        One record per plan, scenario, engine and controller; a refused plan's one record (its first
+        scenario, engine and controller) is unplanned and carries the refusal.
     """
     from ..planning.planner import get_planner
 
@@ -168,20 +169,21 @@ def evaluate_robustness(job: tuple[Any, ...]) -> list[RobustRecord]:
         except TossoptError as exc:
             plan, refusal = None, str(exc)
         plan_time = time.perf_counter() - started
+        if plan is None:
+            records.append(RobustRecord(index, target.tolist(), math.hypot(target[0], target[1]), scenarios[0], "",
+                                        controllers[0], False, refusal=refusal, engine=engines[0],
+                                        release_jitter=jitter, plan_time=plan_time))
+            continue
         for scenario in scenarios:
             for engine in engines:
                 if scenario not in engine_scenarios(engine, scenarios):
                     continue
                 for controller in controllers:
-                    record = RobustRecord(index, target.tolist(), math.hypot(target[0], target[1]), scenario, "",
-                                          controller, plan is not None, engine=engine, release_jitter=jitter,
-                                          plan_time=plan_time)
-                    if plan is None:
-                        record.refusal = refusal
-                    else:
-                        record.perturbation = perturbations[scenario].describe()
-                        record.release_sensitivity = float(plan.checks.release_sensitivity)
-                        _throw(record, plan, perturbations[scenario], planner)
+                    record = RobustRecord(index, target.tolist(), math.hypot(target[0], target[1]), scenario,
+                                          perturbations[scenario].describe(), controller, True, engine=engine,
+                                          release_jitter=jitter, plan_time=plan_time,
+                                          release_sensitivity=float(plan.checks.release_sensitivity))
+                    _throw(record, plan, perturbations[scenario], planner)
                     records.append(record)
     return records
 
