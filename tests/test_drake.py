@@ -44,6 +44,7 @@ def both(plan, pydrake) -> tuple[SimResult, SimResult]:
     ("friction", "1", "friction must be a number"),
     ("contact_model", "soft", "contact_model must be one of 'point', 'hydroelastic_with_fallback'"),
     ("contact_solver", "tamsi", "contact_solver must be one of 'sap'"),
+    ("opening_start", "palm", "opening_start must be one of 'surface', 'fingers'"),
 ])
 def test_drake_settings_refuse_a_bad_value_saying_what_is_allowed(field, value, words) -> None:
     with pytest.raises(InvalidRequest, match=words):
@@ -54,6 +55,11 @@ def test_drake_settings_say_every_physics_option_in_one_line() -> None:
     text = DrakeSettings().describe()
     for words in ("SAP", "point contact", "k 100000 N/m", "τ 1 ms", "μ 1", "step 0.1 ms"):
         assert words in text
+
+
+def test_drake_settings_name_an_opening_from_the_pressed_fingers() -> None:
+    assert "opening" not in DrakeSettings().describe()
+    assert "opening from the pressed fingers" in DrakeSettings(opening_start="fingers").describe()
 
 
 def test_a_missing_drake_raises_a_typed_error_naming_the_extra(monkeypatch) -> None:
@@ -126,6 +132,72 @@ def test_the_drake_grip_holds_the_ball_still_under_gravity(pydrake) -> None:
     drift = np.linalg.norm(np.array(positions[-1000:]) - positions[1000], axis=1)
     assert float(np.max(drift)) < 2e-5  # 0.02 mm over the last 0.2 s of a 0.3 s hold
     assert float(np.linalg.norm(positions[-1])) < 2e-3  # and it sits where the grasp puts it
+
+
+def _open_in_a_fixture(opening_start: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Grip for 0.1 s with the arm locked, then open for 50 ms: finger joints, set-points, finger contact."""
+    from tossopt.drake import build_cell
+    from tossopt.drake.gripper import DrakeGripper
+    from tossopt.drake.stepper import Stepper
+    from tossopt.sim import GripperSettings
+
+    robot = load_robot("iiwa7")
+    cell = build_cell(robot, DrakeSettings(opening_start=opening_start))
+    stepper = Stepper(cell)
+    context = stepper.plant_context
+    cell.place(context, np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0]))  # gravity pulls the ball along the pads
+    for joint in cell.arm_joints:
+        joint.Lock(context)
+    gripper = DrakeGripper(cell, GripperSettings.from_robot_facts(robot.gripper))
+    fingers, setpoints, touching = [], [], []
+    for k in range(1500):
+        if k == 1000:
+            gripper.request_open(k * 1e-4)
+        position, speed, force = gripper.update(k * 1e-4, cell.finger_positions(context))
+        stepper.set_inputs(np.zeros(7), position, speed, force)
+        fingers.append(cell.finger_positions(context))
+        setpoints.append(position)
+        touching.append(cell.ball_touches(context)[0])
+        stepper.step()
+    return np.array(fingers)[1000:], np.array(setpoints)[1000:], np.array(touching)[1000:]
+
+
+def test_the_drake_fingers_open_from_the_balls_surface_not_from_where_the_grip_pressed_them(pydrake) -> None:
+    radius = load_robot("iiwa7").ball.radius
+    fingers, setpoints, touching = _open_in_a_fixture("surface")
+    pressed, pressed_setpoints, pressed_touching = _open_in_a_fixture("fingers")
+    assert float(pressed[0].min()) < radius - 5e-4  # the 40 N grip sinks the compliant pads into the ball
+    assert float(setpoints.min()) >= radius - 1e-12  # the opening never asks for a finger inside the ball
+    separation, pressed_separation = int(np.argmax(~touching)), int(np.argmax(~pressed_touching))
+    assert separation > 0 and pressed_separation > 0
+    assert float(pressed_setpoints[pressed_separation].min()) < radius - 2e-4  # still inside as the ball leaves
+    # 5 ms after the ball left, the fingers opened from its surface are further from it.
+    later = float(fingers[separation + 50].min()) - radius
+    pressed_later = float(pressed[pressed_separation + 50].min()) - radius
+    assert later > 2 * pressed_later > 0
+
+
+def test_exit_report_replays_a_throw_in_the_drake_geometry(plan, both) -> None:
+    from tossopt.drake import build_cell
+    from tossopt.drake.exit import exit_report
+
+    cell = build_cell(plan.robot)
+    _, context = cell.new_context()
+    q = plan.trajectory.q_pre
+    centre, _ = plan.robot.object_state(q, np.zeros(7))
+    radius = plan.robot.ball.radius
+    cell.pose(context, q, np.full(2, radius), centre)
+    gaps = cell.ball_gaps(context)
+    # The ball touches both finger faces and keeps 110 − 36 − 40 mm from the palm's box.
+    assert gaps["wsg_left_finger"] == pytest.approx(0.0, abs=1e-9)
+    assert gaps["wsg_right_finger"] == pytest.approx(0.0, abs=1e-9)
+    assert gaps["wsg_body"] == pytest.approx(0.110 - 0.036 - radius, abs=1e-9)
+    for result in both:
+        report = exit_report(plan, result, cell)
+        assert report.touched == "" and math.isnan(report.touched_at)
+        assert report.closest_finger > 0 and report.finger_opening_later > 0
+        assert report.separation_delay == pytest.approx(result.release_time_error)
+        assert report.exit_margin == pytest.approx(plan.checks.release_exit_margin)
 
 
 def test_the_same_plan_lands_within_a_centimetre_in_drake_and_of_mujoco(both) -> None:

@@ -7,7 +7,8 @@ the engine raises :class:`tossopt.errors.EngineUnavailable`.
 
 The parts: ``settings`` (the physics options), ``cell`` (the plant), ``stepper`` (one discrete
 step at a time), ``gripper`` (the finger servos' set-points), ``rig`` (the release rig in
-Drake) and ``engine`` (one throw, into a :class:`tossopt.sim.SimResult`). pydrake is imported
+Drake), ``engine`` (one throw, into a :class:`tossopt.sim.SimResult`) and ``exit`` (a thrown
+ball's way out of the hand, replayed in the cell's geometry). pydrake is imported
 only inside functions, so ``import tossopt.drake`` works without it.
 """
 
@@ -16,13 +17,14 @@ from __future__ import annotations
 from .cell import DrakeCell, build_cell, require_drake
 from .engine import run_drake_throw
 from .rig import measure_release_drake
-from .settings import CONTACT_MODELS, CONTACT_SOLVERS, DrakeSettings
+from .settings import CONTACT_MODELS, CONTACT_SOLVERS, OPENING_STARTS, DrakeSettings
 
 __all__ = [
     "CONTACT_MODELS",
     "CONTACT_SOLVERS",
     "DrakeCell",
     "DrakeSettings",
+    "OPENING_STARTS",
     "build_cell",
     "measure_release_drake",
     "require_drake",

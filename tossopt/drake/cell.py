@@ -93,6 +93,36 @@ class DrakeCell:
         plant.SetFreeBodyPose(plant_context, self.ball_body, pose)
         plant.SetFreeBodySpatialVelocity(plant_context, self.ball_body, _zero_velocity())
 
+    def pose(self, plant_context: Any, q: np.ndarray, fingers: np.ndarray, ball_position: np.ndarray) -> None:
+        """A recorded configuration, at rest: arm ``q`` (n,) [rad], ``fingers`` (2,) [m], the ball's centre (3,) [m].
+
+        For looking at a recorded state again (:meth:`ball_gaps`), whichever engine recorded it.
+        """
+        for joint, value in zip(self.arm_joints, q):
+            joint.set_angle(plant_context, float(value))
+        for joint, value in zip(self.finger_joints, fingers):
+            joint.set_translation(plant_context, float(value))
+        from pydrake.math import RigidTransform
+
+        translation: Any = np.asarray(ball_position, dtype=float)
+        self.plant.SetFreeBodyPose(plant_context, self.ball_body, RigidTransform(translation))
+
+    def ball_gaps(self, plant_context: Any, max_distance: float = 0.05) -> dict[str, float]:
+        """The ball's signed distance [m] to each robot body within ``max_distance`` (negative: penetration).
+
+        Drake's own sphere–box and sphere–cylinder distances, per body name (the nearest of its geometries).
+        """
+        query = self.plant.get_geometry_query_input_port().Eval(plant_context)
+        inspector = query.inspector()
+        gaps: dict[str, float] = {}
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance):
+            if self.ball_geometry not in (pair.id_A, pair.id_B):
+                continue
+            partner = pair.id_B if pair.id_A == self.ball_geometry else pair.id_A
+            name = self.plant.GetBodyFromFrameId(inspector.GetFrameId(partner)).name()
+            gaps[name] = min(gaps.get(name, math.inf), float(pair.distance))
+        return gaps
+
     def arm_state(self, plant_context: Any) -> tuple[np.ndarray, np.ndarray]:
         """Arm joint positions (n,) [rad] and velocities (n,) [rad/s]."""
         q = np.array([j.get_angle(plant_context) for j in self.arm_joints])

@@ -1,11 +1,13 @@
 """The gripper controller in the Drake cell: the MuJoCo rig's, writing PD set-points instead of MuJoCo controls.
 
 The same grip (the set-point ``squeeze`` inside the ball, so the 40 N force limit saturates), the
-same trapezoidal opening from the fingers' measured position (:func:`tossopt.sim.gripper.opening_profile`:
-5 m/s² up to 0.42 m/s), the same command clock. The finger servos are Drake PD actuators, whose
-force is ``kp (q_d − q) + kd (v_d − v) + u_ff`` clipped at the force limit: the profile's
-position and speed are the set-point and the finger's mass times its acceleration the
-feed-forward, the force the MuJoCo scene's shifted servo set-point gives.
+same trapezoidal opening (:func:`tossopt.sim.gripper.opening_profile`: 5 m/s² up to 0.42 m/s), the
+same command clock. The opening starts at the ball's surface (``DrakeSettings.opening_start``),
+where MuJoCo's fingers are when they open: the grip presses Drake's compliant fingers 0.8 mm into
+the ball, and a profile from there would pull them back onto the leaving ball. The finger servos
+are Drake PD actuators, whose force is ``kp (q_d − q) + kd (v_d − v) + u_ff`` clipped at the force
+limit: the profile's position and speed are the set-point and the finger's mass times its
+acceleration the feed-forward, the force the MuJoCo scene's shifted servo set-point gives.
 """
 
 from __future__ import annotations
@@ -51,6 +53,8 @@ class DrakeGripper(GripperClock):
         if self.opened_at is None:
             self.opened_at = t
             self._start = np.array(fingers, dtype=float)
+            if self.cell.settings.opening_start == "surface":
+                self._start = np.maximum(self._start, self.cell.robot.ball.radius)
         profile = [opening_profile(t - self.opened_at, float(start), self.settings) for start in self._start]
         position, speed, acc = (np.array(values) for values in zip(*profile))
         return position, speed, self.finger_mass * acc
