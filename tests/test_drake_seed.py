@@ -28,6 +28,27 @@ def test_seed_cell_options_refuse_an_unknown_choice_saying_what_is_allowed() -> 
         SeedCellOptions(gripper="robotiq")
     with pytest.raises(InvalidRequest, match="time_step"):
         SeedCellOptions(time_step=1.0)
+    with pytest.raises(InvalidRequest, match="'urdf', 'wsg_sdf'"):
+        SeedCellOptions(finger_geometry="robotiq")
+
+
+def test_the_wsg_sdf_fingers_are_its_boxes_with_their_inner_faces_where_the_urdfs_are() -> None:
+    import xml.etree.ElementTree as ElementTree
+
+    from tossopt.drake.seed_parts import WSG_SDF_FINGER_SIZE, wsg_finger_urdf
+
+    robot = load_robot("iiwa7")
+    links = {link.get("name"): link for link in ElementTree.fromstring(wsg_finger_urdf(robot)).iter("link")}
+    originals = {link.get("name"): link for link in ElementTree.parse(robot.urdf_path).getroot().iter("link")}
+    for name in ("wsg_left_finger", "wsg_right_finger"):
+        for new, old in zip(links[name].findall("collision"), originals[name].findall("collision"), strict=True):
+            size = [float(v) for v in new.find("geometry/box").get("size").split()]
+            x, y, _ = (float(v) for v in new.find("origin").get("xyz").split())
+            old_x = float(old.find("origin").get("xyz").split()[0])
+            old_half = float(old.find("geometry/box").get("size").split()[0]) / 2
+            assert size == pytest.approx(WSG_SDF_FINGER_SIZE)
+            assert abs(x) - size[0] / 2 == pytest.approx(abs(old_x) - old_half, abs=1e-12)  # the inner face
+            assert y + size[1] / 2 == pytest.approx(0.118, abs=1e-3)  # the SDF's fingertip, 8 mm past the ball's centre
 
 
 def test_seed_command_is_the_seeds_knots_through_drakes_shape_preserving_cubic(pydrake, seed_throw) -> None:

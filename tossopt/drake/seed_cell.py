@@ -39,17 +39,18 @@ import numpy as np
 from ..ballistics import GRAVITY
 from ..errors import InvalidRequest
 from ..robot import Robot
-from ..sim.gripper import GripperSettings, opening_profile
+from ..sim.gripper import GripperSettings
 from ..sim.release import launch_angle
 from .cell import require_drake
+from .seed_parts import (
+    FINGER_GEOMETRIES,
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    GRIPPERS,
+    ProfileGripperSystem,
+    wsg_finger_urdf,
+)
 
-GRIPPER_CLOSED = 0.0
-"""The seed's closed width command [m] (the ball stops the fingers at its diameter)."""
-GRIPPER_OPEN = 0.5
-"""The seed's open width command [m] (beyond the WSG's stroke, so the force limit saturates)."""
-GRIPPERS = ("wsg", "profile")
-"""``"wsg"``: Drake's WSG position controller (the seed's). ``"profile"``: tossopt's gripper, whose
-fingers follow the WSG 50's datasheet opening (0.42 m/s, 5 m/s²) under a 40 N servo."""
 CONTACT_SOLVERS = ("tamsi", "sap")
 REST_SPEED = 0.01
 """Below this ball speed [m/s] the release does not read the launch angle: the direction of a ball
@@ -67,6 +68,7 @@ class SeedCellOptions:
         point_stiffness: contact stiffness [N/m]; ``None`` for the plant's penalty default
             (TAMSI) — with SAP, ``None`` means tossopt's Drake cell's 1e5 N/m and 1 ms relaxation.
         friction: ball–finger Coulomb friction.
+        finger_geometry: one of :data:`FINGER_GEOMETRIES`.
         gripper: one of :data:`GRIPPERS`.
         gripper_period: the WSG controller's time step [s] (20 Hz).
         command_on_tick: the release decision reaches the gripper only on its 20 Hz clock
@@ -82,6 +84,7 @@ class SeedCellOptions:
     contact_solver: str = "tamsi"
     point_stiffness: float | None = None
     friction: float = 1.0
+    finger_geometry: str = "urdf"
     gripper: str = "wsg"
     gripper_period: float = 0.05
     command_on_tick: bool = False
@@ -95,6 +98,7 @@ class SeedCellOptions:
         if not 1e-5 <= self.time_step <= 1e-2:
             raise InvalidRequest(f"time_step must lie in [1e-5, 1e-2] s, got {self.time_step!r}")
         for name, allowed in (("contact_solver", CONTACT_SOLVERS), ("gripper", GRIPPERS),
+                              ("finger_geometry", FINGER_GEOMETRIES),
                               ("velocity_estimate", ("true", "difference"))):
             if getattr(self, name) not in allowed:
                 raise InvalidRequest(f"{name} must be one of {', '.join(map(repr, allowed))}, "
@@ -148,42 +152,6 @@ class SeedReleaseSystem:
                 output.SetFromVector([GRIPPER_CLOSED if self.decided_at is None else GRIPPER_OPEN])
 
         return _Release()
-
-
-class ProfileGripperSystem:
-    """Factory of tossopt's gripper as a LeafSystem: a 40 N PD servo per finger, opening on the datasheet profile."""
-
-    @staticmethod
-    def build(settings: GripperSettings, grip: float, finger_mass: float, finger_q: list[int],
-              finger_v: list[int], n_state: int, kp: float = 2000.0, kd: float = 20.0) -> Any:
-        """Inputs: the width command (1,) and the robot state; output: the two finger forces (2,) [N]."""
-        from pydrake.systems.framework import BasicVector, LeafSystem
-
-        class _Profile(LeafSystem):  # type: ignore[misc]
-            def __init__(self) -> None:
-                super().__init__()
-                self.command_port = self.DeclareVectorInputPort("wsg_position", BasicVector(1))
-                self.state_port = self.DeclareVectorInputPort("robot_state", BasicVector(n_state))
-                self.DeclareVectorOutputPort("finger_force", BasicVector(2), self._calc)
-                self.opened_at: float | None = None
-                self.start = np.zeros(2)
-
-            def _calc(self, context: Any, output: Any) -> None:
-                t = context.get_time()
-                x: Any = self.state_port.Eval(context)
-                q, v = x[finger_q], x[finger_v]
-                command: Any = self.command_port.Eval(context)
-                if self.opened_at is None and command[0] > GRIPPER_CLOSED:
-                    self.opened_at, self.start = t, np.array(q, dtype=float)
-                if self.opened_at is None:
-                    target, speed, acc = np.full(2, grip), np.zeros(2), np.zeros(2)
-                else:
-                    profile = [opening_profile(t - self.opened_at, float(s), settings) for s in self.start]
-                    target, speed, acc = (np.array(values) for values in zip(*profile))
-                force = kp * (target - q) + kd * (speed - v) + finger_mass * acc
-                output.SetFromVector(np.clip(force, -40.0, 40.0))
-
-        return _Profile()
 
 
 @dataclass(frozen=True, eq=False)
@@ -286,7 +254,10 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
                                   discrete_contact_approximation=options.contact_solver)
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY])
-    instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
+    if options.finger_geometry == "urdf":
+        instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
+    else:
+        instance = Parser(plant).AddModelsFromString(wsg_finger_urdf(robot), "urdf")[0]
     plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
     ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
                               SpatialInertia.SolidSphereWithMass(robot.ball.mass, robot.ball.radius))
