@@ -198,6 +198,10 @@ def test_exit_report_replays_a_throw_in_the_drake_geometry(plan, both) -> None:
         assert report.closest_finger > 0 and report.finger_opening_later > 0
         assert report.separation_delay == pytest.approx(result.release_time_error)
         assert report.exit_margin == pytest.approx(plan.checks.release_exit_margin)
+        # On the plan's own way out the ball is between the fingers 5 ms on: no further from the nearer one
+        # than the fingers have opened (0.5 · 5 m/s² · (5 ms)²).
+        assert 0 < report.planned_gap_later <= 0.5 * plan.robot.gripper["max_acceleration"] * 0.005**2 + 1e-9
+        assert 0 < report.planned_share <= 1 + 1e-6
 
 
 def test_the_same_plan_lands_within_a_centimetre_in_drake_and_of_mujoco(both) -> None:

@@ -7,7 +7,9 @@ sideways past the fingers' edges) before it is clear of the hand. :func:`exit_re
 recorded states from the separation on in a Drake cell (the same URDF's boxes and cylinders as
 MuJoCo's scene, so a MuJoCo throw can be replayed too) and reads Drake's signed distances of the
 ball to each robot body: the closest it came to a finger, and the body it touched first, and when,
-if it touched the robot again.
+if it touched the robot again. Beside it, the plan's own way out in the same geometry: the ball on
+its planned free flight from the planned release, the hand on the planned stroke and the fingers
+opening from the ball's surface on the gripper's profile (what the planner's exit check assumes).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..ballistics import GRAVITY
+from ..sim.gripper import GripperSettings, opening_profile
 from ..sim.result import SimResult
 from ..sim.settings import PlanLike
 from .cell import DrakeCell
@@ -45,6 +49,11 @@ class ExitReport:
         touched_at: when, after the separation [s] (NaN if never).
         exit_margin: the planner's own exit check at release (``plan.checks.release_exit_margin``) [m],
             NaN for a plan without checks.
+        planned_gap_later: on the plan's own way out, the ball's gap to the nearer finger
+            ``later`` seconds after the planned release [m].
+        planned_share: on the plan's own way out, the least gap to a finger over the fingers'
+            opening, from ``skip`` to ``window`` after the planned release [-] (1: the ball keeps
+            to the middle; 0: it grazes a finger).
     """
 
     separation_delay: float
@@ -57,6 +66,33 @@ class ExitReport:
     touched: str
     touched_at: float
     exit_margin: float
+    planned_gap_later: float = math.nan
+    planned_share: float = math.nan
+
+
+def planned_exit(plan: PlanLike, cell: DrakeCell, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's own way out at ``after`` (k,) [s] past the planned release, in the cell's geometry.
+
+    Returns:
+        The ball's gap to the nearer finger (k,) [m] and the fingers' opening (k,) [m] there.
+    """
+    robot, trajectory = plan.robot, plan.trajectory
+    settings = GripperSettings.from_robot_facts(robot.gripper)
+    p0, v0 = np.asarray(plan.release.position, float), np.asarray(plan.release.velocity, float)
+    gravity = np.array([0.0, 0.0, -GRAVITY])
+    radius = robot.ball.radius
+    _, context = cell.new_context()
+    finger_names = {cell.plant.get_body(b).name() for b in cell.finger_bodies}
+    gaps, openings = [], []
+    for dt in after:
+        t = min(float(plan.release.time) + float(dt), trajectory.duration)
+        q = trajectory.at(t)[0]
+        opening = opening_profile(float(dt), radius, settings)[0]
+        cell.pose(context, q, np.full(2, opening), p0 + v0 * dt + 0.5 * gravity * dt**2)
+        found = cell.ball_gaps(context)
+        gaps.append(min((found[name] for name in finger_names if name in found), default=math.inf))
+        openings.append(opening - radius)
+    return np.array(gaps), np.array(openings)
 
 
 def exit_report(plan: PlanLike, result: SimResult, cell: DrakeCell, *, later: float = 0.005,
@@ -100,10 +136,13 @@ def exit_report(plan: PlanLike, result: SimResult, cell: DrakeCell, *, later: fl
             closest, closest_at = finger_gap, after
         if not touched and result.robot_contact[k]:
             touched, touched_at = min(gaps, key=gaps.__getitem__), after
+    planned_times = np.concatenate([[later], np.arange(skip, window + 1e-9, 5e-4)])
+    planned_gaps, openings = planned_exit(plan, cell, planned_times)
     return ExitReport(
         separation_delay=float(result.separation_time - result.planned_release_time),
         finger_opening=np.asarray(result.finger_positions[k0]) - radius,
         finger_opening_later=float(np.mean(result.finger_positions[k_later]) - radius),
         later=later, relative_velocity=relative, closest_finger=float(closest), closest_at=closest_at,
-        touched=touched, touched_at=touched_at, exit_margin=margin)
+        touched=touched, touched_at=touched_at, exit_margin=margin, planned_gap_later=float(planned_gaps[0]),
+        planned_share=float(np.min(planned_gaps[1:] / openings[1:])))
 
