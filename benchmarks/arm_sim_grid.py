@@ -17,6 +17,12 @@ The requirement per arm: RMS XY ≤ 1 cm over the landed throws, no joint limit 
 exceeded by the simulated arm (``SimResult.limit_violations``: 1 % over), no re-contact (the
 ball touching the robot more than 1.5 ms after leaving the fingers).
 
+**Torques.** Under datasheet limits the simulated motors clip at the effort limits, so an applied
+torque cannot exceed them and the torque part of ``limit_violations`` cannot fail. The script
+also counts the throws whose *commanded* torque (the controller's, before clipping) passed a
+limit by more than 1 %, and simulates each of them again (:func:`saturation`) to say when: at a
+change of the physics step (into or out of the release window) or elsewhere.
+
     python benchmarks/arm_sim_grid.py --quick --workers 2     # 6 targets per arm, a few minutes
     python benchmarks/arm_sim_grid.py --workers 2             # 168 targets per arm
 """
@@ -32,6 +38,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import planner_reach  # noqa: E402
 from planner_common import RESULTS, Progress, environment, header, markdown_table, run_jobs, write_results  # noqa: E402
@@ -42,6 +50,8 @@ COVERAGE = RESULTS / "arm_reach_coverage_quick.json"
 """Where the arms' verified reach is read from (``benchmarks/arm_reach_coverage.py --quick``)."""
 REACH_HEADINGS = (0.0, 180.0)
 RMS_BOUND_CM = 1.0
+SATURATION_TOLERANCE = 0.01
+"""A commanded torque this share over its limit counts as a saturated motor (as ``limit_violations``)."""
 ANGLE_DEG = -45.0
 
 
@@ -85,6 +95,37 @@ def arm_reach(robot: str, coverage: dict[str, Any], workers: int) -> tuple[dict[
         values = [s["reach"] for s in sources if s["height"] == z and math.isfinite(s["reach"])]
         reach[z] = min(values) if values else math.nan
     return reach, sources
+
+
+def saturation(job: tuple[str, list[float]]) -> dict[str, Any]:
+    """``(robot, target)``: planned and simulated again, where and when the commanded torque passed its limit.
+
+    The simulated motors clip at the effort limits (datasheet profile), so an applied torque
+    never exceeds them; the controller's command before clipping says whether a motor saturated.
+    A *step change* is a sample whose physics step differs from the one before (into and out of
+    the release window's fine steps): the computed-torque law's reference acceleration there is
+    the change of the reference's mid-step velocity over the new step, which the shorter step
+    makes larger (the semi-implicit Euler velocity lags half a step, and the half step changes).
+    """
+    from tossopt.eval.grids import REACH_APPROACH
+    from tossopt.eval.run import make_throw, simulate_throw
+
+    robot, target = job
+    result = simulate_throw("tossopt", make_throw("tossopt", np.asarray(target), REACH_APPROACH, robot, LIMITS), None)
+    ratio = np.abs(result.commanded_torques) / result.limits.effort
+    steps = np.diff(result.times)[: len(ratio)]
+    change = np.zeros(len(ratio), bool)
+    change[1:] = np.abs(steps[1:] - steps[:-1]) > 0.01 * steps[:-1]
+    over = ratio > 1 + SATURATION_TOLERANCE
+    times = result.times[: len(ratio)]
+    elsewhere = ratio[~change]
+    return {"robot": robot, "target": list(target), "max_ratio": ratio.max(axis=0).tolist(),
+            "max_ratio_away_from_step_changes": elsewhere.max(axis=0).tolist(),
+            "samples_over": int(over.any(axis=1).sum()),
+            "samples_over_at_step_changes": int((over.any(axis=1) & change).sum()),
+            "joints_over": [f"A{j + 1}" for j in np.flatnonzero(over.any(axis=0))],
+            "times_over": times[over.any(axis=1)].tolist(), "release_time": float(result.planned_release_time),
+            "step_changes": times[change].tolist()}
 
 
 def outliers(records: list[Any]) -> list[Any]:
@@ -158,17 +199,21 @@ def main() -> None:
         targets = scaled_reach_grid(reach, small=args.quick)
         records = run_grid(targets, "tossopt", REACH_APPROACH, robot=robot, limits=LIMITS, workers=args.workers,
                            progress=True)
+        saturated = [r for r in records if r.landed and r.max_commanded_torque_ratio > 1 + SATURATION_TOLERANCE]
+        diagnosed = run_jobs(saturation, [(robot, r.target) for r in saturated], args.workers,
+                             Progress(len(saturated), f"{robot} saturation")) if saturated else []
+        diagnosed.sort(key=lambda d: [r.target for r in saturated].index(d["target"]))
         wall = time.perf_counter() - t0
         row = summarize(records)[0]
         bad = outliers(records)
         met = (row.landed > 0 and row.rms_xy_cm <= RMS_BOUND_CM and row.throws_with_violations == 0
                and row.recontacts == 0 and row.errors == 0 and row.landed == row.planned)
         results["arms"][robot] = {"reach": reach, "reach_sources": sources, "targets": targets.tolist(),
-                                  "row": asdict(row), "met": met, "wall_time_s": wall,
+                                  "row": asdict(row), "met": met, "wall_time_s": wall, "saturated": diagnosed,
                                   "throws": [asdict(r) for r in records]}
         summary.append([robot, f"{row.planned}/{row.targets}", row.landed, f"{row.rms_xy_cm:.2f}",
-                        f"{row.worst_xy_cm:.2f}", row.throws_with_violations, row.recontacts, row.errors,
-                        "met" if met else "NOT met"])
+                        f"{row.worst_xy_cm:.2f}", row.throws_with_violations, len(saturated), row.recontacts,
+                        row.errors, "met" if met else "NOT met"])
         refused = [r for r in records if not r.planned]
         lines += [f"\n## {robot}\n",
                   "Reach per height [m]: " + ", ".join(
@@ -176,17 +221,32 @@ def main() -> None:
                       f"{s['heading']:g}° at {s['height']:+.1f} m: {s['reach']:.2f} ({s['source']})"
                       for s in sources) + ".\n",
                   markdown_table(["z [m]", "reach [m]", "planned", "landed", "RMS XY [cm]", "worst XY [cm]",
-                                  "limit/torque violations", "re-contacts"], height_rows(records, reach)),
+                                  "limit/torque violations (applied)", "re-contacts"], height_rows(records, reach)),
                   f"\nMean plan time {row.mean_plan_time_s:.2f} s, simulation {row.mean_sim_time_s:.2f} s; "
                   f"wall time {wall:.0f} s on {args.workers} worker(s).\n"]
+        landed = [r for r in records if r.landed]
+        at_changes = sum(d["samples_over"] == d["samples_over_at_step_changes"] for d in diagnosed)
+        lines.append(
+            f"Torques: the simulated motors clip at the effort limits, so no applied torque exceeds them (largest "
+            f"{max((r.max_torque_ratio for r in landed), default=math.nan):.3f} of the limit). The controller's "
+            f"command before clipping exceeded a limit by more than {100 * SATURATION_TOLERANCE:g} % in "
+            f"{len(saturated)} of {len(landed)} throws (largest "
+            f"{max((r.max_commanded_torque_ratio for r in landed), default=math.nan):.2f}× the limit); in "
+            f"{at_changes} of them only at a change of the physics step (into or out of the release window's "
+            f"fine steps); away from those, the largest command is "
+            f"{max((max(d['max_ratio_away_from_step_changes']) for d in diagnosed), default=math.nan):.3f}× "
+            f"the limit. Largest joint speed {max((r.max_speed_ratio for r in landed), default=math.nan):.3f} "
+            f"of the limit.\n")
         if bad:
             lines += [f"Throws that miss by more than {RMS_BOUND_CM:g} cm, re-contact, exceed a limit or fail "
                       f"({len(bad)}):\n", *(describe(r) for r in bad), ""]
         if refused:
             lines += [f"Refused by the planner ({len(refused)}):\n", *(
                 f"- {describe(r)[2:]}" for r in refused), ""]
-    table = markdown_table(["arm", "planned", "landed", "RMS XY [cm]", "worst XY [cm]", "limit/torque violations",
-                            "re-contacts", "simulator errors", f"RMS ≤ {RMS_BOUND_CM:g} cm, 0, 0"], summary)
+    table = markdown_table(["arm", "planned", "landed", "RMS XY [cm]", "worst XY [cm]",
+                            "limit/torque violations (applied)", "throws with a torque command over a limit",
+                            "re-contacts", "simulator errors",
+                            f"RMS ≤ {RMS_BOUND_CM:g} cm, 0, 0"], summary)
     lines.insert(1, table + "\n")
     json_path, md_path = write_results("arm_sim_grid", args.quick, results, "\n".join(lines))
     print("\n".join(lines))

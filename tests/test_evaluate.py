@@ -233,6 +233,24 @@ def test_an_xarm7_throw_of_the_reach_grid_lands_within_a_centimetre_in_mujoco():
     (record,) = evaluate_target((0, (0.85, 0.85, 0.0), "tossopt", math.radians(-45), "xarm7", "datasheet"))
     assert record.planned and record.landed and record.error is None, record
     assert record.xy_error < 0.01 and not record.violations
+    assert record.max_torque_ratio <= 1.0 + 1e-9  # the motors clip; the command before clipping is no smaller
+    assert record.max_commanded_torque_ratio >= record.max_torque_ratio - 1e-9
+
+
+def test_a_record_keeps_the_torque_the_controller_commanded_beside_the_clipped_one():
+    from types import SimpleNamespace
+
+
+    effort = np.array([100.0, 10.0])
+    result = SimpleNamespace(
+        wall_time=0.1, landed=True, released=True, xy_error=0.001, range_error=0.001, angle_error=0.0,
+        heading_error=0.0, release_time_error=0.0, release_position_error=np.zeros(3),
+        release_velocity_error=np.zeros(3), release_slip_velocity=np.zeros(3), free_flight_time=0.2,
+        separation_time=0.2, tracking_error=0.0, limit_violations=lambda: [], max_speed_ratio=np.array([0.5, 0.5]),
+        max_torque_ratio=np.array([1.0, 0.4]), commanded_torques=np.array([[50.0, -2.0], [-230.0, 4.0]]),
+        limits=SimpleNamespace(effort=effort))
+    record = ThrowRecord(0, [1.0, 0.0, 0.0], 1.0, "tossopt", None, True).fill(result)
+    assert record.max_torque_ratio == 1.0 and record.max_commanded_torque_ratio == pytest.approx(2.3)
 
 
 # --- reprs and input checks ----------------------------------------------------------------------

@@ -46,6 +46,9 @@ class ThrowRecord:
     (tracking and slip without timing) [m/s]. ``contact_after_separation``: how long the ball
     still touched the robot after it left the fingers [s]. ``within_datasheet``: the planned
     joint speeds are within the arm's datasheet velocity limits.
+    ``max_torque_ratio``: the largest applied torque over its limit (under datasheet limits the
+    simulated motors clip at the limit, so at most 1); ``max_commanded_torque_ratio``: the
+    controller's torque before clipping over the limit (above 1: the motor saturated).
     """
 
     index: int
@@ -75,6 +78,7 @@ class ThrowRecord:
     violations: list[str] = field(default_factory=list)
     max_speed_ratio: float = math.nan
     max_torque_ratio: float = math.nan
+    max_commanded_torque_ratio: float = math.nan
     within_datasheet: bool | None = None
 
     def __repr__(self) -> str:
@@ -112,6 +116,8 @@ class ThrowRecord:
         self.violations = result.limit_violations()
         self.max_speed_ratio = float(np.max(result.max_speed_ratio))
         self.max_torque_ratio = float(np.max(result.max_torque_ratio))
+        self.max_commanded_torque_ratio = float(np.max(np.max(np.abs(result.commanded_torques), axis=0)
+                                                       / result.limits.effort))
         return self
 
 
