@@ -1,9 +1,9 @@
 """The seed's table in the seed's own simulator: the paper's Fig. 5 beside the rebuilt seed and tossopt in both engines.
 
-    python benchmarks/seed_drake.py            # 175 targets (about 15 minutes on 2 cores)
+    python benchmarks/seed_drake.py            # 175 targets (about 25 minutes on 2 cores)
     python benchmarks/seed_drake.py --quick    # 6 targets, written as seed_drake_quick.*
 
-Two parts, written to benchmarks/results/seed_drake.md/.json:
+Three parts, written to benchmarks/results/seed_drake.md/.json:
 
 1. ``tossopt eval --grid seed --limits seed --method both --engine both``: the paper's published
    figures (``tossopt/baselines/seed_paper.json``), the rebuilt seed in MuJoCo and in its own
@@ -12,7 +12,11 @@ Two parts, written to benchmarks/results/seed_drake.md/.json:
    cell at the +3° threshold (the paper's best), over the same targets: the decision reaching the
    fingers only on the gripper's 20 Hz clock, tossopt's gripper (the WSG 50's datasheet opening),
    SAP contact at tossopt's stiffness, the velocity estimated by differencing, the arm tracking
-   the stroke's own velocity; the 0.1 ms step (ten times slower) on the targets within 3 m.
+   the stroke's own velocity, the WSG's own finger boxes, friction 0.5 and 2; the 0.1 ms step (ten
+   times slower) and the seed's planner under other seeds of its differential evolution on the
+   targets within 3 m; and the rebuilt planner's strokes beside those of the paper's saved plans.
+3. tossopt's throws after the ball leaves the fingers (``seed_drake_exit.py``): which touch the
+   robot again in Drake, where and when, and how the fingers opened, beside MuJoCo.
 """
 
 from __future__ import annotations
@@ -20,8 +24,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import math
 import sys
+import tempfile
 import time
 from dataclasses import asdict
 from multiprocessing import Pool
@@ -32,6 +38,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from planner_common import environment, header, markdown_table, write_results  # noqa: E402
+from seed_drake_exit import (  # noqa: E402
+    DETAIL_HEADERS,
+    SUMMARY_HEADERS,
+    detail_rows,
+    exit_job,
+    plan_sentence,
+    summary_rows,
+)
 
 from tossopt.eval.command import main as eval_main  # noqa: E402
 from tossopt.eval.grids import grid_targets  # noqa: E402
@@ -44,21 +58,64 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "SAP contact, 1e5 N/m, 1 ms relaxation": {"contact_solver": "sap"},
     "velocity by differencing the measured positions": {"velocity_estimate": "difference"},
     "arm tracks the stroke's own velocity and acceleration": {"analytic_reference": True},
+    "the WSG's own finger boxes (Drake's schunk_wsg_50_no_tip.sdf)": {"finger_geometry": "wsg_sdf"},
+    "ball–finger friction 0.5": {"friction": 0.5},
+    "ball–finger friction 2": {"friction": 2.0},
 }
-FINE = ("0.1 ms step (targets within 3 m)", {"time_step": 1e-4})
+NEAR_ONLY = {"0.1 ms step (targets within 3 m)": ({"time_step": 1e-4}, None)}
+NEAR_ONLY |= {f"the planner's differential evolution with seed {seed} (targets within 3 m)": ({}, seed)
+              for seed in (0, 1, 2, 3)}
 THRESHOLD = 3.0
+PAPER_PLANS = {
+    "source": "the seed's saved results of its 700 runs (175 targets, 4 thresholds), from its public code",
+    "A4/A6 speed [rad/s]": (1.8, 8.1, 18.0),
+    "release speed [m/s]": (1.35, 6.3, 15.9),
+    "release height [m]": (0.40, math.nan, 0.80),
+    "planned approach angle [°]": (-84.0, math.nan, -45.0),
+    "cost evaluations": (1212, math.nan, 1950),
+}
+"""The paper's plans as its saved results give them: (least, median, largest); NaN where not saved."""
 
 
-def throw_variant(job: tuple[int, tuple[float, ...], str, dict[str, Any]]) -> dict[str, Any]:
-    """One target's seed throw in one variant of the seed's Drake cell."""
+def throw_variant(job: tuple[int, tuple[float, ...], str, dict[str, Any], int | None]) -> dict[str, Any]:
+    """One target's seed throw in one variant of the seed's Drake cell (``de_seed``: the planner's
+    differential evolution under another random seed; None for the seed's own, 43)."""
+    from unittest import mock
+
+    import tossopt.baselines.seed as seed_planner
     from tossopt.baselines.seed_sim import plan_seed_throw
     from tossopt.drake.seed_cell import SeedCellOptions
     from tossopt.drake.seed_throw import simulate_seed_drake
 
-    index, target, name, changes = job
-    throw = plan_seed_throw(np.array(target))
+    index, target, name, changes, de_seed = job
+    with mock.patch.object(seed_planner, "DE_SEED", seed_planner.DE_SEED if de_seed is None else de_seed):
+        throw = plan_seed_throw(np.array(target))
     result = simulate_seed_drake(throw, THRESHOLD, SeedCellOptions(**changes))
-    return {"index": index, "target": list(target), "variant": name, **asdict(result)}
+    plan = throw.seed
+    speeds = np.abs(plan.release_dq[[3, 5]])
+    return {"index": index, "target": list(target), "variant": name, "tau": plan.tau, "lam": plan.lam,
+            "joint_speed": float(np.max(speeds)), "release_speed": float(np.linalg.norm(plan.release_velocity)),
+            "release_height": float(plan.release_position[2]),
+            "planned_approach_deg": math.degrees(plan.approach_angle),
+            "evaluations": plan.evaluations, **asdict(result)}
+
+
+def plan_rows(throws: list[dict[str, Any]]) -> list[list[Any]]:
+    """The rebuilt planner's strokes (the seed's cell's own variant) beside the paper's saved plans."""
+    mine = [t for t in throws if t["variant"] == next(iter(VARIANTS))]
+    keys = {"A4/A6 speed [rad/s]": "joint_speed", "release speed [m/s]": "release_speed",
+            "release height [m]": "release_height", "planned approach angle [°]": "planned_approach_deg",
+            "cost evaluations": "evaluations"}
+    rows = []
+    for label, key in keys.items():
+        values = np.array([t[key] for t in mine], dtype=float)
+        paper = PAPER_PLANS[label]
+        rows.append([label, " / ".join("—" if math.isnan(v) else f"{v:g}" for v in paper),
+                     f"{values.min():.3g} / {np.median(values):.3g} / {values.max():.3g}"])
+    for label, key in (("stroke time τ [s]", "tau"), ("release fraction λ", "lam")):
+        values = np.array([t[key] for t in mine])
+        rows.append([label, "not saved", f"{values.min():.3g} / {np.median(values):.3g} / {values.max():.3g}"])
+    return rows
 
 
 def rms(values: list[float]) -> float:
@@ -72,25 +129,30 @@ def main() -> None:
     args = parser.parse_args()
     env = environment()
     started = time.perf_counter()
-    eval_args = argparse.Namespace(grid="seed", robot="iiwa7", limits="seed", method="both", engine="both",
-                                   json=None, markdown=None, png=None, small=args.quick, workers=args.workers)
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer):
-        eval_main(eval_args)
+    with tempfile.TemporaryDirectory() as folder:
+        eval_json = Path(folder) / "eval.json"
+        eval_args = argparse.Namespace(grid="seed", robot="iiwa7", limits="seed", method="both", engine="both",
+                                       json=str(eval_json), markdown=None, png=None, small=args.quick,
+                                       workers=args.workers)
+        buffer = io.StringIO()
+        with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(io.StringIO()):
+            eval_main(eval_args)
+        part1 = json.loads(eval_json.read_text())
     table_time = time.perf_counter() - started
     table = buffer.getvalue().split("\n", 2)[2]  # the eval's Markdown without its title
 
     targets, _ = grid_targets("seed", args.quick)
     near = [i for i, t in enumerate(targets) if math.hypot(t[0], t[1]) <= 3.0 + 1e-9]
-    jobs = [(i, tuple(map(float, t)), name, changes) for name, changes in VARIANTS.items()
+    jobs = [(i, tuple(map(float, t)), name, changes, None) for name, changes in VARIANTS.items()
             for i, t in enumerate(targets)]
-    jobs += [(i, tuple(map(float, targets[i])), FINE[0], FINE[1]) for i in near]
+    jobs += [(i, tuple(map(float, targets[i])), name, changes, seed) for name, (changes, seed) in NEAR_ONLY.items()
+             for i in near]
     variant_started = time.perf_counter()
     with Pool(args.workers) as pool:
         throws = pool.map(throw_variant, jobs, chunksize=4)
     variant_time = time.perf_counter() - variant_started
     rows, summary = [], []
-    for name in [*VARIANTS, FINE[0]]:
+    for name in [*VARIANTS, *NEAR_ONLY]:
         mine = [t for t in throws if t["variant"] == name and t["landed"]]
         close = [t for t in mine if t["index"] in near]
         entry = {"variant": name, "landed": len(mine), "rms_xy_m": rms([t["xy_error"] for t in mine]),
@@ -102,12 +164,34 @@ def main() -> None:
                  "mean_slip_mm": 1e3 * float(np.mean([t["slip"] for t in mine])) if mine else math.nan,
                  "mean_release_speed_error_m_s": float(np.mean([t["release_speed_error"] for t in mine
                                                                 if math.isfinite(t["release_speed_error"])]))
-                 if mine else math.nan}
+                 if mine else math.nan,
+                 "near_mean_tau_s": float(np.mean([t["tau"] for t in close])) if close else math.nan,
+                 "near_mean_lam": float(np.mean([t["lam"] for t in close])) if close else math.nan}
         summary.append(entry)
         rows.append([name, entry["landed"], f"{100 * entry['rms_xy_m']:.1f}", f"{100 * entry['near_rms_xy_m']:.1f}",
                      f"{entry['rms_angle_deg']:.2f}", f"{100 * entry['short_fraction']:.0f}%",
                      f"{entry['mean_decision_delay_ms']:.1f}", f"{entry['mean_slip_mm']:.2f}",
-                     f"{entry['mean_release_speed_error_m_s']:+.3f}"])
+                     f"{entry['mean_release_speed_error_m_s']:+.3f}", f"{entry['near_mean_tau_s']:.3f}",
+                     f"{entry['near_mean_lam']:.3f}"])
+
+    tossopt_drake = [r for r in part1["engine_throws"] if r["engine"] == "drake" and r["method"] == "tossopt"]
+    from tossopt.eval.metrics import RECONTACT
+
+    part1_exits = [{"index": r["index"], "distance": r["distance"], "landed": bool(r["landed"]),
+                    "xy_error": r["xy_error"] if r["xy_error"] is not None else math.nan,
+                    "recontact": bool(r["landed"]) and (r["contact_after_separation"] or 0.0) > RECONTACT}
+                   for r in tossopt_drake if r["planned"]]
+    exit_started = time.perf_counter()
+    with Pool(args.workers) as pool:
+        exits = sum(pool.map(exit_job, [(i, tuple(map(float, t)), ("mujoco", "drake:fingers"))
+                                        for i, t in enumerate(targets)], chunksize=2), [])
+        again = sorted({r["index"] for r in exits if r["recontact"] and r["run"] == "drake:fingers"}
+                       | {r["index"] for r in part1_exits if r["recontact"]})
+        exits += sum(pool.map(exit_job, [(i, tuple(map(float, targets[i])), ("drake:surface",)) for i in again],
+                              chunksize=1), [])
+    exit_time = time.perf_counter() - exit_started
+    exit_summary, exit_rows = summary_rows(exits, part1_exits)
+
     command = "python benchmarks/seed_drake.py" + (" --quick" if args.quick else "")
     title = "The seed's table in Drake: the paper, the rebuilt seed and tossopt in both engines"
     lines = [header(title, command, env).rstrip("\n"), "",
@@ -116,16 +200,37 @@ def main() -> None:
              table.strip(), "",
              "## What each difference does in the seed's Drake cell", "",
              f"The seed's own Drake cell at the +{THRESHOLD:g}° threshold, changed one piece at a time towards "
-             f"tossopt's Drake cell ({len(targets)} targets; the 0.1 ms step only on the {len(near)} within 3 m). "
+             f"tossopt's Drake cell or the paper's ({len(targets)} targets; the 0.1 ms step and the planner's other "
+             f"seeds only on the {len(near)} within 3 m). "
              "\"decision delay\": mean decision time minus the plan's release instant; \"slip\": mean "
              "displacement of the ball in the grasp frame from the start to the decision; \"speed error\": mean "
-             "ball speed 30 ms after the decision minus the planned release speed. "
+             "ball speed 30 ms after the decision minus the planned release speed; τ, λ: the planned stroke time "
+             "and release fraction, mean over the targets within 3 m. "
              f"Wall time {variant_time:.0f} s on {args.workers} worker(s).", "",
              markdown_table(["variant", "landed", "RMS XY [cm]", "≤ 3 m: RMS XY [cm]", "RMS angle [°]", "short",
-                             "decision delay [ms]", "slip [mm]", "speed error [m/s]"], rows)]
+                             "decision delay [ms]", "slip [mm]", "speed error [m/s]", "≤ 3 m: τ [s]",
+                             "≤ 3 m: λ"], rows), "",
+             "The rebuilt planner's strokes (the seed's planner, its seed 43, today's SciPy) beside the paper's, "
+             f"least / median / largest over the targets; the paper's from {PAPER_PLANS['source']}.", "",
+             markdown_table(["quantity", "paper", "rebuilt"], plan_rows(throws)), "",
+             "## tossopt's throws after the ball leaves the fingers", "",
+             "tossopt's plans under the seed's limits thrown in MuJoCo and in tossopt's Drake cell, the cell's "
+             "gripper opening from the ball's surface (its setting now; the row is part 1's) and from the fingers' "
+             "pressed position (as before), the ball's way out of the hand replayed in the Drake cell's geometry "
+             "(`tossopt.drake.exit`). \"touch the robot again\": the ball touched the robot more than "
+             f"{1e3 * RECONTACT:g} ms after it separated from the fingers; \"opening\": the fingers' inner faces "
+             "beyond the ball's surface. "
+             f"Wall time {exit_time:.0f} s on {args.workers} worker(s).", "",
+             markdown_table(SUMMARY_HEADERS, exit_rows), "",
+             plan_sentence(exits), "",
+             "Every target whose ball touched the robot again in a Drake run, by its error before (\"+5 ms\": "
+             "5 ms after the separation, or after the planned release on the plan's own way out; \"ball across / "
+             "sideways\": its velocity relative to the hand along the fingers' normal and along their thickness).",
+             "", markdown_table(DETAIL_HEADERS, detail_rows(exits))]
     data = {"command": command, "environment": env, "workers": args.workers, "table_wall_time_s": table_time,
             "variants_wall_time_s": variant_time, "threshold_deg": THRESHOLD, "variants": summary,
-            "variant_throws": throws}
+            "variant_throws": throws, "paper_plans": PAPER_PLANS, "exit_wall_time_s": exit_time,
+            "exit_summary": exit_summary, "exits": exits}
     json_path, md_path = write_results("seed_drake", args.quick, data, "\n".join(lines))
     print("\n".join(lines))
     print(f"wrote {json_path} and {md_path}", file=sys.stderr)
