@@ -6,7 +6,8 @@ from the same Drake systems, around the planner's URDF and the seed's ball:
 * **Plant**: a discrete ``MultibodyPlant`` at 1 ms, point contact with Drake's TAMSI solver and
   its penalty defaults (stiffness and damping estimated from the 1 mm penetration allowance,
   1e-4 m/s stiction tolerance): the station's plant of 2020, which had no other solver. Only
-  the ball collides, and only with the gripper (the seed's arm was ``iiwa7_no_collision``).
+  the ball collides, and only with the gripper (the seed's arm was ``iiwa7_no_collision``):
+  the URDF's finger boxes, or those of the WSG's own SDF (:mod:`tossopt.drake.seed_parts`).
   No effort limits (the seed's Drake ignored them); the URDF's position ranges stay, as the
   seed's SDF had them.
 * **Arm**: the joint-position command goes through a ``StateInterpolatorWithDiscreteDerivative``
@@ -24,7 +25,8 @@ from the same Drake systems, around the planner's URDF and the seed's ball:
   threshold, evaluated whenever the gripper controller reads it (every plant step).
 
 :class:`SeedCellOptions` names each of these choices, so that the difference between this cell
-and tossopt's own Drake cell can be changed one piece at a time (``benchmarks/seed_drake.py``).
+and tossopt's own Drake cell, or the paper's, can be changed one piece at a time
+(``benchmarks/seed_drake.py``).
 """
 
 from __future__ import annotations
