@@ -103,9 +103,12 @@ def saturation(job: tuple[str, list[float]]) -> dict[str, Any]:
     The simulated motors clip at the effort limits (datasheet profile), so an applied torque
     never exceeds them; the controller's command before clipping says whether a motor saturated.
     A *step change* is a sample whose physics step differs from the one before (into and out of
-    the release window's fine steps): the computed-torque law's reference acceleration there is
-    the change of the reference's mid-step velocity over the new step, which the shorter step
-    makes larger (the semi-implicit Euler velocity lags half a step, and the half step changes).
+    the release window's fine steps, and the coarse step shortened to land on the window's
+    start): the computed-torque law's reference acceleration there is the change of the
+    reference's mid-step velocity over the new step, ``(dq(t + h/2) − dq(t − h_before/2)) / h``,
+    about ``(h_before + h) / (2 h)`` times the reference's own (the semi-implicit Euler velocity
+    lags half a step, and the half step changes); the steps before and at each sample over the
+    limit are kept (``steps_over``, [s]).
     """
     from tossopt.eval.grids import REACH_APPROACH
     from tossopt.eval.run import make_throw, simulate_throw
@@ -125,7 +128,9 @@ def saturation(job: tuple[str, list[float]]) -> dict[str, Any]:
             "samples_over_at_step_changes": int((over.any(axis=1) & change).sum()),
             "joints_over": [f"A{j + 1}" for j in np.flatnonzero(over.any(axis=0))],
             "times_over": times[over.any(axis=1)].tolist(), "release_time": float(result.planned_release_time),
-            "step_changes": times[change].tolist()}
+            "step_changes": times[change].tolist(),
+            "steps_over": [(float(steps[k - 1]), float(steps[k])) for k in np.flatnonzero(over.any(axis=1))],
+            "xy_error": float(result.xy_error)}
 
 
 def outliers(records: list[Any]) -> list[Any]:
@@ -226,17 +231,22 @@ def main() -> None:
                   f"wall time {wall:.0f} s on {args.workers} worker(s).\n"]
         landed = [r for r in records if r.landed]
         at_changes = sum(d["samples_over"] == d["samples_over_at_step_changes"] for d in diagnosed)
-        lines.append(
-            f"Torques: the simulated motors clip at the effort limits, so no applied torque exceeds them (largest "
-            f"{max((r.max_torque_ratio for r in landed), default=math.nan):.3f} of the limit). The controller's "
-            f"command before clipping exceeded a limit by more than {100 * SATURATION_TOLERANCE:g} % in "
-            f"{len(saturated)} of {len(landed)} throws (largest "
-            f"{max((r.max_commanded_torque_ratio for r in landed), default=math.nan):.2f}× the limit); in "
-            f"{at_changes} of them only at a change of the physics step (into or out of the release window's "
-            f"fine steps); away from those, the largest command is "
-            f"{max((max(d['max_ratio_away_from_step_changes']) for d in diagnosed), default=math.nan):.3f}× "
-            f"the limit. Largest joint speed {max((r.max_speed_ratio for r in landed), default=math.nan):.3f} "
-            f"of the limit.\n")
+        text = (f"Torques: the simulated motors clip at the effort limits, so no applied torque exceeds them "
+                f"(largest {max((r.max_torque_ratio for r in landed), default=math.nan):.3f} of the limit). The "
+                f"controller's command before clipping exceeded a limit by more than "
+                f"{100 * SATURATION_TOLERANCE:g} % in {len(saturated)} of {len(landed)} throws (largest "
+                f"{max((r.max_commanded_torque_ratio for r in landed), default=math.nan):.2f}× the limit)")
+        if diagnosed:
+            joints = sorted({j for d in diagnosed for j in d["joints_over"]}, key=lambda j: int(j[1:]))
+            text += (f", at {', '.join(joints)}; in {at_changes} of them only at a change of the physics step "
+                     f"(into or out of the release window's fine steps); away from those, the largest command is "
+                     f"{max(max(d['max_ratio_away_from_step_changes']) for d in diagnosed):.3f}× the limit. "
+                     f"The steps there (the one before → the one taken, ms): " + ", ".join(sorted(
+                         {f"{1e3 * a:.3g} → {1e3 * b:.3g}" for d in diagnosed for a, b in d["steps_over"]}))
+                     + "; the shortest step taken there "
+                     f"{1e3 * min(b for d in diagnosed for _, b in d['steps_over']):.3g} ms")
+        lines.append(text + f". Largest joint speed {max((r.max_speed_ratio for r in landed), default=math.nan):.3f}"
+                            f" of the limit.\n")
         if bad:
             lines += [f"Throws that miss by more than {RMS_BOUND_CM:g} cm, re-contact, exceed a limit or fail "
                       f"({len(bad)}):\n", *(describe(r) for r in bad), ""]
