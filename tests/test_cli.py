@@ -132,6 +132,9 @@ def test_a_png_option_wants_a_png_file(tmp_path, capsys, no_work):
     (["eval", "--perturb-seed", "-1"], ["--perturb-seed", "0 or more"]),
     (["eval", "--closed-loop"], ["--closed-loop", "--perturb"]),
     (["eval", "--perturb", "random", "--method", "seed"], ["--perturb", "--method seed"]),
+    (["eval", "--robot", "xarm7", "--method", "seed"], ["--method seed", "--robot iiwa7", "--robot xarm7",
+                                                        "--method tossopt"]),
+    (["eval", "--robot", "panda", "--method", "both", "--small"], ["--method both", "--robot panda"]),
     ([], ["COMMAND"]),
 ])
 def test_a_malformed_request_is_one_line_in_the_commands_words(argv, words, capsys, no_work):

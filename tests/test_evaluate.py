@@ -212,7 +212,7 @@ def test_eval_refuses_the_seeds_method_on_an_arm_other_than_the_iiwa_before_any_
     monkeypatch.setattr(command, "run_grid", lambda *a, **k: pytest.fail("the evaluation started"))
     args = argparse.Namespace(grid="reach", robot=robot, limits="datasheet", method=method, json=None,
                               markdown=None, png=None, small=True, workers=1)
-    with pytest.raises(InvalidRequest, match=f"iiwa's stroke .* got robot '{robot}': use method 'tossopt'"):
+    with pytest.raises(InvalidRequest, match=f"iiwa's stroke .* not robot='{robot}'; use method='tossopt'"):
         main(args)
 
 

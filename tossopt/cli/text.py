@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..robot import ROBOT_NAMES
+
 # The library's words for its Python arguments, and this command's for the same thing.
 _PYTHON_TO_CLI = (
     ("plan(..., budget=None) searches without a bound", "--budget none searches without a bound"),
@@ -18,6 +20,8 @@ _PYTHON_TO_CLI = (
     ("a Ray address", "--ray-address"),
     ("at approach between", "at an approach between"),
     (" at between ", " between "),
+    *((f"method={m!r}", f"--method {m}") for m in ("tossopt", "seed", "both")),
+    *((f"robot={r!r}", f"--robot {r}") for r in ROBOT_NAMES),
 )
 
 

@@ -54,9 +54,9 @@ def check_setup(robot: Any, limits: Any, approach: Any, method: str = "tossopt")
         if not isinstance(value, str) or value not in names:
             raise UnknownRobot(f"unknown {what} {value!r}: choose one of {', '.join(repr(n) for n in names)}")
     if method in ("seed", "both") and robot not in SEED_ROBOTS:
-        raise InvalidRequest(f"the seed's method throws the iiwa's stroke (A4 and A6 swing), so method {method!r} "
-                             f"runs only with {' or '.join(SEED_ROBOTS)}, got robot {robot!r}: use method "
-                             f"'tossopt' for this arm")
+        raise InvalidRequest(f"the seed's method throws the iiwa's stroke (A4 and A6 swing): method={method!r} runs "
+                             f"only with {' or '.join(f'robot={r!r}' for r in SEED_ROBOTS)}, not robot={robot!r}; "
+                             f"use method='tossopt' for this arm")
     parse_approach_angle(approach)
 
 
