@@ -32,7 +32,7 @@ import numpy as np
 
 import tossopt
 from tossopt.planning.planner import Planner
-from tossopt.planning.problem import ProblemSettings
+from tossopt.planning.settings import ProblemSettings
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent

@@ -7,7 +7,7 @@ import pytest
 
 import tossopt
 from tossopt.checks import ANGLE_TOLERANCE, check_landing, verify_plan
-from tossopt.planning.problem import ProblemSettings
+from tossopt.planning.settings import ProblemSettings
 from tossopt.validation import AngleRequest, parse_approach_angle
 
 POSITION, VELOCITY = np.array([0.0, 0.0, 1.0]), np.array([3.0, 0.0, 2.0])

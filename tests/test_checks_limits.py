@@ -15,7 +15,7 @@ from tossopt.checks import (
     pinocchio_torque_ratio,
     verify_plan,
 )
-from tossopt.planning.problem import ProblemSettings
+from tossopt.planning.settings import ProblemSettings
 from tossopt.trajectory import ThrowTrajectory
 
 

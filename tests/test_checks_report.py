@@ -10,7 +10,7 @@ import pytest
 import tossopt
 from tossopt.checks import verify_plan
 from tossopt.checks.release import exit_gaps
-from tossopt.planning.problem import ProblemSettings
+from tossopt.planning.settings import ProblemSettings
 
 
 @pytest.fixture(scope="module")

@@ -269,26 +269,31 @@ def test_a_throw_whose_torques_exceed_their_limits_is_planned_again_with_gentler
     assert plan.checks.max_acceleration_ratio <= plan.acceleration_share + 1e-6
 
 
-def test_the_problem_bounds_the_torques_at_release_as_pinocchio_computes_them(plan):
+def test_the_loaded_problem_bounds_the_stroke_torques_as_pinocchio_computes_them(plan):
     from tossopt.planning.planner import get_planner
-    from tossopt.planning.problem import RELEASE_TORQUE_SHARE
 
-    problem = get_planner().problem
-    ratios = problem.release_torque_ratios(plan.solution)
-    q, dq = plan.release.q, plan.release.dq
-    expected = np.abs(pin.rnea(plan.robot.model, plan.robot.model.createData(), q, dq, np.zeros(q.size)))
-    assert np.allclose(ratios, expected / plan.robot.limits.effort, atol=1e-9)
-    assert np.all(ratios <= RELEASE_TORQUE_SHARE + 1e-6)
+    problem = get_planner().loaded_problem
+    ratios = problem.torque_ratios(plan.solution)
+    model, data = plan.robot.model, plan.robot.model.createData()
+    q, dq, rest = plan.release.q, plan.release.dq, np.zeros(plan.release.q.size)
+    q_pre, q_post, _, _ = problem.stroke_of(plan.solution)
+    wind, follow = problem.part(plan.solution, "wind"), problem.part(plan.solution, "follow")
+    ramp, stop = q - 0.5 * wind * dq, q + 0.5 * follow * dq
+    loads = [(q, dq), (ramp, dq), (ramp, rest), (stop, dq), (stop, rest), (q_pre, rest), (q_post, rest)]
+    expected = np.array([np.abs(pin.rnea(model, data, a, b, rest)) for a, b in loads]) / plan.robot.limits.effort
+    assert np.allclose(ratios, expected, atol=1e-9)
+    assert get_planner().problem.torque_ratios(plan.solution).size == 0  # the plain problem leaves them to the checks
 
 
 def test_an_xarm_throw_whose_table_throws_all_exceed_a_torque_is_planned_within_it():
+    from tossopt.planning.loads import TORQUE_SHARE
     from tossopt.planning.planner import get_planner
-    from tossopt.planning.problem import RELEASE_TORQUE_SHARE
 
     # Every throw of the table (and each slowed again) asked more of A2 than its 50 N·m, near the
-    # release: the problem now bounds the torques there, and IPOPT finds a throw within them.
+    # release: solved again with the stroke's torques bounded, IPOPT finds a throw within them.
     planner = get_planner("xarm7")
     plan = planner.plan(np.array([0.10513616623284446, 3.1068636385366424, -0.3734205338541141]),
                         -0.8375774923615251)
     assert plan.checks.max_torque_ratio <= 1.0
-    assert np.all(planner.problem.release_torque_ratios(plan.solution) <= RELEASE_TORQUE_SHARE + 1e-6)
+    assert "torques bounded" in plan.solver.start
+    assert np.all(planner.loaded_problem.torque_ratios(plan.solution) <= TORQUE_SHARE + 1e-6)

@@ -1,27 +1,16 @@
 """What the planner asks of an arm: a base joint that turns throws, joint ranges clear of
-self-collision, limit profiles that relax one another, the seed's stroke where it fits, and its
-inverse dynamics."""
+self-collision, limit profiles that relax one another, and the seed's stroke where it fits."""
 
 from __future__ import annotations
 
 from dataclasses import replace
 
-import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from ..checks import safety_checker
-from ..checks.dynamics import rnea_expression
 from ..errors import InvalidRequest, TossoptError
 from ..robot import ROBOT_NAMES, Limits, Robot, load_robot
 from .problem import Stroke
-
-
-def torque_function(model: pin.Model) -> ca.Function:
-    """``(q, dq, ddq) -> τ`` [N·m]: the model's inverse dynamics (the ball included, as a
-    :class:`Robot`'s model carries it) as a CasADi function, for the problem's torque bound."""
-    q, dq, ddq = (ca.SX.sym(name, model.nq) for name in ("q", "dq", "ddq"))
-    return ca.Function("torques", [q, dq, ddq], [rnea_expression(model, q, dq, ddq)])
 
 
 def collision_free_limits(robot: Robot) -> Limits:

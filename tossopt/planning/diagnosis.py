@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InfeasibleThrow
-from .problem import RELEASE_TORQUE_SHARE
+from .loads import TORQUE_SHARE
 
 if TYPE_CHECKING:
     from .search import Record
@@ -36,11 +36,9 @@ def binding_limits(planner: PlannerParts, x: np.ndarray) -> str:
                                                                     axis=0))})
     if at_range:
         words.append("joint range of " + ", ".join(at_range))
-    torques = problem.release_torque_ratios(np.asarray(x))
-    if torques is not None:
-        at_torque = [f"A{i + 1}" for i in np.flatnonzero(torques > RELEASE_TORQUE_SHARE - 1e-3)]
-        if at_torque:
-            words.append("torque at release of " + ", ".join(at_torque))
+    at_torque = [f"A{i + 1}" for i in np.flatnonzero(np.any(problem.torque_ratios(x) > TORQUE_SHARE - 1e-3, axis=0))]
+    if at_torque:
+        words.append("torque of " + ", ".join(at_torque))
     return "; ".join(words) or "the combination of limits"
 
 

@@ -39,9 +39,11 @@ from ..validation import (
     parse_approach_angle,
 )
 from . import diagnosis, reach, search
-from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped, torque_function
-from .problem import ProblemSettings, Solution, Stroke, ThrowProblem
+from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped
+from .loads import torque_function
+from .problem import Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
+from .settings import ProblemSettings
 from .table import ReleaseTable
 
 ROBUST_JITTER = 0.02
@@ -83,7 +85,8 @@ class Planner:
         line = seed_stroke_line(robot) if stroke == "seed" else Stroke()
         settings = settings or ProblemSettings.for_gripper(robot.gripper.max_acceleration)
         self.problem = ThrowProblem(self.kinematics, collision_free_limits(robot), line, settings,
-                                    robust=self.robust, torques=torque_function(robot.model))
+                                    robust=self.robust)
+        self._loaded: ThrowProblem | None = None
         self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size
@@ -131,6 +134,21 @@ class Planner:
         use it compiles in the background, in a minute or so, while CasADi's virtual machine
         serves; later processes load it from the cache). True if it is."""
         return self.problem.wait_compiled(timeout) and verify_compiled(self.robot, timeout)
+
+    @property
+    def loaded_problem(self) -> ThrowProblem:
+        """The same problem with the stroke's torques bounded too (:mod:`.loads`), for the throws
+        the torque check refused: built and compiled on first use (its seven inverse-dynamics
+        loads would double the plain problem's time, on arms whose torques seldom bind)."""
+        if self._loaded is None:
+            with self._lock:
+                if self._loaded is None:
+                    plain = self.problem
+                    loaded = ThrowProblem(self.kinematics, plain.limits, plain.stroke, plain.settings,
+                                          robust=self.robust, torques=torque_function(self.robot.model))
+                    loaded.compile()
+                    self._loaded = loaded
+        return self._loaded
 
     @property
     def table(self) -> ReleaseTable:
@@ -232,7 +250,7 @@ class Planner:
     def reach_at(self, heading: float, height: float, request: AngleRequest) -> Reach:
         """The reach problem at ``heading`` and ``height``, warm-started from the reach map's
         farthest corner around them (from the table's throws where the map has none)."""
-        corner = search.nearest_corner(self, height, request)
+        corner = reach.nearest_corner(self, height, request)
         return reach.solve(self, heading, height, request, warm=corner)
 
     def max_reach(self, heading: float, height: float,

@@ -44,6 +44,8 @@ from ..kinematics import FrameKinematics
 from ..robot import Limits
 from . import timing
 from .compiled import CompiledNLP
+from .loads import LOADS, TORQUE_SHARE, stroke_loads
+from .settings import ProblemSettings
 
 IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "expand": True,
@@ -62,50 +64,10 @@ OBJECTIVES = {"gentle": (1.0, 0.0, 0.0), "reach": (0.0, 1.0, 0.0),
 N_PARAMETERS = 12
 MAX_REACH = 50.0
 """Upper bound [m] of the reach variable in the reach problem."""
-DRIFT_SHARE = 0.5
-"""The ball's sideways drift at release is kept to this share of the fingers' opening acceleration."""
 SMOOTH_NORM = 8
 """The ``p`` of the smooth maxima (``‖x‖_8`` is within 28 % of ``max |x_i|`` for 7 joints, above it)."""
-RELEASE_TORQUE_SHARE = 0.95
-"""The share of the effort limits the torques at release may use (the checks sample the whole
-stroke: the torques near the release, a little faster or slower, are not the release's)."""
 IPOPT_LOCK = threading.Lock()
 """IPOPT solves take turns, process-wide: MUMPS, its linear solver, is not thread-safe."""
-
-
-@dataclass(frozen=True)
-class ProblemSettings:
-    """Margins of the throw problem.
-
-    Attributes:
-        position_margin: kept from each end of every joint range [rad].
-        clean_release_angle: the ball's motion relative to the gripper at release must stay within
-            this angle [rad] of the plane between the finger pads (at 30° the simulated ball
-            rode a finger pad after release).
-        palm_angle: ... and must not point into the palm by more than this angle [rad].
-        max_finger_drift: largest sideways (finger-normal) relative acceleration of the ball at
-            release [m/s²], below the fingers' own acceleration, so the opening finger moves away
-            faster than the ball drifts towards it.
-        min_height: lowest allowed ball-centre height above the base plane [m] at five points
-            of the stroke (the checks sample it all).
-        min_flight_time: [s]. stroke_margin: spare share of the stroke in each ramp.
-        max_stroke_time: longest ``wind`` or ``follow`` [s].
-    """
-
-    position_margin: float = 0.02
-    clean_release_angle: float = math.radians(5.0)
-    palm_angle: float = math.radians(30.0)
-    max_finger_drift: float = 2.5
-    min_height: float = 0.15
-    min_flight_time: float = 0.05
-    stroke_margin: float = 0.005
-    max_stroke_time: float = 10.0
-
-    @classmethod
-    def for_gripper(cls, finger_acceleration: float) -> ProblemSettings:
-        """The default settings with the drift bound at half the fingers' opening acceleration
-        [m/s²] (a WSG 50's 5 m/s² gives the default 2.5)."""
-        return cls(max_finger_drift=DRIFT_SHARE * float(finger_acceleration))
 
 
 def smooth_max(x: ca.SX) -> ca.SX:
@@ -150,9 +112,9 @@ class ThrowProblem:
     or late (see :mod:`.timing`): the path accelerates at release (the variable ``push``)."""
     torques: ca.Function | None = None
     """``(q, dq, ddq) -> τ`` [N·m], the arm's inverse dynamics with the ball
-    (:func:`tossopt.checks.dynamics.rnea_expression`): the torques at release are kept within
-    :data:`RELEASE_TORQUE_SHARE` of the effort limits (the group ``release_torque``). ``None``:
-    torques are only checked."""
+    (:func:`.loads.torque_function`): the torques of :func:`.loads.stroke_loads` are kept within
+    :data:`TORQUE_SHARE` of the effort limits (the group ``stroke_torque``). ``None``: torques
+    are only checked."""
 
     def __post_init__(self) -> None:
         self.n = int(self.kinematics.nq)
@@ -198,12 +160,6 @@ class ThrowProblem:
             for group in timing.constraints(push, by_acceleration, by_jerk, dq / lim.velocity, velocity,
                                             vz_land, rotation @ kin.local_centripetal(q, dq)):
                 add(*group)
-        if self.torques is not None:
-            # At release the stroke runs at constant speed (or accelerates at the push): there the
-            # arm's heaviest pose meets its highest speed, where the new arms' torque checks failed.
-            release_ddq = v["push"] * dq if self.robust else ca.SX.zeros(n)
-            add("release_torque", self.torques(q, dq, release_ddq) / lim.effort, -RELEASE_TORQUE_SHARE,
-                RELEASE_TORQUE_SHARE)
         spare = st.stroke_margin * (wind + follow)
         add("ramp", ramp - wind + spare, -ca.inf, 0.0)
         add("stop", ramp - follow + spare, -ca.inf, 0.0)
@@ -212,6 +168,11 @@ class ThrowProblem:
         q_pre, q_post = q - wind * dq, q + follow * dq
         add("stroke_start", q_pre, low, high)
         add("stroke_end", q_post, low, high)
+        torque_ratios = ca.SX.zeros(0)
+        if self.torques is not None:
+            release_ddq = v["push"] * dq if self.robust else ca.SX.zeros(n)
+            torque_ratios = stroke_loads(self.torques, q, dq, release_ddq, wind, follow) / ca.repmat(lim.effort, LOADS)
+            add("stroke_torque", torque_ratios, -TORQUE_SHARE, TORQUE_SHARE)
         # Clean release: the ball's motion relative to the gripper, in the gripper's axes.
         sin_cone = p[10]
         sin_palm = math.sin(st.palm_angle)
@@ -246,6 +207,7 @@ class ThrowProblem:
         self._bounds_of_each_kind()
         self.constraints = ca.Function("constraints", [x, p], [g, objective])
         self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
+        self._torque_ratios = ca.Function("torque_ratios", [x], [torque_ratios])
         self._compiled: CompiledNLP | None = None
 
     def compile(self, *, background: bool = True) -> None:
@@ -347,14 +309,11 @@ class ThrowProblem:
         value = x[self.layout[name]]
         return value if value.size > 1 or name in ("q", "dq") else float(value[0])
 
-    def release_torque_ratios(self, x: np.ndarray) -> np.ndarray | None:
-        """The torques at a solution's release over the effort limits (n,), or ``None`` when the
-        problem does not bound them."""
-        if self.torques is None:
-            return None
-        q, dq = x[self.layout["q"]], x[self.layout["dq"]]
-        ddq = self.push_of(x) * dq if self.robust else np.zeros(self.n)
-        return np.abs(np.array(self.torques(q, dq, ddq)).ravel()) / self.limits.effort
+    def torque_ratios(self, x: np.ndarray) -> np.ndarray:
+        """|τ| over the effort limits at the loads the problem bounds (:func:`.loads.stroke_loads`),
+        (LOADS, n); empty when it does not bound torques."""
+        return np.abs(np.array(self._torque_ratios(x))).reshape(-1, self.n) if self.torques is not None \
+            else np.zeros((0, self.n))
 
     def push_of(self, x: np.ndarray) -> float:
         """The path's acceleration at release [1/s, the path in seconds at the release speed]

@@ -132,3 +132,10 @@ class ReachMap:
             return None
         farthest = max(corners, key=lambda r: r.distance)
         return farthest if distance > BEYOND * farthest.distance and farthest.solution is not None else None
+
+
+def nearest_corner(planner: PlannerParts, height: float, request: AngleRequest) -> Reach | None:
+    """The reach map's farthest corner around ``height`` for the request (a warm start)."""
+    typical = AngleRequest(request.typical, request.typical)  # a range's corners at one angle: few solves
+    corners = [c for c in planner.reach_map.corners(height, typical) or [] if c.solution is not None]
+    return max(corners, key=lambda c: c.distance) if corners else None

@@ -15,7 +15,8 @@
 
 A throw whose ball would graze a finger on its way out is solved again with a tighter finger
 cone and drift bound (:data:`RELEASE_TIGHTENING`); one whose torques exceed their limits, with
-slower ramps (:data:`TORQUE_SHARES`); a retried throw refused for the other reason, both.
+slower ramps (:data:`TORQUE_SHARES`), then with the stroke's torques bounded in the problem
+(:mod:`.loads`); a retried throw refused for the other reason, both.
 
 The constants below are the whole of the search's tuning.
 """
@@ -53,9 +54,8 @@ TORQUE_SHARES = (0.6, 0.3)
 """Shares of the acceleration limits the stroke's ramps are solved again at, in turn, when a
 throw's torques exceed their limits (the new arms' refusals failed on torque most of all)."""
 MORE_STARTS = 8
-"""Table throws tried after the first :data:`~.starts.STARTS` when every one of those solved and
-failed a check (on the Panda and the xArm 7 the torques and the fingers refused whole batches of
-throws that the coverage benchmark's reference found beyond them, its 10th and 14th starts)."""
+"""Table throws tried after the first :data:`~.starts.STARTS` when each of those solved and failed a
+check (on the Panda and the xArm 7 whole batches did, where the coverage reference hit at its 10th, 14th)."""
 AS_IS_VIOLATION = 1e-9
 """A start that violates no constraint of the problem by more than this (a table throw often
 does: the closed form is exact in the landing and the angle) is checked as it stands before
@@ -204,11 +204,15 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
 def _recovered(planner: PlannerParts, record: Record, solution: Solution, start: Start,
                failure: str) -> Plan | None:
     """The throw a check refused, solved again for what refused it, unless the start has been
-    already: slowed (:func:`_slowed`) for its torques, tightened (:func:`_tightened`) for a
-    ball that grazes a finger. A slowed throw may graze a finger and a tightened one exceed a
-    torque: each retry recovers from the other's failure in turn (so at most both, once)."""
-    if "torque" in failure and start.acceleration_share == 1.0:
-        return _slowed(planner, record, solution, start)
+    already: slowed (:func:`_slowed`), then with the stroke's torques bounded (:func:`_loaded`)
+    for its torques; tightened (:func:`_tightened`) for a ball that grazes a finger. A slowed
+    throw may graze a finger and a tightened one exceed a torque: each retry recovers from the
+    other's failure in turn (so at most each, once)."""
+    if "torque" in failure and start.acceleration_share == 1.0 and not start.loaded:
+        plan = _slowed(planner, record, solution, start)
+        if plan is None and "torque" in record.failures[-1]:
+            plan = _loaded(planner, record, solution, start)
+        return plan
     if "after release" in failure and start.tightening == 1.0:
         return _tightened(planner, record, solution, start)
     return None
@@ -224,15 +228,23 @@ def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlie
 
 def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with a tighter finger cone and drift bound (the ball grazed a finger)."""
-    return _retried(planner, record, solution, start, "tightening", RELEASE_TIGHTENING, "tightened")
+    return _retried(planner, record, solution, start, "tightening", RELEASE_TIGHTENING, "tightened to")
 
 
 def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with its stroke's ramps at a share of the acceleration limits
     (:data:`TORQUE_SHARES`, in turn): the torque check refused it, and torques are checked,
     not constrained, in the problem. Stops at a failure that is not the torques'."""
-    return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed",
+    return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed to",
                     stop_unless="torque")
+
+
+def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
+    """The same throw solved with the stroke's torques bounded in the problem (the planner's
+    ``loaded_problem``), at the full ramps and then at each of :data:`TORQUE_SHARES`: slower
+    ramps did not bring its torques within their limits, the arm's pose and speed did not."""
+    return _retried(planner, record, solution, replace(start, loaded=True), "acceleration_share",
+                    (1.0, *TORQUE_SHARES), "torques bounded, ramps at", stop_unless="torque")
 
 
 def _retried(planner: PlannerParts, record: Record, solution: Solution, start: Start, share_of: str,
@@ -244,14 +256,17 @@ def _retried(planner: PlannerParts, record: Record, solution: Solution, start: S
     request, target = record.request, record.target
     x = solution.x
     for share in shares:
-        varied = replace(start, x=x, source=f"{start.source}, {verb} to {share:g}", multipliers=None,
+        varied = replace(start, x=x, source=f"{start.source}, {verb} {share:g}", multipliers=None,
                          as_is=False, **{share_of: share})
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=varied.tightening, acceleration_share=varied.acceleration_share)
-        solved = planner.problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
+        problem = planner.loaded_problem if varied.loaded else planner.problem
+        solved = problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
         record.iterations += solved.iterations
         if not solved.success:
             continue
+        if varied.loaded:  # the plain problem's solution, without the loaded one's multipliers
+            solved = replace(as_solved(planner, solved.x, solved.status), iterations=solved.iterations)
         try:
             return planner.finish(record, solved, varied)
         except PlanCheckFailed as exc:
@@ -283,13 +298,6 @@ def out_of_reach(planner: PlannerParts, record: Record) -> bool:
         if record.distance <= record.reach_any_angle.distance:
             return False  # within reach at some other angle: the angle range is worth a search
     return True
-
-
-def nearest_corner(planner: PlannerParts, height: float, request: AngleRequest) -> Reach | None:
-    """The reach map's farthest corner around ``height`` for the request (a warm start)."""
-    typical = AngleRequest(request.typical, request.typical)  # a range's corners at one angle: few solves
-    corners = [c for c in planner.reach_map.corners(height, typical) or [] if c.solution is not None]
-    return max(corners, key=lambda c: c.distance) if corners else None
 
 
 def evidence_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:

@@ -48,6 +48,9 @@ class PlannerParts(Protocol):
 
     def variant(self, robust: bool) -> Any: ...
 
+    @property
+    def loaded_problem(self) -> ThrowProblem: ...
+
     def reach_at(self, heading: float, height: float, request: AngleRequest) -> Any: ...
 
 
@@ -63,6 +66,8 @@ class Start:
     """The share of the acceleration limits its stroke may use (see :data:`.search.TORQUE_SHARES`)."""
     as_is: bool = False
     """A throw already solved under every constraint of this request: checked as it stands."""
+    loaded: bool = False
+    """Solved with the stroke's torques bounded too (the planner's ``loaded_problem``)."""
 
 
 def scored_angles(request: AngleRequest) -> np.ndarray:

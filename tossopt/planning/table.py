@@ -38,7 +38,8 @@ from ..ballistics import GRAVITY
 from ..kinematics import FrameKinematics
 from ..robot import Limits
 from . import timing
-from .problem import SMOOTH_NORM, ProblemSettings, Stroke
+from .problem import SMOOTH_NORM, Stroke
+from .settings import ProblemSettings
 
 TABLE_SIZE = 2**12
 """Configurations drawn for a free-stroke table: 4,096 quasi-random ones, of which those with the
