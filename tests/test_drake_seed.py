@@ -105,6 +105,16 @@ def test_a_panda_plan_throws_in_the_drake_engine_with_its_own_joints_and_gripper
     assert result.xy_error < 0.02
 
 
+@pytest.mark.parametrize("name", ["ur5", "xarm7"])
+def test_an_arm_whose_urdf_fixes_its_base_to_a_world_link_throws_in_the_drake_engine(pydrake, name) -> None:
+    import tossopt
+
+    plan = tossopt.plan([1.5, 0.5, 0.0], robot=name)
+    result = tossopt.simulate(plan, engine="drake")
+    assert result.landed
+    assert result.xy_error < 0.02
+
+
 def test_the_papers_figures_are_read_from_data_with_their_source() -> None:
     from tossopt.baselines.seed_paper import paper_rows, paper_source
 

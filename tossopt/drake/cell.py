@@ -164,7 +164,12 @@ DRAKE_MESHES = (".obj", ".vtk", ".gltf")
 
 
 def urdf_for_drake(robot: Robot) -> str:
-    """The robot's URDF text for Drake: no visuals, and none of the collision meshes Drake cannot read.
+    """The robot's URDF text for Drake: no visuals, none of the collision meshes Drake cannot read,
+    no ``<transmission>`` (the cell adds one actuator per arm joint and finger itself; the UR5's
+    and xArm 7's URDFs declare one per arm joint, which Drake would add as well), and no joint
+    ``<dynamics>`` (damping and friction, simulator tuning in the xArm 7's URDF, 10 N·m·s/rad on
+    its shoulder, are not in the planner's model, whose torques the controller commands: the
+    MuJoCo scene leaves them out too; with them an xArm 7 throw landed 4.8 cm off in Drake).
 
     Only the ball collides with the robot, and the fingers' pads are boxes on every shipped arm, so
     what is left out (e.g. the Panda's STL links) is arm and palm geometry the ball does not reach
@@ -173,6 +178,11 @@ def urdf_for_drake(robot: Robot) -> str:
     import xml.etree.ElementTree as ElementTree
 
     root = ElementTree.parse(robot.urdf_path).getroot()
+    for transmission in list(root.findall("transmission")):
+        root.remove(transmission)
+    for joint in root.iter("joint"):
+        for dynamics in list(joint.findall("dynamics")):
+            joint.remove(dynamics)
     for link in root.iter("link"):
         for visual in list(link.findall("visual")):
             link.remove(visual)
@@ -243,8 +253,9 @@ def build_cell(robot: Robot, settings: DrakeSettings | None = None,
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY])
     instance = Parser(plant).AddModelsFromString(urdf_for_drake(robot), "urdf")[0]
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices(instance)}
-    root = next(plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children)
-    plant.WeldFrames(plant.world_frame(), root.body_frame())  # the URDF's base link, fixed as in MuJoCo
+    roots = [plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children]
+    if roots:  # the URDF's base link, fixed as in MuJoCo (a URDF with a "world" link has fixed it already)
+        plant.WeldFrames(plant.world_frame(), roots[0].body_frame())
     ball_instance = plant.AddModelInstance("ball")
     ball = plant.AddRigidBody("ball", ball_instance,
                               SpatialInertia.SolidSphereWithMass(robot.ball.mass, robot.ball.radius))
