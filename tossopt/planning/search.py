@@ -249,15 +249,15 @@ def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: St
 
 def _retried(planner: PlannerParts, record: Record, solution: Solution, start: Start, share_of: str,
              shares: tuple[float, ...], verb: str, *, stop_unless: str | None = None) -> Plan | None:
-    """A refused throw solved again from its solution with the start's ``share_of`` (one of its
-    shares: ``tightening`` or ``acceleration_share``) set to each of ``shares`` in turn, each
-    from the last one solved; the first that passes the checks, or ``None`` (at once when a
-    failure's message lacks ``stop_unless``)."""
+    """A refused throw solved again from its solution with the start's ``share_of`` (``tightening``
+    or ``acceleration_share``) at each of ``shares`` in turn, each from the last one solved; the
+    first that passes the checks, or ``None`` (at once when a failure lacks ``stop_unless``)."""
     request, target = record.request, record.target
     x = solution.x
     for share in shares:
-        varied = replace(start, x=x, source=f"{start.source}, {verb} {share:g}", multipliers=None,
-                         as_is=False, **{share_of: share})
+        varied = replace(start, x=x, source=f"{start.source}, {verb} {share:g}", multipliers=None, as_is=False)
+        varied = replace(varied, tightening=share) if share_of == "tightening" else replace(
+            varied, acceleration_share=share)
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=varied.tightening, acceleration_share=varied.acceleration_share)
         problem = planner.loaded_problem if varied.loaded else planner.problem
