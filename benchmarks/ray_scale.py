@@ -34,13 +34,21 @@ from tossopt.eval.robustness import CONTROLLERS  # noqa: E402
 
 BOUND = 1.2
 """The Ray run's wall time, its cluster's start included, wanted within this factor of the local pool's."""
-TIMES = {"wall_time"}
+TIMES = {"wall_time", "plan_time"}
 """The records' measured times: the only fields the executor may change."""
 
 
 def outcome(records: list[Any]) -> list[str]:
     """Every field but the measured times, exactly (``repr`` keeps every bit of a float, and NaN)."""
     return [repr({k: v for k, v in asdict(r).items() if k not in TIMES}) for r in records]
+
+
+def differences(local: list[Any], other: list[Any]) -> list[str]:
+    """The fields (but the measured times) in which ``other``'s records differ from ``local``'s."""
+    fields = set()
+    for a, b in zip(local, other):
+        fields |= {k for k, v in asdict(a).items() if k not in TIMES and repr(v) != repr(getattr(b, k))}
+    return sorted(fields) + (["count"] if len(local) != len(other) else [])
 
 
 def local_run(jobs: list[Any], workers: int) -> dict[str, Any]:
@@ -82,6 +90,7 @@ def main() -> None:
               f"run {runs['ray'][-1]['run']:.1f} s", flush=True)
     reference = outcome(runs["local"][0]["records"])
     identical = all(outcome(r["records"]) == reference for way in runs.values() for r in way)
+    differing = [differences(runs["local"][0]["records"], r["records"]) for r in runs["ray"]]
     throws = len(runs["local"][0]["records"])
 
     def median(way: str, key: str) -> float:
@@ -114,7 +123,8 @@ def main() -> None:
         f"target; this machine cannot measure more than 2).\n\n"
         f"**Ray's wall time, its cluster's start included: {ratio:.2f}× the local pool's (wanted: ≤ {BOUND:g}×, "
         f"{'met' if ratio <= BOUND else 'NOT met'}); records identical to the local pool's but for their "
-        f"measured times: {'yes' if identical else 'NO'} ({throws} throws); "
+        f"measured times: {'yes' if identical else 'NO, in ' + ', '.join(sorted(set(sum(differing, []))))} "
+        f"({throws} throws); "
         f"{throws / ray_run_time / args.workers:.2f} throws/s per Ray worker.**\n\n"
         + markdown_table(["executor", "wall [s]", "of which cluster start [s]", "run [s]", "wall / local pool's",
                           "throws/s per worker", "targets/min per worker"], rows) + "\n"
@@ -127,7 +137,8 @@ def main() -> None:
     print(md)
     data = {"benchmark": "ray_scale", "full": args.full, "workers": args.workers, "repeats": args.repeats,
             "environment": env, "command": command, "targets": len(jobs), "throws": throws,
-            "identical": identical, "bound": BOUND, "met": ratio <= BOUND and identical,
+            "identical": identical, "differing_fields": differing, "bound": BOUND,
+            "met": ratio <= BOUND and identical,
             "summary": {"local_wall": local_wall, "ray_wall": ray_wall, "ray_start": ray_start,
                         "ray_run": ray_run_time, "ratio": ratio,
                         "throws_per_second_per_worker_local": throws / local_wall / args.workers,
