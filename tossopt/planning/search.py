@@ -241,8 +241,8 @@ def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: St
 
 def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
     """The same throw solved with the stroke's torques bounded in the problem (the planner's
-    ``loaded_problem``), at the full ramps and then at each of :data:`TORQUE_SHARES`: slower
-    ramps did not bring its torques within their limits, the arm's pose and speed did not."""
+    ``loaded_problem``), at the full ramps and then at each of :data:`TORQUE_SHARES`: for a throw
+    whose torques slower ramps did not bring within their limits (its pose and speed ask too much)."""
     return _retried(planner, record, solution, replace(start, loaded=True), "acceleration_share",
                     (1.0, *TORQUE_SHARES), "torques bounded, ramps at", stop_unless="torque")
 
