@@ -36,6 +36,7 @@ SECTIONS = (
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
     ("seed_drake", "python benchmarks/seed_drake.py"),
     ("robustness", "python benchmarks/robustness.py"),
+    ("ray_scale_full", "python benchmarks/ray_scale.py --full"),
     ("ray_scale", "python benchmarks/ray_scale.py"),
     ("robust_plans", "python benchmarks/robust_plans.py"),
     ("viz_export", "python benchmarks/viz_export.py"),
@@ -224,7 +225,7 @@ def headline() -> str:
                      "≤ 50 ms: " + "; ".join(f"{what} {'met' if value <= 50 else 'NOT met'}"
                                               for what, value in (("CPU", cpu), ("wall", wall)))))
         sources.append(f"the export: the {kind} of `benchmarks/export_speed.py`")
-    scale = _load("ray_scale")
+    scale = _load("ray_scale_full") or _load("ray_scale")  # the whole robustness benchmark's, else the 6 targets
     if scale is not None:
         data = scale[0]
         summary = data["summary"]
