@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InfeasibleThrow
-from .loads import TORQUE_SHARE
 
 if TYPE_CHECKING:
     from .search import Record
@@ -36,9 +35,6 @@ def binding_limits(planner: PlannerParts, x: np.ndarray) -> str:
                                                                     axis=0))})
     if at_range:
         words.append("joint range of " + ", ".join(at_range))
-    at_torque = [f"A{i + 1}" for i in np.flatnonzero(np.any(problem.torque_ratios(x) > TORQUE_SHARE - 1e-3, axis=0))]
-    if at_torque:
-        words.append("torque of " + ", ".join(at_torque))
     return "; ".join(words) or "the combination of limits"
 
 
