@@ -322,6 +322,43 @@ def test_a_perturbed_eval_draws_its_error_bars_to_the_png(tmp_path, monkeypatch,
     assert "closed loop" not in capsys.readouterr().out  # not run, so not explained
 
 
+@pytest.mark.parametrize(("engine", "engines"), [(None, ("mujoco",)), ("mujoco", ("mujoco",)),
+                                                 ("drake", ("drake",)), ("both", ("mujoco", "drake"))])
+def test_a_perturbed_eval_throws_in_the_engines_its_engine_option_names(engine, engines, tmp_path, monkeypatch,
+                                                                         capsys):
+    from tossopt.eval import RobustRecord, command
+
+    asked = []
+
+    def fake_run(targets, approach, scenarios, **options):
+        asked.append(options["engines"])
+        return [RobustRecord(0, [1.2, 0.5, 0.0], 1.3, s, "", "compensated", True, landed=True, xy_error=0.01,
+                             engine=e) for s in scenarios for e in options["engines"]]
+
+    monkeypatch.setattr(command, "run_robustness", fake_run)
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt", json=None,
+                              markdown=None, png=str(tmp_path / "bars.png"), small=True, workers=1,
+                              perturb="delay +20 ms", closed_loop=False, perturb_seed=0)
+    if engine is not None:
+        args.engine = engine
+    assert main(args) == 0
+    assert asked == [engines]
+    table = capsys.readouterr().out
+    assert all(f"| {name} |" in table for name in {"mujoco": "MuJoCo", "drake": "Drake"}.values()
+               if name.lower() in engines)
+
+
+def test_a_perturbed_eval_refuses_an_unknown_engine_before_any_throw(monkeypatch):
+    from tossopt.eval import command
+
+    monkeypatch.setattr(command, "run_robustness", lambda *a, **k: pytest.fail("the run started"))
+    args = argparse.Namespace(grid="reach", robot="iiwa7", limits="datasheet", method="tossopt", json=None,
+                              markdown=None, png=None, small=True, workers=1, perturb="random", closed_loop=False,
+                              perturb_seed=0, engine="bullet")
+    with pytest.raises(InvalidRequest, match="engine"):
+        main(args)
+
+
 def test_scenarios_say_their_approach_in_degrees_and_an_unknown_one_is_a_typed_error():
     from tossopt.errors import UnknownScenario
     from tossopt.eval import ScenarioOutcome, run_scenario, scenario

@@ -287,7 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="'tossopt' (default), 'seed' (the rebuilt seed method) or 'both'")
     p.add_argument("--engine", default="mujoco", choices=("mujoco", "drake", "both"),
                    help="the simulator: 'mujoco' (default), 'drake' (the seed's throws in the seed's own Drake "
-                        "cell, needs pydrake) or 'both'; on the seed grid the paper's figures are shown beside")
+                        "cell, needs pydrake) or 'both'; on the seed grid the paper's figures are shown beside; "
+                        "with --perturb, the scenarios each engine models")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON to this file (SI units)")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the table as Markdown to this file")
     p.add_argument("--png", default=None, metavar="FILE",
@@ -297,7 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--perturb", default=None, metavar="KIND",
                    help="throw under perturbations: 'random' (one per target), 'none', one kind at an end of "
                         "the studied range ('delay -20 ms', 'delay +20 ms', 'mass x0.5', 'mass x2', "
-                        "'offset 1 cm', 'friction 0.3', 'friction 1.0', 'sensor noise') or 'all'")
+                        "'offset 1 cm', 'friction 0.3', 'friction 1.0', 'sensor noise'), the gripper 10 ms off "
+                        "('delay -10 ms', 'delay +10 ms') or 'all'")
     p.add_argument("--closed-loop", action="store_true",
                    help="with --perturb: also re-plan once for the target minus the observed miss and throw again")
     p.add_argument("--perturb-seed", type=_seed, default=0, metavar="N",

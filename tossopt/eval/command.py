@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +22,14 @@ from .executors import check_executor, check_workers
 from .grids import approach_text, grid_targets
 from .metrics import ThrowRecord, summarize
 from .report import JSON_UNITS, jsonable, markdown_report, report, write_figures
-from .robustness import SCENARIOS, robustness_table, run_robustness, summarize_robustness
+from .robustness import (
+    DRAKE_SCENARIOS,
+    ENGINE_NAMES,
+    SCENARIOS,
+    robustness_table,
+    run_robustness,
+    summarize_robustness,
+)
 from .run import ENGINES, METHODS, check_engine, check_method, check_setup, run_grid
 
 
@@ -117,13 +124,17 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
     """``tossopt eval --perturb``: the grid under perturbations (:mod:`tossopt.eval.robustness`).
 
     ``args.perturb``: a scenario of :data:`tossopt.eval.robustness.SCENARIOS` or ``"all"``;
-    ``args.closed_loop``: also the once-corrected throw; ``args.perturb_seed``: the seed.
-    tossopt's plans only; the seed's launch-angle release runs on them beside the compensated one.
-    ``args.png``: the RMS error per scenario and controller as bars.
+    ``args.closed_loop``: also the once-corrected throw; ``args.perturb_seed``: the seed;
+    ``args.engine`` (optional: MuJoCo): the same plans thrown in each engine of
+    :func:`engine_choice`, under the scenarios it models
+    (:func:`~tossopt.eval.robustness.engine_scenarios`). tossopt's plans only; the seed's
+    launch-angle release runs on them beside the compensated one. ``args.png``: the RMS error
+    per scenario and controller as bars (per engine too when there are several).
 
     Raises:
-        InvalidRequest: an unknown scenario, ``--method`` other than tossopt, a negative seed, or
-            an output path that cannot be written.
+        InvalidRequest: an unknown scenario or engine, an engine that models none of the
+            scenarios, ``--method`` other than tossopt, a negative seed, or an output path that
+            cannot be written.
     """
     if args.perturb not in (*SCENARIOS, "all"):
         raise InvalidRequest(f"--perturb must be one of {', '.join(repr(s) for s in SCENARIOS)} or 'all', "
@@ -133,24 +144,29 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
                              f"not --method {args.method}")
     outputs = output_paths(args)
     executor, address, workers = executor_choice(args)
+    engines = engine_choice(args)
     scenarios = SCENARIOS if args.perturb == "all" else (args.perturb,)
     started = time.perf_counter()
     records = run_robustness(targets, approach, tuple(scenarios), robot=args.robot, limits=args.limits,
                              closed_loop=bool(args.closed_loop), seed=getattr(args, "perturb_seed", 0),
-                             workers=workers, progress=True, executor=executor, address=address)
+                             engines=engines, workers=workers, progress=True, executor=executor, address=address)
     rows = summarize_robustness(records)
     closed = ("; \"closed loop\": compensated, re-planned once for the target minus the first throw's miss"
               if args.closed_loop else "")
+    where = " and ".join(ENGINE_NAMES[e] for e in engines)
+    drake = (f"; in Drake the scenarios its cell models ({', '.join(DRAKE_SCENARIOS)})" if "drake" in engines
+             else "")
     text = (f"# tossopt eval: {args.grid} grid{' (small)' if args.small else ''} under perturbations, "
-            f"{args.robot}, {args.limits} limits\n\nApproach request {approach_text(approach)}; XY error to the "
-            f"target over the landed throws; \"seed\": the seed's launch-angle release (0°, 20 Hz gripper) on the "
-            f"same plans{closed}. Wall time {time.perf_counter() - started:.0f} s on {workers} worker(s).\n\n"
+            f"{args.robot}, {args.limits} limits, in {where}\n\nApproach request {approach_text(approach)}; XY "
+            f"error to the target over the landed throws; \"seed\": the seed's launch-angle release (0°, 20 Hz "
+            f"gripper) on the same plans{closed}{drake}. Wall time {time.perf_counter() - started:.0f} s on "
+            f"{workers} worker(s).\n\n"
             f"{robustness_table(rows)}\n")
     print(text)
     if outputs["json"] is not None:
         data = {"grid": args.grid, "robot": args.robot, "limits": args.limits, "small": bool(args.small),
-                "scenarios": list(scenarios), "closed_loop": bool(args.closed_loop), "units": JSON_UNITS,
-                "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
+                "scenarios": list(scenarios), "engines": list(engines), "closed_loop": bool(args.closed_loop),
+                "units": JSON_UNITS, "rows": [asdict(r) for r in rows], "throws": [asdict(r) for r in records]}
         outputs["json"].write_text(json.dumps(jsonable(data), indent=1))
         print(f"wrote {outputs['json']}", file=sys.stderr)
     if outputs["markdown"] is not None:
@@ -159,7 +175,9 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
     if outputs["png"] is not None:
         from ..viz.figures import robustness_bars
 
-        robustness_bars(rows, path=outputs["png"], title=f"Landing error under perturbations, {args.grid} grid, "
+        bars = rows if len(engines) == 1 else [replace(r, controller=f"{r.controller}, {ENGINE_NAMES[r.engine]}")
+                                               for r in rows]
+        robustness_bars(bars, path=outputs["png"], title=f"Landing error under perturbations, {args.grid} grid, "
                                                           f"{args.limits} limits")
         print(f"wrote {outputs['png']}", file=sys.stderr)
     return 0
