@@ -14,9 +14,10 @@ within these ranges (gripper opening delay ±20 ms, ball mass ×0.5–×2 log-un
 sensor noise 0.1 mrad and 0.01 rad/s), seeded; each kind alone at an end of its range; and the
 gripper 10 ms early or late. Both kinds of plan meet the same perturbations. Controllers: tossopt's
 compensated release and the seed's launch-angle release (0°, 20 Hz gripper) open loop, and the
-closed loop (compensated, re-planned once for the target minus the first throw's miss, thrown again
-in the same cell). ``--engine drake`` or ``both`` throws the same plans in Drake too, under the
-scenarios its cell models (:data:`tossopt.eval.robustness.DRAKE_SCENARIOS`). Writes
+closed loop (compensated, re-planned once for the target minus the first throw's miss on the first
+throw's arm motion, thrown again in the same cell; :func:`tossopt.eval.correction.replan_on_motion`).
+``--engine drake`` or ``both`` throws the same plans in Drake too, under the scenarios its cell
+models (:data:`tossopt.eval.robustness.DRAKE_SCENARIOS`). Writes
 ``benchmarks/results/robustness[_drake|_engines][_quick].md``, ``.json`` and ``.png``.
 """
 
@@ -103,6 +104,21 @@ def headline(records: list[Any], engines: tuple[str, ...], jitter: float) -> tup
     return text, summary
 
 
+def corrections_note(records: list[Any]) -> str:
+    """How many closed-loop throws aimed off less than the whole first miss (their first throw's arm
+    motion did not reach it), over all scenarios and under random perturbations with plain plans."""
+    closed = [r for r in records if r.controller.startswith("closed loop") and r.planned and r.correction_shares]
+    if not closed:
+        return ""
+    partial = [r for r in closed if r.correction_shares != [1.0, 1.0]]
+    none = sum(r.correction_shares == [0.0, 0.0] for r in partial)
+    random = [r for r in closed if r.scenario == "random" and r.release_jitter == 0]
+    random_partial = sum(r.correction_shares != [1.0, 1.0] for r in random)
+    return (f"\nClosed-loop throws aimed off less than the whole miss, the first throw's arm motion not reaching "
+            f"it: {len(partial)} of {len(closed)} ({none} not at all, the first plan thrown again); under random "
+            f"perturbations, plain plans: {random_partial} of {len(random)}.\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the 6-target small reach grid (CI)")
@@ -159,15 +175,15 @@ def main() -> None:
         f"kind alone at an end of its range, or the gripper 10 ms early or late; plain and robust plans of a "
         f"target meet the same perturbations.{drake} \"compensated\": tossopt's release; \"seed\": the seed's "
         f"launch-angle release (threshold 0°, 20 Hz gripper) on the same plans; \"closed loop\": "
-        f"compensated, re-planned once for the target minus the first throw's horizontal miss and thrown "
-        f"again in the same cell (fresh sensor noise){timing}. XY error to the original target over the landed "
+        f"compensated, re-planned once for the target minus the first throw's horizontal miss, on the first "
+        f"throw's arm motion (where that motion does not reach the whole correction, the largest share of the "
+        f"miss's radial and lateral parts it reaches; none: the first plan again), and thrown again in the same "
+        f"cell (fresh sensor noise){timing}. XY error to the original target over the landed "
         f"throws; each kind of plan over the targets it planned. Wall time {wall:.0f} s on {where}.\n\n")
     bold, summary = headline(records, engines, args.jitter if args.jitter > 0 else 0.0)
     md += bold + robustness_table(rows) + "\n"
-    refused = sorted({r.index for r in records if r.controller == "closed loop" and r.planned and r.refusal})
+    md += corrections_note(records)
     errors = [r for r in records if r.error]
-    if refused:
-        md += f"\nShifted targets the planner refused (closed loop counted as not landed): {len(refused)} targets.\n"
     if errors:
         md += f"\nThrows that raised: {len(errors)} (first: {errors[0].error}).\n"
     stem = STEMS[args.engine] + ("_quick" if args.quick else "")

@@ -12,7 +12,7 @@ import pytest
 
 import tossopt
 from tossopt.errors import InvalidRequest
-from tossopt.eval.correction import correct_once
+from tossopt.eval.correction import SAME_MOTION, correct_once, correction_aims, motion_change, replan_on_motion
 from tossopt.eval.robustness import scenario_perturbation
 from tossopt.sim import Perturbation, SimResult, simulate
 from tossopt.sim.perturb import PERTURBATION_KINDS, JointSensor, extreme, offset_towards
@@ -116,6 +116,101 @@ def test_the_one_shot_correction_removes_most_of_a_systematic_miss(plan) -> None
     assert corrected.second is not None and corrected.refusal is None
     assert corrected.xy_error < 0.2 * corrected.first.xy_error
     np.testing.assert_allclose(corrected.aim[:2], plan.target[:2] - corrected.miss)
+    assert corrected.shares == (1.0, 1.0) and motion_change(plan, corrected.second_plan) <= SAME_MOTION
+
+
+def test_the_correction_of_a_plan_taken_as_it_stood_stays_on_its_arm_motion() -> None:
+    # The reach grid's (-1.2, 0, 0.5) m under its random draw (delay +13 ms, mass x1.6, 1 cm off centre):
+    # a warm-started re-plan of this table throw left its motion (a joint 1.9 rad away) and the second
+    # throw landed 16.7 cm off where the first had landed 12.1 cm off.
+    from tossopt.eval.robustness import SCENARIOS
+
+    plan = tossopt.plan((-1.2, 0.0, 0.5), math.radians(-45.0), budget=None)
+    cell = scenario_perturbation("random", np.random.default_rng([0, 2, SCENARIOS.index("random")]))
+    corrected = correct_once(plan, cell)
+    assert corrected.first.xy_error > 0.05
+    assert motion_change(plan, corrected.second_plan) <= SAME_MOTION
+    assert corrected.xy_error < 0.5 * corrected.first.xy_error
+
+
+def test_a_correction_aims_off_the_whole_miss_first_then_shares_of_its_radial_and_lateral_parts() -> None:
+    target = np.array([1.2 * math.cos(0.8), 1.2 * math.sin(0.8), 0.3])
+    radial = np.array([math.cos(0.8), math.sin(0.8)])
+    lateral = np.array([-radial[1], radial[0]])
+    miss = 0.03 * radial - 0.10 * lateral  # 3 cm long, 10 cm to the right
+    aims = correction_aims(target, miss)
+    assert aims[0][0] == (1.0, 1.0)
+    np.testing.assert_allclose(aims[0][1], [*(target[:2] - miss), 0.3])
+    shares = [k for k, _ in aims]
+    assert len(shares) == 8 and (0.0, 0.0) not in shares
+    left = [math.hypot((1 - a) * 0.03, (1 - b) * 0.10) for a, b in shares]
+    assert left == sorted(left)  # what each leaves of the miss, least first
+    for (a, b), aim in aims:
+        shift = target[:2] - aim[:2]
+        assert shift @ radial == pytest.approx(0.03 * a) and shift @ lateral == pytest.approx(-0.10 * b)
+        assert aim[2] == 0.3
+    # A miss with no lateral part: the lateral shares aim at the same points, tried once.
+    assert [k for k, _ in correction_aims(target, 0.05 * radial)] == [(1.0, 1.0), (0.5, 1.0)]
+
+
+def _fake_plan(target: Any, q: Any, dq: Any, *, warm_started: bool = True) -> Any:
+    from types import SimpleNamespace
+
+    return SimpleNamespace(target=np.asarray(target, float), release=SimpleNamespace(q=np.asarray(q, float),
+                           dq=np.asarray(dq, float)), robot=SimpleNamespace(limits=SimpleNamespace(velocity=np.full(
+                           3, 2.0))), checks=SimpleNamespace(release_jitter=0.0), requested_angle=None,
+                           approach_angle=-0.7, solver=SimpleNamespace(warm_started=warm_started))
+
+
+def test_a_throw_turned_about_the_base_is_the_same_arm_motion_and_another_branch_is_not() -> None:
+    first = _fake_plan((1.0, 0.0, 0.0), [0.1, 0.5, -0.3], [1.0, 0.5, 0.0])
+    turned = _fake_plan((math.cos(0.2), math.sin(0.2), 0.0), [0.3, 0.5, -0.3], [1.0, 0.5, 0.0])
+    assert motion_change(first, first) == 0.0
+    assert motion_change(first, turned) == pytest.approx(0.0, abs=1e-12)
+    # Across the ±pi seam of the heading and of the base joint alike.
+    behind = _fake_plan((-1.0, 1e-3, 0.0), [3.14, 0.5, -0.3], [1.0, 0.5, 0.0])
+    across = _fake_plan((-1.0, -1e-3, 0.0), [math.remainder(3.14 + 2e-3, 2 * math.pi), 0.5, -0.3], [1.0, 0.5, 0.0])
+    assert across.release.q[0] < 0 and motion_change(behind, across) == pytest.approx(0.0, abs=1e-6)
+    assert motion_change(first, _fake_plan((1.0, 0.0, 0.0), [0.1, 2.0, -0.3], [1.0, 0.5, 0.0])) == pytest.approx(1.5)
+    # Joint speeds count in shares of their limits (2 rad/s here).
+    assert motion_change(first, _fake_plan((1.0, 0.0, 0.0), [0.1, 0.5, -0.3], [1.0, 0.5, 1.2])) == pytest.approx(0.6)
+
+
+class _Planner:
+    """Plans on the first throw's motion except for the aims it is told to refuse or to plan elsewhere."""
+
+    def __init__(self, first: Any, elsewhere: list[np.ndarray], refused: list[np.ndarray]) -> None:
+        self.first, self.elsewhere, self.refused, self.calls = first, elsewhere, refused, []
+
+    def plan(self, aim: Any, request: Any, *, warm_start: Any, diagnose: bool, release_jitter: float) -> Any:
+        from tossopt.errors import InfeasibleThrow
+
+        self.calls.append((np.array(aim), warm_start is not None))
+        if any(np.allclose(aim, a) for a in self.refused):
+            raise InfeasibleThrow("no throw found", reason="no throw found")
+        turn = math.atan2(aim[1], aim[0]) - math.atan2(self.first.target[1], self.first.target[0])
+        q = self.first.release.q + [turn, 0.0, 0.0]
+        if any(np.allclose(aim, a) for a in self.elsewhere):
+            q = q + [0.0, 1.5, 0.0]  # another branch
+        return _fake_plan(aim, q, self.first.release.dq, warm_started=warm_start is not None)
+
+
+def test_a_correction_throws_the_largest_share_of_the_miss_on_the_first_throws_motion() -> None:
+    first = _fake_plan((1.0, 0.0, 0.0), [0.1, 0.5, -0.3], [1.0, 0.5, 0.0])
+    miss = np.array([-0.03, 0.08])  # 3 cm short, 8 cm to the left
+    aims = dict(correction_aims(first.target, miss))
+    # The whole miss: only on another branch, warm-started or not; half the radial part: refused.
+    planner = _Planner(first, elsewhere=[aims[(1.0, 1.0)]], refused=[aims[(0.5, 1.0)]])
+    throw, shares, aim, refusal = replan_on_motion(first, miss, planner)
+    assert shares == (0.0, 1.0) and refusal is None
+    np.testing.assert_allclose(aim, aims[(0.0, 1.0)])
+    assert throw.target is not first.target and motion_change(first, throw) == pytest.approx(0.0, abs=1e-12)
+    assert [warm for _, warm in planner.calls] == [True, False, True, True]  # afresh once, after the warm jump
+    # Nothing on the motion: the first plan again, aimed at its own target; the whole aim's refusal said.
+    planner = _Planner(first, elsewhere=[a for k, a in aims.items() if k != (1.0, 1.0)], refused=[aims[(1.0, 1.0)]])
+    throw, shares, aim, refusal = replan_on_motion(first, miss, planner)
+    assert throw is first and shares == (0.0, 0.0) and refusal == "no throw found"
+    np.testing.assert_allclose(aim, first.target)
 
 
 def test_the_timing_fit_finds_an_early_release_and_cancels_it(plan) -> None:

@@ -301,7 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "'offset 1 cm', 'friction 0.3', 'friction 1.0', 'sensor noise'), the gripper 10 ms off "
                         "('delay -10 ms', 'delay +10 ms') or 'all'")
     p.add_argument("--closed-loop", action="store_true",
-                   help="with --perturb: also re-plan once for the target minus the observed miss and throw again")
+                   help="with --perturb: also re-plan once for the target minus the observed miss, on the first "
+                        "throw's arm motion, and throw again")
     p.add_argument("--perturb-seed", type=_seed, default=0, metavar="N",
                    help="seed of the random perturbations (default 0)")
     return parser

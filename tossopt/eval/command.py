@@ -151,7 +151,8 @@ def perturbed_main(args: argparse.Namespace, targets: np.ndarray, approach: Any)
                              closed_loop=bool(args.closed_loop), seed=getattr(args, "perturb_seed", 0),
                              engines=engines, workers=workers, progress=True, executor=executor, address=address)
     rows = summarize_robustness(records)
-    closed = ("; \"closed loop\": compensated, re-planned once for the target minus the first throw's miss"
+    closed = ("; \"closed loop\": compensated, re-planned once for the target minus the first throw's miss on "
+              "the first throw's arm motion (less of the miss where that motion does not reach it)"
               if args.closed_loop else "")
     where = " and ".join(ENGINE_NAMES[e] for e in engines)
     drake = (f"; in Drake the scenarios its cell models ({', '.join(DRAKE_SCENARIOS)})" if "drake" in engines

@@ -5,9 +5,19 @@ faster than the controller believes, another ball mass, an off-centre grasp and 
 are the same on every throw of the same cell. :func:`correct_once` closes the loop on that: it
 throws once, observes where the ball landed, puts as much of the miss as it can down to a
 release-time error (:func:`timing_fit`) and opens that much earlier next time, re-plans for
-the target shifted by minus the rest of the miss (warm-started from the first plan) and throws
-again in the same cell (the sensor noise, being random, gets a fresh stream). It reports the
-second throw's miss of the *original* target.
+the target shifted by minus the rest of the miss and throws again in the same cell (the sensor
+noise, being random, gets a fresh stream). It reports the second throw's miss of the *original*
+target.
+
+The miss is a property of the first throw's arm motion: another motion meets the same cell
+with another miss (on the reach grid, re-plans that moved a joint's release position by 1.4 to
+3.5 rad landed up to 2.7 times as far off as the first throw). So the corrected throw must be the
+first one's motion (:func:`motion_change` within :data:`SAME_MOTION`). The re-plan is
+warm-started from the first plan, and planned afresh if that left the motion (a plan the planner
+took as it stood, not polished by IPOPT, is polished away from its motion by a warm start). If
+the motion does not reach the whole correction (the arm's reach, a joint at its limit), the
+second throw corrects the largest share of the miss's radial and lateral parts it reaches
+(:data:`SHARES`); if none, it is the first plan again.
 """
 
 from __future__ import annotations
@@ -21,6 +31,15 @@ import numpy as np
 from ..errors import InvalidRequest, TossoptError
 from ..validation import finite_number
 
+SAME_MOTION = 0.5
+"""Largest change of any joint's release position [rad] and release velocity [share of its limit]
+for which a re-planned throw is still the first throw's motion (:func:`motion_change`). In the
+re-plans measured on the reach grid, those of the same motion changed them by 0.2 at most, those
+that took another by 1.4 at least."""
+SHARES = (1.0, 0.5, 0.0)
+"""The shares of the miss's radial and lateral parts a correction tries, the pairs nearest the
+whole miss first (:func:`correction_aims`)."""
+
 
 @dataclass(frozen=True, eq=False)
 class CorrectedThrow:
@@ -29,12 +48,18 @@ class CorrectedThrow:
     Attributes:
         target: (3,) the original target [m].
         first: the first (open-loop) :class:`~tossopt.sim.SimResult`.
-        aim: (3,) the target the second throw was planned for: ``target − miss`` [m], or NaN.
-        second: the second throw's result, or ``None`` if there was none (no landing, or the
-            shifted target was refused: ``refusal``).
-        refusal: the planner's message if it refused the shifted target.
+        aim: (3,) the target the second throw was planned for [m]: ``target − miss`` (less of
+            it: ``shares``), or NaN if the first throw did not land.
+        second: the second throw's result, or ``None`` if there was none (the first throw did
+            not land).
+        refusal: the planner's message if it refused the whole correction's aim (the second
+            throw then corrects less: ``shares``).
         timing_error: the release-time error the first miss was put down to [s] (0 without
             the timing correction): the second throw's controller opens that much earlier.
+        shares: (2,) the shares of the miss's radial and lateral parts (from the base, at the
+            target) the second throw was aimed off by: ``(1, 1)`` the whole miss, ``(0, 0)``
+            none (no share of it is on the first throw's motion: the first plan thrown again).
+        second_plan: the plan of the second throw (``None`` without one).
     """
 
     target: np.ndarray
@@ -43,16 +68,17 @@ class CorrectedThrow:
     second: Any | None
     refusal: str | None = None
     timing_error: float = 0.0
+    shares: tuple[float, float] = (1.0, 1.0)
+    second_plan: Any | None = None
 
     def __repr__(self) -> str:
         first = f"first throw {100 * float(self.first.xy_error):.2f} cm off" if self.first.landed else \
             "first throw did not land"
-        if self.second is None:
-            second = f"refused: {self.refusal}" if self.refusal else "no second throw"
-        else:
-            second = f"second throw {100 * self.xy_error:.2f} cm off"
+        second = "no second throw" if self.second is None else f"second throw {100 * self.xy_error:.2f} cm off"
         timing = f", timing {1e3 * self.timing_error:+.1f} ms" if self.timing_error else ""
-        return f"CorrectedThrow({first}, {second}{timing})"
+        part = "" if self.second is None or self.shares == (1.0, 1.0) else \
+            f", aimed off {self.shares[0]:g} of the miss radially, {self.shares[1]:g} laterally"
+        return f"CorrectedThrow({first}, {second}{timing}{part})"
 
     @property
     def miss(self) -> np.ndarray:
@@ -81,6 +107,74 @@ def check_plan(plan: Any, caller: str) -> None:
     if missing:
         raise InvalidRequest(f"{caller}() takes a plan from tossopt.plan(...), got {type(plan).__name__} without "
                              f"{', '.join(missing)}")
+
+
+def motion_change(plan: Any, other: Any) -> float:
+    """How far ``other`` is from ``plan``'s arm motion: the largest change of a joint's release
+    position [rad] (the base joint's less the turn between their targets' headings) or release
+    velocity [share of the joint's velocity limit]."""
+    turn = math.remainder(math.atan2(other.target[1], other.target[0]) - math.atan2(plan.target[1], plan.target[0]),
+                          2 * math.pi)
+    q = np.array(other.release.q, dtype=float) - plan.release.q
+    q[0] = math.remainder(q[0] - turn, 2 * math.pi)
+    dq = (np.asarray(other.release.dq, dtype=float) - plan.release.dq) / plan.robot.limits.velocity
+    return float(max(np.max(np.abs(q)), np.max(np.abs(dq))))
+
+
+def correction_aims(target: np.ndarray, miss: np.ndarray) -> list[tuple[tuple[float, float], np.ndarray]]:
+    """The aims a correction of ``miss`` (2,) [m] tries, as ``((radial share, lateral share), aim)``.
+
+    The miss is split into its radial part (along the base's horizontal direction to ``target``,
+    a longer or shorter throw) and its lateral part (a turn about the base); each pair of
+    :data:`SHARES` but none at all aims off that much of each, the pairs whose aim leaves least of
+    the miss first (the whole miss is first), an aim met before or at the target itself left out.
+    """
+    target = np.asarray(target, dtype=float)
+    miss = np.asarray(miss, dtype=float)
+    distance = math.hypot(target[0], target[1])
+    radial = target[:2] / distance if distance > 1e-9 else np.array([1.0, 0.0])
+    lateral = np.array([-radial[1], radial[0]])
+    parts = (float(miss @ radial), float(miss @ lateral))
+    pairs = sorted(((a, b) for a in SHARES for b in SHARES if (a, b) != (0.0, 0.0)),
+                   key=lambda k: math.hypot((1 - k[0]) * parts[0], (1 - k[1]) * parts[1]))
+    aims: list[tuple[tuple[float, float], np.ndarray]] = []
+    for a, b in pairs:
+        aim = target.copy()
+        aim[:2] -= a * parts[0] * radial + b * parts[1] * lateral
+        if all(np.linalg.norm(aim - seen) > 1e-9 for seen in (target, *(seen for _, seen in aims))):
+            aims.append(((a, b), aim))
+    return aims
+
+
+def replan_on_motion(plan: Any, miss: np.ndarray, planner: Any) -> tuple[Any, tuple[float, float], np.ndarray,
+                                                                          str | None]:
+    """The throw that aims off as much of ``miss`` (2,) [m] as ``plan``'s arm motion reaches.
+
+    Each aim of :func:`correction_aims` in turn is planned warm-started from ``plan`` and, if
+    the warm start's own solution left the motion, afresh; the first plan within
+    :data:`SAME_MOTION` of ``plan`` (:func:`motion_change`) is the throw. With none, ``plan``
+    itself (shares ``(0, 0)``, aimed at its own target).
+
+    Returns:
+        ``(throw, (radial share, lateral share), aim, refusal)``: ``refusal`` is the planner's
+        message if it refused the whole miss's aim, else None.
+    """
+    jitter = float(getattr(plan.checks, "release_jitter", 0.0))
+    request = approach_request(plan)
+    refusal = None
+    for shares, aim in correction_aims(plan.target, miss):
+        for warm_start in (plan, None):
+            try:
+                found = planner.plan(aim, request, warm_start=warm_start, diagnose=False, release_jitter=jitter)
+            except TossoptError as exc:  # the same search without the warm start would refuse too
+                if shares == (1.0, 1.0):
+                    refusal = str(exc)
+                break
+            if motion_change(plan, found) <= SAME_MOTION:
+                return found, shares, aim, refusal
+            if warm_start is None or not found.solver.warm_started:
+                break  # planned afresh, or the warm start failed: the fresh plan is this one again
+    return plan, (0.0, 0.0), np.asarray(plan.target, dtype=float).copy(), refusal
 
 
 def timing_fit(plan: Any, miss: np.ndarray, *, bound: float = 0.06) -> tuple[float, np.ndarray]:
@@ -138,7 +232,9 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
                  planner: Any = None, timing: bool = False, engine: str = "mujoco") -> CorrectedThrow:
     """Throw, observe the miss, correct the release timing and the aim, and throw again in the same cell.
 
-    By default the whole miss is aimed off: the second throw is planned for ``target − miss``.
+    By default the whole miss is aimed off: the second throw is planned for ``target − miss``,
+    on the first throw's arm motion (:func:`replan_on_motion`: if that motion does not reach the
+    whole correction, the largest share of it that it reaches; the first plan again if none).
     With ``timing`` (compensated release only; an experiment), the part of the miss a release-time
     error explains (:func:`timing_fit`) is corrected by opening that much earlier, and only the
     rest by aiming off (``target − residual``). It removes a timing miss almost entirely when the
@@ -181,16 +277,11 @@ def correct_once(plan: Any, perturbation: Any = None, *, release: str = "compens
         return CorrectedThrow(target, first, nan3, None)
     miss = first.landing[:2] - target[:2]
     delta, rest = timing_fit(plan, miss) if timing and release == "compensated" else (0.0, miss)
-    aim = target.copy()
-    aim[:2] -= rest
     planner = planner or get_planner(plan.robot.name, plan.robot.limits.name, getattr(plan, "stroke", "free"))
-    try:
-        corrected = planner.plan(aim, approach_request(plan), warm_start=plan, diagnose=False,
-                                 release_jitter=float(getattr(plan.checks, "release_jitter", 0.0)))
-    except TossoptError as exc:
-        return CorrectedThrow(target, first, aim, None, refusal=str(exc))
+    corrected, shares, aim, refusal = replan_on_motion(plan, rest, planner)
     # The controller's delay measured for the first plan, plus the fitted release-time error.
     belief = float(first.opening_delay) + delta if delta else None
     second = simulate(corrected, release=release, perturbation=perturbation.with_seed(perturbation.seed + 1),
                       opening_delay_s=belief, engine=engine)
-    return CorrectedThrow(target, first, aim, second, timing_error=delta)  # delta 0 without the fit
+    return CorrectedThrow(target, first, aim, second, refusal=refusal, timing_error=delta,  # delta 0 without the fit
+                          shares=shares, second_plan=corrected)

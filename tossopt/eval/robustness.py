@@ -84,12 +84,15 @@ class RobustRecord:
     """One throw of one target under one scenario with one controller (SI units).
 
     ``controller``: one of :data:`CONTROLLERS`. ``xy_error`` is to the original target;
-    ``first_xy_error`` for the closed loop is its first throw's. ``refusal``: the planner's
-    message; ``error``: an unexpected exception's text; ``timing_error``: the fitted release-time
-    error of the closed loop [s]. ``engine``: the simulator, one of :data:`~tossopt.eval.run.ENGINES`;
-    ``release_jitter``: the release error the plan was made to bear [s] (0: a plain plan);
-    ``plan_time``: the plan's wall time [s]; ``release_sensitivity``: its landing's shift per second
-    of release error [m/s].
+    ``first_xy_error`` for the closed loop is its first throw's; ``aim`` the target its second
+    throw was planned for, ``correction_shares`` the shares of the first miss's radial and lateral
+    parts it was aimed off by (``[1, 1]``: all of it; less where the first throw's arm motion does
+    not reach that aim, :func:`~tossopt.eval.correction.replan_on_motion`). ``refusal``: the
+    planner's message (a plan it refused); ``error``: an unexpected exception's text;
+    ``timing_error``: the fitted release-time error of the closed loop [s]. ``engine``: the
+    simulator, one of :data:`~tossopt.eval.run.ENGINES`; ``release_jitter``: the release error the
+    plan was made to bear [s] (0: a plain plan); ``plan_time``: the plan's wall time [s];
+    ``release_sensitivity``: its landing's shift per second of release error [m/s].
     """
 
     index: int
@@ -113,6 +116,7 @@ class RobustRecord:
     release_jitter: float = 0.0
     plan_time: float = math.nan
     release_sensitivity: float = math.nan
+    correction_shares: list[float] = field(default_factory=list)
 
     def __repr__(self) -> str:
         where = "" if self.engine == "mujoco" and self.release_jitter == 0 else \
@@ -129,7 +133,9 @@ class RobustRecord:
         if not self.landed:
             return "no landing"
         first = f" (first throw {100 * self.first_xy_error:.2f} cm)" if math.isfinite(self.first_xy_error) else ""
-        return f"xy {100 * self.xy_error:.2f} cm{first}"
+        part = "" if self.correction_shares in ([], [1.0, 1.0]) else \
+            f", aimed off {self.correction_shares[0]:g} of the miss radially, {self.correction_shares[1]:g} laterally"
+        return f"xy {100 * self.xy_error:.2f} cm{first}{part}"
 
 
 def evaluate_robustness(job: tuple[Any, ...]) -> list[RobustRecord]:
@@ -200,7 +206,7 @@ def _throw(record: RobustRecord, plan: Any, perturbation: Any, planner: Any) -> 
             record.first_xy_error = float(corrected.first.xy_error)
             record.aim = corrected.aim.tolist()
             record.timing_error = corrected.timing_error
-            record.refusal = corrected.refusal
+            record.correction_shares = list(corrected.shares)
             record.landed = corrected.second is not None and bool(corrected.second.landed)
             record.xy_error = corrected.xy_error
             if corrected.second is not None:
