@@ -9,7 +9,7 @@ The machinery is the iiwa's own, with the arm as an argument:
 2. **Coverage** (``planner_domain.coverage_job``): seeded requests over the domain (distance
    0.4–3.3 m, any heading, height −1..1 m; a third exact angles, a third ranges, a third any
    angle) through ``Planner.plan`` and through the exhaustive multi-start reference
-   ``search.exhaustive(starts=64)``; the share of the reference's hits ``plan()`` hits too
+   ``tossopt.planning.reference.exhaustive(starts=64)``; the share of the reference's hits ``plan()`` hits too
    (target ≥ 99 %), and every returned plan re-checked with numeric Pinocchio (landing ≤ 1 mm,
    angle ≤ 0.1°).
 

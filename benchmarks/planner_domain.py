@@ -8,7 +8,7 @@ datasheet limits, 6 m under seed limits), heading uniform in (−π, π], height
 (robot, limits, stroke, angle kind) groups, so each group gets the same number.
 
 1. **Coverage.** Each request goes through ``Planner.plan(target, angle)`` (default budget) and
-   through the slow multi-start reference ``search.exhaustive(planner, target, request,
+   through the slow multi-start reference ``tossopt.planning.reference.exhaustive(planner, target, request,
    starts=64)``. Of the targets the reference hits, the share ``plan()`` hits too (target ≥ 99 %),
    and the targets ``plan()`` hits that the reference missed.
 2. **Monotone.** Requests ``plan()`` plans under datasheet limits, planned again under the
@@ -253,7 +253,7 @@ def follow_up(request: Request, result: dict[str, Any]) -> dict[str, Any]:
 def attempt(request: Request, *, reference: bool = False, warm_start: Any = None) -> dict[str, Any]:
     """One call of ``plan()`` (or of the reference search) and what came of it."""
     from tossopt.errors import InfeasibleThrow
-    from tossopt.planning import search
+    from tossopt.planning.reference import exhaustive
     from tossopt.validation import parse_approach_angle
 
     planner = planner_for(request.robot, request.limits, request.stroke)
@@ -263,7 +263,7 @@ def attempt(request: Request, *, reference: bool = False, warm_start: Any = None
     t0 = time.perf_counter()
     try:
         if reference:
-            plan = search.exhaustive(planner, target, parse_approach_angle(request.angle), starts=64)
+            plan = exhaustive(planner, target, parse_approach_angle(request.angle), starts=64)
         elif warm_start is not None:
             plan = planner.plan(target, request.angle, warm_start=warm_start)
         else:
@@ -397,17 +397,22 @@ def seed_grid(workers: int) -> dict[str, Any]:
             "budget_spent": sum(r["plan"]["budget_spent"] for r in rows)}
 
 
-def warm_up() -> dict[str, float]:
-    """Build every planner and its table and make one plan with each (timed, outside the statistics)."""
+def warm_up() -> dict[str, dict[str, float]]:
+    """Build every planner and its table, complete its reach map (once per machine: cached on
+    disk) and make one plan with each (timed, outside the statistics)."""
     out = {}
     for robot, limits, stroke in CONFIGS:
         t0 = time.perf_counter()
         planner = planner_for(robot, limits, stroke)
         built = time.perf_counter() - t0
         t0 = time.perf_counter()
+        planner.reach_map.complete()
+        mapped = time.perf_counter() - t0
+        t0 = time.perf_counter()
         with contextlib.suppress(Exception):  # the warm-up only loads code; its answer does not matter
             planner.plan(np.array([1.5, -0.5, 0.1]), math.radians(-40))
-        out[f"{robot}/{limits}/{stroke}"] = {"build_and_table": built, "first_plan": time.perf_counter() - t0}
+        out[f"{robot}/{limits}/{stroke}"] = {"build_and_table": built, "reach_map": mapped,
+                                             "first_plan": time.perf_counter() - t0}
     return out
 
 
@@ -596,7 +601,7 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
            f"seed strokes; distance 0.4 m to 3.3 m (datasheet) or 6 m (seed), any heading, height ±1 m "
            f"(datasheet) or ±4 m (seed); approach a third exact (−80°..−15°), a third ranges (10°–40° wide "
            f"inside −85°..−5°), a third None. `plan()` is `Planner.plan(target, angle)` with the default "
-           f"budget; the reference is `search.exhaustive(planner, target, request, starts=64)`. Times are "
+           f"budget; the reference is `planning.reference.exhaustive(planner, target, request, starts=64)`. Times are "
            f"wall clock of the call; the machine is shared (see the load average), so only the ratios "
            f"measured side by side compare. Total {wall / 60:.1f} min.\n\n")
     md += "## Targets\n\n" + markdown_table(["quantity", "value", "target", ""], targets) + "\n\n"

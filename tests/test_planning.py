@@ -8,8 +8,8 @@ import pytest
 
 import tossopt
 from tossopt.ballistics import descending_crossing
-from tossopt.planning import search
 from tossopt.planning.planner import Planner, get_planner
+from tossopt.planning.reference import exhaustive
 from tossopt.validation import parse_approach_angle
 
 
@@ -100,8 +100,8 @@ def test_the_exhaustive_reference_finds_what_the_planner_finds():
     planner = get_planner()
     target = np.array([1.2, -0.9, 0.3])
     request = parse_approach_angle(math.radians(-55))
-    reference = search.exhaustive(planner, target, request, starts=8)
-    assert reference is not None and _lands(reference)
+    found = exhaustive(planner, target, request, starts=8)
+    assert found is not None and _lands(found)
 
 
 def test_a_robot_whose_first_joint_does_not_turn_about_the_vertical_is_refused():

@@ -30,6 +30,11 @@ class CompiledNLP:
     def wait(self, timeout: float | None = None) -> bool:
         return self._library.wait(timeout) and self.path() is not None
 
+    @property
+    def name(self) -> str:
+        """The cache entry's name: a hash of the generated code (the problem's expressions)."""
+        return self._library.library.name
+
     def path(self) -> Path | None:
         """The private copy of the compiled library (made once, when it is compiled), or None."""
         if self._path is None and self._library.compiled:

@@ -92,7 +92,7 @@ class Planner:
         self._table_size = table_size
         self._table: ReleaseTable | None = None
         self._lock = threading.Lock()
-        self.reach_map = ReachMap(self)
+        self.reach_map = ReachMap(self, self.problem.fingerprint())
 
     def stricter(self) -> list[Planner]:
         """The shared planners of this robot and stroke under the shipped limit profiles that
@@ -249,7 +249,11 @@ class Planner:
     # -- what the robot can do ------------------------------------------------------------------
     def reach_at(self, heading: float, height: float, request: AngleRequest) -> Reach:
         """The reach problem at ``heading`` and ``height``, warm-started from the reach map's
-        farthest corner around them (from the table's throws where the map has none)."""
+        farthest corner around them (from the table's throws where the map has none); none
+        (0 m) where the completed map has no throw at any corner around them."""
+        around = self.reach_map.corners(height, request, solve=False) if self.reach_map.is_complete else None
+        if around is not None and all(c.solution is None for c in around):
+            return Reach(0.0)
         corner = reach.nearest_corner(self, height, request)
         return reach.solve(self, heading, height, request, warm=corner)
 

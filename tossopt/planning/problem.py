@@ -31,6 +31,7 @@ and about 30 constraints for a 7-joint arm.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import threading
 from dataclasses import dataclass, field
@@ -216,6 +217,16 @@ class ThrowProblem:
         virtual machine: the same functions, a few times slower."""
         if self._compiled is None:
             self._compiled = CompiledNLP(self.nlp, IPOPT_OPTIONS, background=background)
+
+    def fingerprint(self) -> str | None:
+        """A hash of what defines the problem's solutions (its expressions, through the generated
+        code's hash, and its bounds), to key results cached on disk; ``None`` before :meth:`compile`."""
+        if self._compiled is None:
+            return None
+        digest = hashlib.sha256(self._compiled.name.encode())
+        for array in (self.lbx, self.ubx, self.lbg, self.ubg):
+            digest.update(np.ascontiguousarray(array, float).tobytes())
+        return digest.hexdigest()[:20]
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
         """Block until IPOPT runs on the compiled functions; True if it does."""

@@ -1,12 +1,14 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
+0. A target beyond the reach map (:mod:`.reach`) around it, beyond the reach solved at its own
+   height and angle, and without a table throw inside the table's bounds, is refused at once.
 1. The caller's warm start (a previous plan), turned to the new target's heading, with its
    multipliers (and its tighter release first, if it needed one).
-2. The release table's best throws for the request (:mod:`.table`), from distinct
-   configurations, each polished by IPOPT under every constraint; the first that passes the
-   checks is the plan. For a throw robust to the release instant, then the plain throw of the
-   same request (after the table's, whose robust scoring already meets the timing equations:
-   the plain throw seldom lies near a robust one, and it costs a whole plain plan first).
+2. The release table's best throws for the request (:mod:`.table`), from distinct configurations,
+   each polished by IPOPT under every constraint; the first that passes the checks is the plan.
+   For a throw robust to the release instant, then the plain throw of the same request (after
+   the table's, whose robust scoring meets the timing equations: the plain throw seldom lies
+   near a robust one, and it costs a whole plain plan first).
 3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
    as a start in turn: the farthest throw at the target's heading and height (the reach
    problem), then throws to the target itself at any approach angle, pushed to the steepest
@@ -16,9 +18,8 @@
 A throw whose ball would graze a finger on its way out is solved again with a tighter finger
 cone and drift bound (:data:`RELEASE_TIGHTENING`); one whose torques exceed their limits, with
 slower ramps (:data:`TORQUE_SHARES`), then with the stroke's torques bounded in the problem
-(:mod:`.loads`); a retried throw refused for the other reason, both.
-
-The constants below are the whole of the search's tuning.
+(:mod:`.loads`); a retried throw refused for the other reason, both. The constants below are
+the whole of the search's tuning.
 """
 
 from __future__ import annotations
@@ -41,10 +42,8 @@ from .starts import STARTS, PlannerParts, Start, scored_angles, start_vector, ta
 
 if TYPE_CHECKING:
     from ..plans import Plan
-    from .table import ReleaseTable
 
-__all__ = ["STARTS", "Record", "Start", "exhaustive", "run", "scored_angles", "search", "start_vector", "table_starts",
-           "turned"]
+__all__ = ["STARTS", "Record", "Start", "run", "scored_angles", "search", "start_vector", "turned"]
 
 MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
@@ -109,6 +108,7 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
                                                 plain_starts(planner, record)))
     if plan is not None or record.budget_spent:
         return plan
+    planner.reach_map.start()  # a refusal may follow: refusals beyond the completed map are quick
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
     if plan is not None:
         return plan
@@ -240,9 +240,8 @@ def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: St
 
 
 def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw solved with the stroke's torques bounded in the problem (the planner's
-    ``loaded_problem``), at the full ramps and then at each of :data:`TORQUE_SHARES`: for a throw
-    whose torques slower ramps did not bring within their limits (its pose and speed ask too much)."""
+    """The same throw solved with the stroke's torques bounded (the planner's ``loaded_problem``), at
+    full ramps, then at each of :data:`TORQUE_SHARES`: slower ramps did not bring them within limits."""
     return _retried(planner, record, solution, replace(start, loaded=True), "acceleration_share",
                     (1.0, *TORQUE_SHARES), "torques bounded, ramps at", stop_unless="torque")
 
@@ -282,14 +281,16 @@ def _retried(planner: PlannerParts, record: Record, solution: Solution, start: S
 
 # -- evidence, tried as starts ----------------------------------------------------------------------
 def out_of_reach(planner: PlannerParts, record: Record) -> bool:
-    """Whether the target is clearly beyond the reach map's corners around it, and then beyond
-    the reach solved at its own height and angle (put in ``record``, with the reach at any angle)."""
+    """Whether the target is beyond the reach map's corners around it, the reach solved at its own
+    height and angle (put in ``record``) and the table's throws within every bound it scores (the
+    map's optima are local), and beyond the reach at any angle too (for an angle request)."""
     height = float(record.target[2])
     corner = planner.reach_map.clearly_beyond(record.distance, height, record.request)
     if corner is None:
         return False
     record.reach = reach.solve(planner, record.heading, height, record.request, warm=corner)
-    if record.distance <= record.reach.distance:
+    if record.distance <= record.reach.distance or any(
+            s.source == "table" for s in table_starts(planner, record.target, record.request, count=1)):
         return False
     if record.request.low > STEEPEST or record.request.high < 0.0:
         # The farthest throw at the requested angle is a start of the farthest at any angle.
@@ -358,43 +359,3 @@ def approach_of(planner: PlannerParts, x: np.ndarray) -> float:
     """The approach angle [rad] of a solution's throw."""
     _, _, vz_land, horizontal = planner.problem.release(x)
     return math.atan2(float(vz_land), float(horizontal))
-
-
-# -- the reference search -------------------------------------------------------------------------
-REFERENCE_TABLE_SIZE = 2**15
-"""Configurations of the reference search's own table (drawn apart from the planner's)."""
-
-
-def exhaustive(planner: PlannerParts, target: np.ndarray, request: AngleRequest, *, starts: int = 64,
-               seed: int = 0) -> Plan | None:
-    """A slow multi-start reference: IPOPT from ``starts`` throws of a table four times larger
-    than the planner's and drawn apart from it (its best throws first, then ones drawn at
-    random among its 512 best, perturbed), without a budget; the first plan that passes the
-    checks. Not used by :func:`tossopt.plan`: the coverage benchmark measures the planner
-    against it."""
-    from .table import ReleaseTable
-
-    rng = np.random.default_rng(seed)
-    target = np.asarray(target, float)
-    problem, layout = planner.problem, planner.problem.layout
-    table = _REFERENCE_TABLES.get(id(planner))
-    if table is None:
-        table = ReleaseTable(planner.kinematics, problem.limits, problem.settings, problem.stroke,
-                             size=REFERENCE_TABLE_SIZE, seed=seed + 1)
-        _REFERENCE_TABLES[id(planner)] = table
-    distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = table.score(distance, float(target[2]), heading, scored_angles(request), robust=problem.robust)
-    first = min(starts // 4, len(scored))
-    picks = list(range(first)) + sorted(rng.choice(np.arange(first, len(scored)), size=max(
-        min(starts - first, len(scored) - first), 0), replace=False).tolist())
-    trials = []
-    for k in picks:
-        x = start_vector(planner, scored, int(k))
-        if k >= first:
-            q = x[layout["q"]] + rng.normal(0.0, 0.1, problem.n)
-            x[layout["q"]] = np.clip(q, problem.lbx[layout["q"]], problem.ubx[layout["q"]])
-        trials.append(Start(x, "reference table"))
-    return run(planner, Record(request, target), iter(trials), max_iter=400, budgeted=False)
-
-
-_REFERENCE_TABLES: dict[int, ReleaseTable] = {}
