@@ -180,13 +180,29 @@ def test_exit_check_sees_a_ball_thrown_into_a_finger(plan):
     assert release_exit_margin(plan.robot, plan.trajectory, plan.release.position, sideways) < 0
 
 
-def test_a_spent_search_budget_is_a_refusal_that_says_so_and_budget_none_lifts_it():
+def test_a_spent_search_budget_still_tries_the_evidence_of_a_refusal():
     target, angle = (2.2, -0.4, 0.2), np.radians(-50)
-    with pytest.raises(tossopt.InfeasibleThrow) as info:
-        tossopt.plan(target, angle, budget=1)  # less than the smallest solve: nothing can start
-    assert info.value.budget_spent
-    assert "budget" in info.value.reason and "budget=None" in str(info.value)
-    assert _lands(tossopt.plan(target, angle, budget=None))
+    # Less than the smallest solve: no table throw can be polished, the farthest throw plans.
+    found = tossopt.plan(target, angle, budget=1)
+    assert _lands(found) and found.solver.start == "farthest throw"
+    assert any("Maximum_Iterations_Exceeded" in r for r in found.solver.rejected)
+    with pytest.raises(tossopt.InfeasibleThrow) as info:  # the evidence explains it: not undecided
+        tossopt.plan((6.0, 0.0, 0.0), angle, budget=1)
+    assert not info.value.budget_spent and "too far" in info.value.reason
+
+
+def test_a_refusal_the_evidence_does_not_explain_says_the_budget_was_spent():
+    from tossopt.planning import diagnosis, search
+    from tossopt.planning.planner import get_planner
+    from tossopt.planning.reach import Reach
+    from tossopt.validation import parse_approach_angle
+
+    record = search.Record(parse_approach_angle(np.radians(-50)), np.array([2.2, -0.4, 0.2]), budget=1,
+                           budget_spent=True, reach=Reach(3.0, None), angles=(np.radians(-70), np.radians(-30)))
+    refusal = diagnosis.diagnose(get_planner(), record)
+    assert refusal.budget_spent and "budget=None" in str(refusal)
+    record.budget_spent = False
+    assert not diagnosis.diagnose(get_planner(), record).budget_spent
 
 
 @pytest.mark.parametrize("budget", [0, -5, 2.5, True, "100"])
@@ -278,9 +294,18 @@ def test_the_loaded_problem_bounds_the_stroke_torques_as_pinocchio_computes_them
     q, dq, rest = plan.release.q, plan.release.dq, np.zeros(plan.release.q.size)
     q_pre, q_post, _, _ = problem.stroke_of(plan.solution)
     wind, follow = problem.part(plan.solution, "wind"), problem.part(plan.solution, "follow")
-    ramp, stop = q - 0.5 * wind * dq, q + 0.5 * follow * dq
-    loads = [(q, dq), (ramp, dq), (ramp, rest), (stop, dq), (stop, rest), (q_pre, rest), (q_post, rest)]
-    expected = np.array([np.abs(pin.rnea(model, data, a, b, rest)) for a, b in loads]) / plan.robot.limits.effort
+    from tossopt.planning.loads import SHARES
+    from tossopt.planning.problem import SMOOTH_NORM
+
+    # The ramps' path acceleration: n^(1/p) over the smooth maximum of dq/a (Ruckig's at most).
+    accel = q.size ** (1 / SMOOTH_NORM) / np.sum((dq / plan.robot.limits.acceleration) ** SMOOTH_NORM) ** (
+        1 / SMOOTH_NORM)
+    loads = [(q, dq, rest)]
+    for share in SHARES:
+        for point, ddq in ((q - share * wind * dq, accel * dq), (q + share * follow * dq, -accel * dq)):
+            loads += [(point, speed, pushed) for speed in (dq, rest) for pushed in (rest, ddq)]
+    loads += [(q_pre, rest, rest), (q_post, rest, rest)]
+    expected = np.array([np.abs(pin.rnea(model, data, *load)) for load in loads]) / plan.robot.limits.effort
     assert np.allclose(ratios, expected, atol=1e-9)
     assert get_planner().problem.torque_ratios(plan.solution).size == 0  # the plain problem leaves them to the checks
 

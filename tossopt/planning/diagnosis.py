@@ -45,9 +45,7 @@ def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
     name = f"{planner.robot.name} ({planner.robot.limits.name} limits, {planner.stroke} stroke)"
     reach = record.reach.distance if record.reach is not None else 0.0
     angles = record.angles
-    if record.budget_spent:
-        reason = "no throw found within the search budget (budget=None searches without a bound)"
-    elif reach <= 0:
+    if reach <= 0:
         reason = f"no throw arrives at {request.describe()} at this heading and height"
     elif distance > reach:
         binding = binding_limits(planner, record.reach.solution) if record.reach and record.reach.solution is not None \
@@ -56,8 +54,11 @@ def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
                   f"reaches {reach:.2f} m (binding: {binding})")
     elif angles is not None and not (angles[0] <= request.high and request.low <= angles[1]):
         reason = "the approach angle cannot be met at this distance"
+    elif record.budget_spent:  # the evidence explains nothing, and the table's throws were cut short
+        reason = "no throw found within the search budget (budget=None searches without a bound)"
     else:
         reason = "no throw found for this request"
+    undecided = reason.startswith("no throw found within")
     parts = [f"cannot throw to target ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m "
              f"({distance:.2f} m from the base) at approach {request.describe()} with {name}: {reason}."]
     any_angle = record.reach_any_angle.distance if record.reach_any_angle is not None else None
@@ -66,10 +67,10 @@ def diagnose(planner: PlannerParts, record: Record) -> InfeasibleThrow:
     if angles is not None:
         parts.append(f"Approach angles found to reach this target: {math.degrees(angles[0]):.1f}° to "
                      f"{math.degrees(angles[1]):.1f}°; try one in that range.")
-    elif not record.budget_spent:
+    elif not undecided:
         parts.append("No approach angle was found that reaches this target.")
-    if angles is None and not record.budget_spent:
+    if angles is None and not undecided:
         relaxed = " or limits='seed' (relaxed, not physical)" if planner.robot.limits.name == "datasheet" else ""
         parts.append(f"Try a closer target{relaxed}.")
     return InfeasibleThrow(" ".join(parts), reason=reason, max_distance=reach or None, feasible_angles=angles,
-                           budget_spent=record.budget_spent)
+                           budget_spent=undecided)

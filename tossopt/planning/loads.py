@@ -1,15 +1,19 @@
-"""The torques the throw problem bounds: the arm's inverse dynamics at seven loads of the stroke.
+"""The torques the throw problem bounds: the arm's inverse dynamics at loads along the stroke.
 
 The checks sample the torques along the whole trajectory (:mod:`tossopt.checks.limits`); the
-problem cannot, but it can hold them where they are largest. A stroke is a straight line in
+problem cannot, but it can hold them at points of the stroke. A stroke is a straight line in
 joint space, ``q_pre = q − wind·q̇`` to ``q_post = q + follow·q̇``, run at the release speed
-around the release and ramped from and to rest at its ends. Off the ramps' accelerations a
-joint's torque at a point of it is ``g(q) + σ² h(q, q̇)`` at the path speed ``σ`` (a share of the
-release speed): largest at rest or at full speed. So the loads are: the release (its own
-acceleration, the push of a robust throw); halfway through the ramp and the stop, at rest and at
-the release speed; both ends, at rest. The ramps' own share (``M q̈``) is left to the checks and
-to slower ramps (:data:`tossopt.planning.search.TORQUE_SHARES`). On the xArm 7 throws of the
-table asked more of A2 (50 N·m) than it has at and before the release, at every ramp speed.
+around the release and ramped from and to rest at its ends. At a point of it a joint's torque
+is ``g(q) + σ² h(q, q̇) + σ̈ M(q) q̇`` at the path speed ``σ`` (a share of the release speed)
+and acceleration ``σ̈``: affine in ``σ²`` and ``σ̈``, so largest at a corner of their box
+(``σ²`` 0 or 1; ``σ̈`` 0 or the ramp's largest, ``A``, forward in the ramp and backward in the
+stop). So the loads are: the release (its own acceleration, the push of a robust throw); at
+:data:`SHARES` of the ramp and of the stop, each corner of that box; both ends at rest. ``A``
+is Ruckig's path acceleration at the true limits, which is at most ``n^(1/p)`` times the
+problem's smooth one (:data:`tossopt.planning.problem.SMOOTH_NORM`). On the xArm 7 throws of
+the table asked more of A2 (50 N·m) than it has at and before the release, at every ramp speed;
+with the ramps' acceleration left out of the loads, the throws solved within them still
+exceeded it by 1–12 % in the checks.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ import pinocchio as pin
 
 from ..checks.dynamics import rnea_expression
 
-LOADS = 7
+SHARES = (0.25, 0.5, 0.75)
+"""Where along the ramp and the stop (shares of their length from the release) the loads lie."""
+LOADS = 3 + 8 * len(SHARES)
 """How many loads :func:`stroke_loads` gives."""
 TORQUE_SHARE = 0.95
 """The share of the effort limits the torques of :func:`stroke_loads` may use (the checks
@@ -34,12 +40,14 @@ def torque_function(model: pin.Model) -> ca.Function:
 
 
 def stroke_loads(torques: ca.Function, q: ca.SX, dq: ca.SX, release_ddq: ca.SX, wind: ca.SX,
-                 follow: ca.SX) -> ca.SX:
+                 follow: ca.SX, acceleration: ca.SX | float = 0.0) -> ca.SX:
     """The torques [N·m] of the stroke's :data:`LOADS` loads (see the module's docstring),
-    stacked (``LOADS · n``): the release; halfway through the ramp, at speed and at rest; the
-    same halfway through the stop; ``q_pre`` and ``q_post`` at rest."""
+    stacked (``LOADS · n``): the release; at each of :data:`SHARES` of the ramp, then of the
+    stop, at speed and at rest, each without and with the path acceleration ``acceleration``
+    (backward in the stop); ``q_pre`` and ``q_post`` at rest."""
     rest = ca.SX.zeros(q.numel())
-    ramp, stop = q - 0.5 * wind * dq, q + 0.5 * follow * dq
-    return ca.vertcat(torques(q, dq, release_ddq), torques(ramp, dq, rest), torques(ramp, rest, rest),
-                      torques(stop, dq, rest), torques(stop, rest, rest), torques(q - wind * dq, rest, rest),
-                      torques(q + follow * dq, rest, rest))
+    loads = [torques(q, dq, release_ddq)]
+    for share in SHARES:
+        for point, ddq in ((q - share * wind * dq, acceleration * dq), (q + share * follow * dq, -acceleration * dq)):
+            loads += [torques(point, speed, pushed) for speed in (dq, rest) for pushed in (rest, ddq)]
+    return ca.vertcat(*loads, torques(q - wind * dq, rest, rest), torques(q + follow * dq, rest, rest))

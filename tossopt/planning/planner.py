@@ -50,8 +50,9 @@ ROBUST_JITTER = 0.02
 """The release jitter [s] a robust planner's throws bear unless told otherwise (a WSG 50 on a
 fieldbus: a few milliseconds; the robustness benchmark's studied range: ±20 ms)."""
 SEARCH_BUDGET = 2000
-"""IPOPT iterations one :meth:`Planner.plan` call may spend on its starts (each polish takes
-10–60; the budget bounds work, not time, so a request always gets the same answer)."""
+"""IPOPT iterations one :meth:`Planner.plan` call may spend on the warm and the table's starts
+(each polish takes 10–60; the budget bounds work, not time, so a request always gets the same
+answer). A refusal's evidence is solved and tried all the same (see :mod:`.search`)."""
 
 
 class Planner:
@@ -87,6 +88,7 @@ class Planner:
         self.problem = ThrowProblem(self.kinematics, collision_free_limits(robot), line, settings,
                                     robust=self.robust)
         self._loaded: ThrowProblem | None = None
+        self._torques = torque_function(robot.model)
         self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size
@@ -102,9 +104,7 @@ class Planner:
             return []
         mine = self.robot.limits
         out = []
-        for profile in LIMIT_PROFILES:
-            if profile == mine.name:
-                continue
+        for profile in (name for name in LIMIT_PROFILES if name != mine.name):
             try:
                 other = load_robot(self.robot.name, profile).limits
             except TossoptError:  # this robot ships no such profile
@@ -138,14 +138,14 @@ class Planner:
     @property
     def loaded_problem(self) -> ThrowProblem:
         """The same problem with the stroke's torques bounded too (:mod:`.loads`), for the throws
-        the torque check refused: built and compiled on first use (its seven inverse-dynamics
+        the torque check refused: built and compiled on first use (its 27 inverse-dynamics
         loads would double the plain problem's time, on arms whose torques seldom bind)."""
         if self._loaded is None:
             with self._lock:
                 if self._loaded is None:
                     plain = self.problem
                     loaded = ThrowProblem(self.kinematics, plain.limits, plain.stroke, plain.settings,
-                                          robust=self.robust, torques=torque_function(self.robot.model))
+                                          robust=self.robust, torques=self._torques)
                     loaded.compile()
                     self._loaded = loaded
         return self._loaded
@@ -157,7 +157,7 @@ class Planner:
             with self._lock:
                 if self._table is None:
                     self._table = ReleaseTable(self.kinematics, self.problem.limits, self.problem.settings,
-                                               self.problem.stroke, size=self._table_size)
+                                               self.problem.stroke, size=self._table_size, torques=self._torques)
         return self._table
 
     # -- planning -------------------------------------------------------------------------------
@@ -251,11 +251,10 @@ class Planner:
         """The reach problem at ``heading`` and ``height``, warm-started from the reach map's
         farthest corner around them (from the table's throws where the map has none); none
         (0 m) where the completed map has no throw at any corner around them."""
-        around = self.reach_map.corners(height, request, solve=False) if self.reach_map.is_complete else None
-        if around is not None and all(c.solution is None for c in around):
+        if self.reach_map.is_complete and all(
+                c.solution is None for c in self.reach_map.corners(height, request) or []):
             return Reach(0.0)
-        corner = reach.nearest_corner(self, height, request)
-        return reach.solve(self, heading, height, request, warm=corner)
+        return reach.solve(self, heading, height, request, warm=reach.nearest_corner(self, height, request))
 
     def max_reach(self, heading: float, height: float,
                   approach_angle: float | tuple[float, float] | None = -math.pi / 4) -> tuple[float, np.ndarray]:
@@ -352,8 +351,10 @@ def plan(target: Any, approach_angle: float | tuple[float, float] | None = None,
             comparison with the seed's published table).
         stroke: ``"free"`` (every joint; default) or ``"seed"`` (the seed's A4/A6 stroke).
         warm_start: a previous plan of the same robot, typically for a neighbouring target.
-        budget: IPOPT iterations the search may spend (default :data:`SEARCH_BUDGET`); ``None``
-            for no bound.
+        budget: IPOPT iterations the search may spend on the warm and the table's starts
+            (default :data:`SEARCH_BUDGET`); ``None`` for no bound. A request they do not plan
+            is then tried from the evidence a refusal would report (the farthest throw, throws
+            at any angle), which has its own bounds.
         release_jitter: [s] the landing must stay within 2.5 cm when the ball leaves up to this
             early or late (an unknown gripper delay): the throw is planned so that the landing's
             first-order sensitivity to the release instant is zero (the path accelerates

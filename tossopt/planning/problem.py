@@ -172,7 +172,9 @@ class ThrowProblem:
         torque_ratios = ca.SX.zeros(0)
         if self.torques is not None:
             release_ddq = v["push"] * dq if self.robust else ca.SX.zeros(n)
-            torque_ratios = stroke_loads(self.torques, q, dq, release_ddq, wind, follow) / ca.repmat(lim.effort, LOADS)
+            # The ramps' path acceleration: Ruckig's at the true limits, up to n^(1/p) times the smooth one.
+            torque_ratios = stroke_loads(self.torques, q, dq, release_ddq, wind, follow,
+                                         n ** (1.0 / SMOOTH_NORM) / by_acceleration) / ca.repmat(lim.effort, LOADS)
             add("stroke_torque", torque_ratios, -TORQUE_SHARE, TORQUE_SHARE)
         # Clean release: the ball's motion relative to the gripper, in the gripper's axes.
         sin_cone = p[10]
@@ -182,7 +184,9 @@ class ThrowProblem:
             add(f"release_{name}_fingers", local[0] ** 2 - (sin_cone * norm) ** 2, -ca.inf, 0.0)
             add(f"release_{name}_palm", local[1] + sin_palm * norm, 0.0, ca.inf)
         add("release_finger_drift", local_acceleration[0] ** 2 - p[9] ** 2, -ca.inf, 0.0)
-        points = (q_pre, q - 0.5 * wind * dq, q, q + 0.5 * follow * dq, q_post)
+        # (a problem that bounds torques gets more: its throws hang the arm low to unload it)
+        shares = (0.5,) if self.torques is None else (0.25, 0.5, 0.75)
+        points = (q_pre, *[q - s * wind * dq for s in shares], q, *[q + s * follow * dq for s in shares], q_post)
         add("height", ca.vertcat(*[kin.position(point)[2] for point in points]), st.min_height, ca.inf)
         if self.stroke.kind != "free":
             assert self.stroke.pre is not None and self.stroke.post is not None
@@ -208,7 +212,7 @@ class ThrowProblem:
         self._bounds_of_each_kind()
         self.constraints = ca.Function("constraints", [x, p], [g, objective])
         self.release = ca.Function("release", [x], [position, velocity, vz_land, horizontal])
-        self._torque_ratios = ca.Function("torque_ratios", [x], [torque_ratios])
+        self._torque_ratios = ca.Function("torque_ratios", [x, p], [torque_ratios])
         self._compiled: CompiledNLP | None = None
 
     def compile(self, *, background: bool = True) -> None:
@@ -320,11 +324,15 @@ class ThrowProblem:
         value = x[self.layout[name]]
         return value if value.size > 1 or name in ("q", "dq") else float(value[0])
 
-    def torque_ratios(self, x: np.ndarray) -> np.ndarray:
-        """|τ| over the effort limits at the loads the problem bounds (:func:`.loads.stroke_loads`),
-        (LOADS, n); empty when it does not bound torques."""
-        return np.abs(np.array(self._torque_ratios(x))).reshape(-1, self.n) if self.torques is not None \
-            else np.zeros((0, self.n))
+    def torque_ratios(self, x: np.ndarray, acceleration_share: float = 1.0) -> np.ndarray:
+        """|τ| over the effort limits at the loads the problem bounds (:func:`.loads.stroke_loads`,
+        with the ramps at ``acceleration_share`` of the limits), (LOADS, n); empty when it does
+        not bound torques."""
+        if self.torques is None:
+            return np.zeros((0, self.n))
+        params = np.zeros(N_PARAMETERS)
+        params[11] = acceleration_share
+        return np.abs(np.array(self._torque_ratios(x, params))).reshape(-1, self.n)
 
     def push_of(self, x: np.ndarray) -> float:
         """The path's acceleration at release [1/s, the path in seconds at the release speed]

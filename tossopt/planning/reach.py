@@ -45,6 +45,10 @@ HEIGHT_STEP = 0.25
 """Height spacing [m] of the map's corners."""
 ANGLE_STEP = math.radians(5.0)
 """Approach-angle spacing [rad] of the map's corners (from −85° to −5°)."""
+BEYOND_ANY_ANGLE = 1.1
+"""... and, for a request that is refused at any angle too, farther than this share of the map's
+reach at any angle there (a refusal says that no angle was found: the searches at any angle
+to the target itself find throws the reach problem at any angle misses, so a margin)."""
 BEYOND = 0.97
 """A target farther than this share of the reach its cell's corners give at its height and angle
 (interpolated) is refused from the reach solved there (if beyond that too, and the table has no
@@ -161,9 +165,10 @@ class ReachMap:
                 return None
         return [self.corner(h, a) for h, a in keys]
 
-    def clearly_beyond(self, distance: float, height: float, request: AngleRequest) -> Reach | None:
+    def clearly_beyond(self, distance: float, height: float, request: AngleRequest, *,
+                       factor: float = BEYOND) -> Reach | None:
         """The farthest corner of the request's cells if they are known (refusals near them
-        solve them), one has a throw and ``distance`` is beyond :data:`BEYOND` times the reach
+        solve them), one has a throw and ``distance`` is beyond ``factor`` times the reach
         they give here (interpolated in height, and in angle for an exact one; the largest over
         a range's angles), else ``None``: a request that may plan never waits for the map (nor
         is refused by corners without a throw: the reach problem fails more often than a throw
@@ -176,7 +181,7 @@ class ReachMap:
         column = [(1 - w_height) * corners[k].distance + w_height * corners[n + k].distance for k in range(n)]
         here = (1 - w_angle) * column[0] + w_angle * column[-1] if w_angle is not None else max(column)
         farthest = max(corners, key=lambda r: r.distance)
-        return farthest if distance > BEYOND * here and farthest.solution is not None else None
+        return farthest if distance > factor * here and farthest.solution is not None else None
 
     # -- the whole map --------------------------------------------------------------------------
     def complete(self, *, progress: Callable[[int], None] | None = None) -> None:

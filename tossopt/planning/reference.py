@@ -11,6 +11,7 @@ import numpy as np
 
 from ..validation import AngleRequest
 from . import search
+from .loads import torque_function
 from .starts import Start, scored_angles, start_vector
 from .table import ReleaseTable
 
@@ -35,7 +36,7 @@ def exhaustive(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
     table = _REFERENCE_TABLES.get(id(planner))
     if table is None:
         table = ReleaseTable(planner.kinematics, problem.limits, problem.settings, problem.stroke,
-                             size=REFERENCE_TABLE_SIZE, seed=seed + 1)
+                             size=REFERENCE_TABLE_SIZE, seed=seed + 1, torques=torque_function(planner.robot.model))
         _REFERENCE_TABLES[id(planner)] = table
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
     scored = table.score(distance, float(target[2]), heading, scored_angles(request), robust=problem.robust)

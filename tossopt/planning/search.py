@@ -106,7 +106,7 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
     # The table is scored only if the given starts do not plan.
     plan = run(planner, record, itertools.chain(given, lazy_table_starts(planner, record),
                                                 plain_starts(planner, record)))
-    if plan is not None or record.budget_spent:
+    if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
     planner.reach_map.start()  # a refusal may follow: refusals beyond the completed map are quick
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
@@ -293,9 +293,10 @@ def out_of_reach(planner: PlannerParts, record: Record) -> bool:
             s.source == "table" for s in table_starts(planner, record.target, record.request, count=1)):
         return False
     if record.request.low > STEEPEST or record.request.high < 0.0:
-        # The farthest throw at the requested angle is a start of the farthest at any angle.
-        record.reach_any_angle = reach.solve(planner, record.heading, height, ANY_ANGLE, warm=record.reach,
-                                             warm_heading=record.heading)
+        farthest = planner.reach_map.clearly_beyond(record.distance, height, ANY_ANGLE, factor=reach.BEYOND_ANY_ANGLE)
+        if farthest is None:
+            return False
+        record.reach_any_angle = reach.solve(planner, record.heading, height, ANY_ANGLE, warm=farthest)
         if record.distance <= record.reach_any_angle.distance:
             return False  # within reach at some other angle: the angle range is worth a search
     return True

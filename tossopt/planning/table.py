@@ -38,6 +38,7 @@ from ..ballistics import GRAVITY
 from ..kinematics import FrameKinematics
 from ..robot import Limits
 from . import timing
+from .loads import TORQUE_SHARE
 from .problem import SMOOTH_NORM, Stroke
 from .settings import ProblemSettings
 
@@ -110,7 +111,8 @@ class ReleaseTable:
     """The table of one robot's kinematics, limits and stroke (see the module's docstring)."""
 
     def __init__(self, kinematics: FrameKinematics, limits: Limits, settings: ProblemSettings,
-                 stroke: Stroke, *, size: int | None = None, seed: int = 0) -> None:
+                 stroke: Stroke, *, size: int | None = None, seed: int = 0,
+                 torques: ca.Function | None = None) -> None:
         self.limits, self.settings, self.stroke = limits, settings, stroke
         n = kinematics.nq
         self.low = limits.position_lower + settings.position_margin
@@ -157,6 +159,16 @@ class ReleaseTable:
         self._normal_heading = np.arctan2(normal[:, 1], normal[:, 0])
         self._normal_slope = -normal[:, 2] / (np.hypot(normal[:, 0], normal[:, 1]) + 1e-12)
         self._radius2 = self.position[:, 0] ** 2 + self.position[:, 1] ** 2
+        self.gravity: np.ndarray | None = None
+        if torques is not None:
+            # The release torque g(q) + dqᵀ C(q) dq at rest acceleration (quadratic in dq).
+            tau = torques(qs, dqs, ca.SX.zeros(n))
+            coriolis = [0.5 * ca.hessian(tau[i], dqs)[0] for i in range(n)]
+            rows = ca.vertcat(ca.substitute(tau, dqs, ca.DM.zeros(n)), *[ca.vec(c) for c in coriolis])
+            loads = np.array(ca.Function("table_loads", [qs], [ca.substitute(rows, dqs, ca.DM.zeros(n))])
+                             .map(self.q.shape[0])(self.q.T)).T
+            self.gravity = loads[:, :n] / limits.effort
+            self.coriolis = loads[:, n:].reshape(-1, n, n, n) / limits.effort[None, :, None, None]
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
@@ -202,7 +214,8 @@ class ReleaseTable:
             acceleration = acceleration[keep]
         else:
             acceleration = np.einsum("nj,nijk,nk->ni", velocity, self.forms[chosen], velocity)
-        violation = self._release_violation(chosen, velocity, acceleration) + rough[keep]
+        violation = self._release_violation(chosen, velocity, acceleration) + rough[keep] \
+            + self._torque_violation(chosen, ratios * self.limits.velocity)
         return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios, velocity, acceleration,
                             turn, flight[keep], violation, count, push[keep] if robust else None)
 
@@ -250,6 +263,14 @@ class ReleaseTable:
         violation += np.maximum(-sin_palm - np.sum(palm * relative, axis=-1) / size, 0.0)
         return violation
 
+    def _torque_violation(self, rows: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """How far each throw's torques at release (at constant speed) are beyond
+        :data:`.loads.TORQUE_SHARE` of the effort limits (0 for a table without torques)."""
+        if self.gravity is None:
+            return np.zeros(rows.size)
+        tau = self.gravity[rows] + np.einsum("nj,nijk,nk->ni", dq, self.coriolis[rows], dq)
+        return np.sum(np.maximum(np.abs(tau) - TORQUE_SHARE, 0.0), axis=-1)
+
     def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray,
                     count: int | None, robust: bool = False) -> Scored:
         """:meth:`score` for a fixed stroke line: the launch direction is the line's own, so only
@@ -279,7 +300,8 @@ class ReleaseTable:
         if robust:  # the line fixes the joint velocity: only the push is free
             push, acceleration, timing_violation = timing.line_push(velocity, dq, acceleration, flight, self.limits)
             timing_violation = np.where(ok, timing_violation, 0.0)
-        release = self._release_violation(np.arange(N), velocity, acceleration)
+        release = self._release_violation(np.arange(N), velocity, acceleration) + self._torque_violation(
+            np.arange(N), dq)
         if robust:
             release = release + timing_violation
         mismatch = np.abs(arrives[:, None] - angles[None, :])  # (N, A)
