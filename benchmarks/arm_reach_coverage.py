@@ -82,9 +82,11 @@ def main() -> None:
     lines = [header("Reach and coverage of the arms of example-robot-data (datasheet limits)", command, env)]
     for robot in args.robot:
         t0 = time.perf_counter()
+        mapped = planner_domain.map_reach(((robot, "datasheet", "free"),))  # the workers load it
         rows = reach_map(robot, headings, args.workers)
         cover = coverage(robot, n, args.seed, args.workers)
-        results["arms"][robot] = {"reach": rows, "coverage": cover, "wall_time": time.perf_counter() - t0}
+        results["arms"][robot] = {"reach": rows, "coverage": cover, "wall_time": time.perf_counter() - t0,
+                                  "reach_map_time": mapped}
         table = []
         for height in HEIGHTS:
             cells = {r["heading"]: r for r in rows if r["height"] == height}

@@ -21,7 +21,8 @@ datasheet limits, 6 m under seed limits), heading uniform in (−π, π], height
    median and p99 of ``plan()``, the DE median and their ratios (targets: median ≤ DE median / 30,
    p99 ≤ DE median / 3); the warm-started median (a neighbour exactly 5 cm away planned with
    ``warm_start=`` the first plan; target ≤ 1 ms); the median time to a refusal (target ≤ 20 ms).
-   Every planner and its table is built, and one plan made, before anything is timed.
+   Every planner and its table is built, and one plan made, before anything is timed; every
+   planner's reach map is completed before section 1 (once per machine: kept in the cache).
 5. **Budget spent.** Refusals whose ``InfeasibleThrow.budget_spent`` is set, as a share of all
    requests (target ≤ 1 %).
 
@@ -397,22 +398,30 @@ def seed_grid(workers: int) -> dict[str, Any]:
             "budget_spent": sum(r["plan"]["budget_spent"] for r in rows)}
 
 
+def map_reach(configs: tuple[tuple[str, str, str], ...] = CONFIGS) -> dict[str, float]:
+    """Complete the reach map of every planner (once per machine: kept in the cache, so the
+    worker processes load it and every section sees the same map), timed [s]; 0 when cached."""
+    out = {}
+    for robot, limits, stroke in configs:
+        planner = planner_for(robot, limits, stroke)
+        t0 = time.perf_counter()
+        planner.reach_map.complete()
+        out[f"{robot}/{limits}/{stroke}"] = time.perf_counter() - t0
+        print(f"reach map {robot}/{limits}/{stroke}: {out[f'{robot}/{limits}/{stroke}']:.1f} s", flush=True)
+    return out
+
+
 def warm_up() -> dict[str, dict[str, float]]:
-    """Build every planner and its table, complete its reach map (once per machine: cached on
-    disk) and make one plan with each (timed, outside the statistics)."""
+    """Build every planner and its table and make one plan with each (timed, outside the statistics)."""
     out = {}
     for robot, limits, stroke in CONFIGS:
         t0 = time.perf_counter()
         planner = planner_for(robot, limits, stroke)
         built = time.perf_counter() - t0
         t0 = time.perf_counter()
-        planner.reach_map.complete()
-        mapped = time.perf_counter() - t0
-        t0 = time.perf_counter()
         with contextlib.suppress(Exception):  # the warm-up only loads code; its answer does not matter
             planner.plan(np.array([1.5, -0.5, 0.1]), math.radians(-40))
-        out[f"{robot}/{limits}/{stroke}"] = {"build_and_table": built, "reach_map": mapped,
-                                             "first_plan": time.perf_counter() - t0}
+        out[f"{robot}/{limits}/{stroke}"] = {"build_and_table": built, "first_plan": time.perf_counter() - t0}
     return out
 
 
@@ -591,7 +600,8 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
                    for r in mono["rows"] if r["datasheet"]["planned"] and not r["seed"]["planned"]]
     grid_misses = [[request_of(r).describe(), (r["plan"]["message"] or r["plan"]["crash"].strip().splitlines()[-1])
                     .replace("|", "\\|").replace("\n", " ")] for r in grid["rows"] if not r["plan"]["planned"]]
-    setup_rows = [[k, v["build_and_table"] * 1e3, v["first_plan"] * 1e3] for k, v in spd["setup"].items()]
+    setup_rows = [[k, v["build_and_table"] * 1e3, v["first_plan"] * 1e3, spd.get("reach_maps", {}).get(k, math.nan)]
+                  for k, v in spd["setup"].items()]
 
     command = " ".join(["python benchmarks/planner_domain.py", *sys.argv[1:]])
     md = header("The planner over the whole domain", command, env)
@@ -634,8 +644,9 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
            "throw that far may exist, so the figure is a lower bound, not a defect. Listed for the record.\n\n")
     md += (markdown_table(["source", "request"], [[f["source"], f["request"]] for f in noted])
            if noted else "None.") + "\n"
-    md += "\n## One-off costs (not in the statistics)\n\n" + markdown_table(
-        ["planner", "build + table [ms]", "first plan [ms]"], setup_rows) + "\n"
+    md += ("\n## One-off costs (not in the statistics)\n\nThe reach map is completed once per machine "
+           "(before the sections; 0 s where the cache had it).\n\n") + markdown_table(
+        ["planner", "build + table [ms]", "first plan [ms]", "reach map [s]"], setup_rows) + "\n"
     data = {"benchmark": "planner_domain", "quick": args.quick, "seed": args.seed, "workers": args.workers,
             "environment": env, "wall_time": wall, "targets": targets, "defects": found, "noted": noted,
             "budget": {"refusals": budget_refusals, "requests": budget_requests, "share": budget_share},
@@ -657,10 +668,12 @@ def main() -> None:
     n_speed = args.speed or (48 if args.quick else 480)
     env = environment()
     t0 = time.perf_counter()
+    mapped = map_reach()
     cov = coverage(n_cov, args.seed, args.workers)
     mono = monotone(n_mono, args.seed, args.workers)
     grid = seed_grid(args.workers)
     spd = speed(n_speed, args.seed)
+    spd["reach_maps"] = mapped
     wall = time.perf_counter() - t0
     md, data = report(args, env, cov, mono, grid, spd, wall)
     print()
