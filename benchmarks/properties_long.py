@@ -181,6 +181,20 @@ def warm_up() -> None:
                           flush=True)
 
 
+def map_reach() -> float:
+    """Complete every planner's reach map before the workers start (once per machine: kept in the
+    cache, which the workers load; a map completing during the run would change what a refusal
+    says between a request and its repeat). Returns the time [s]."""
+    from tossopt.planning.planner import get_planner
+
+    started = time.perf_counter()
+    for robot in ROBOTS:
+        for limits in LIMITS:
+            for stroke in STROKES:
+                get_planner(robot, limits, stroke).reach_map.complete()
+    return time.perf_counter() - started
+
+
 def unbounded(req: dict) -> dict:
     """The same request with no search budget: was a throw there?"""
     import tossopt
@@ -220,6 +234,7 @@ def main() -> None:
     results = []
     print(f"property run: {n} requests, {args.workers} process(es); each worker builds its planners first",
           flush=True)
+    mapped = map_reach()
     with get_context("spawn").Pool(args.workers, initializer=warm_up) as pool:
         started = time.perf_counter()
         progress = Progress(n, "properties")
@@ -244,7 +259,8 @@ def main() -> None:
         f" -n {n}" if args.n else "") + (f" --seed {args.seed}" if args.seed != 5 else "")
     md = header("Long property run", command, env)
     md += (f"\n{n} random requests (seed {args.seed}; see the script's docstring), {args.workers} processes, "
-           f"{wall:.0f} s. Wanted: no wrong plans, no untyped exceptions, budget-spent refusals at most "
+           f"{wall:.0f} s (the reach maps completed before, {mapped:.0f} s). Wanted: no wrong plans, no untyped "
+           "exceptions, budget-spent refusals at most "
            f"{BUDGET_REQUIRED:.0%} of the requests. Times are wall clock on a shared machine.\n\n")
     summary = [
         ["requests", n, ""],
@@ -293,7 +309,7 @@ def main() -> None:
     print()
     print(md)
     data = {"benchmark": "properties_long", "quick": args.quick, "n": n, "seed": args.seed,
-            "workers": args.workers, "wall_time": wall, "environment": env,
+            "workers": args.workers, "wall_time": wall, "reach_map_time": mapped, "environment": env,
             "summary": {"plans": plans, "wrong_plans": len(wrong), "untyped": len(untyped),
                         "budget_spent": budget, "budget_share": budget / n, "slowest_s": float(seconds.max())},
             "results": results, "unbounded": rechecked}
