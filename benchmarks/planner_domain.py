@@ -20,7 +20,9 @@ datasheet limits, 6 m under seed limits), heading uniform in (−π, π], height
    same targets, in one process, the two calls interleaved (which goes first alternates): the
    median and p99 of ``plan()``, the DE median and their ratios (targets: median ≤ DE median / 30,
    p99 ≤ DE median / 3); the warm-started median (a neighbour exactly 5 cm away planned with
-   ``warm_start=`` the first plan; target ≤ 1 ms); the median time to a refusal (target ≤ 20 ms).
+   ``warm_start=`` the first plan; target ≤ 1 ms); the median time to a refusal (target ≤ 20 ms);
+   and, apart, the median time to refuse half as many requests moved 4.5–6 m out under datasheet
+   limits (beyond the reach), the case the reach map answers without a search.
    Every planner and its table is built, and one plan made, before anything is timed; every
    planner's reach map is completed before section 1 (once per machine: kept in the cache).
 5. **Budget spent.** Refusals whose ``InfeasibleThrow.budget_spent`` is set, as a share of all
@@ -434,6 +436,20 @@ def neighbour(rng: np.random.Generator, target: tuple[float, float, float]) -> t
             return (float(point[0]), float(point[1]), float(point[2]))
 
 
+def beyond_reach(rng: np.random.Generator, n: int) -> list[dict[str, Any]]:
+    """``n`` requests 4.5–6 m out under datasheet limits (beyond the reach: 3.1–3.4 m at best),
+    every angle kind, each planned once cold: the time to refuse a target clearly out of reach."""
+    configs = tuple(c for c in CONFIGS if c[1] == "datasheet")
+    out = []
+    for request in sample_requests(rng, n, configs):
+        x, y, z = request.target
+        scale = rng.uniform(4.5, 6.0) / math.hypot(x, y)
+        far = Request(request.robot, request.limits, request.stroke, (x * scale, y * scale, z), request.angle,
+                      request.kind)
+        out.append({"request": asdict(far), **summary(attempt(far))})
+    return out
+
+
 def speed(n: int, seed: int) -> dict[str, Any]:
     from tossopt.baselines.seed import seed_plan
     from tossopt.robot import load_robot
@@ -469,6 +485,7 @@ def speed(n: int, seed: int) -> dict[str, Any]:
             row["warm"] = {"request": asdict(near), **summary(warm)}
         rows.append(row)
         ticker.step()
+    beyond = beyond_reach(rng, n // 2)
     cold_all = [r["cold"]["time"] for r in rows]
     cold_planned = [r["cold"]["time"] for r in rows if r["cold"]["planned"]]
     refusals = [r["cold"]["time"] for r in rows if r["cold"]["refused"]]
@@ -485,6 +502,8 @@ def speed(n: int, seed: int) -> dict[str, Any]:
             "warm_used": sum(bool(r["warm"]["planned"] and r["warm"].get("start") == "warm start")
                              for r in rows if r["warm"] is not None),
             "refusal_median": percentile(refusals, 50), "refusal_count": len(refusals),
+            "beyond_rows": beyond, "beyond_median": percentile([r["time"] for r in beyond if r["refused"]], 50),
+            "beyond_refused": sum(r["refused"] for r in beyond),
             "planned": len(cold_planned), "budget_spent": sum(r["cold"]["budget_spent"] for r in rows),
             "warm_budget_spent": sum(r["warm"]["budget_spent"] for r in rows if r["warm"] is not None)}
 
@@ -574,6 +593,9 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
         ["speed: median time to a refusal [ms]",
          f"{spd['refusal_median'] * 1e3:.1f} (of {spd['refusal_count']})", f"≤ {REFUSAL_REQUIRED * 1e3:g} ms",
          verdict(spd["refusal_median"] <= REFUSAL_REQUIRED)],
+        ["speed: median time to refuse a target beyond the reach [ms] (4.5–6 m, datasheet limits)",
+         f"{spd['beyond_median'] * 1e3:.1f} (of {spd['beyond_refused']} refused, {len(spd['beyond_rows'])} asked)",
+         "", ""],
         ["budget spent: refusals with `budget_spent`, share of requests",
          f"{budget_refusals}/{budget_requests} = {100 * budget_share:.2f} %", "≤ 1 %",
          verdict(budget_share <= BUDGET_REQUIRED)],
