@@ -53,12 +53,15 @@ def test_every_error_is_a_tossopt_error():
         assert issubclass(cls, tossopt.TossoptError)
 
 
-def test_the_cli_takes_a_budget_and_reports_a_spent_one_without_a_traceback(capsys):
+def test_the_cli_takes_a_budget_and_reports_a_refusal_without_a_traceback(capsys):
     from tossopt.cli import main
 
-    assert main(["plan", "2.2", "-0.4", "0.2", "--approach-deg", "-50", "--budget", "1"]) == 2
+    # A spent budget ends the table's throws; the refusal's evidence still plans this one.
+    assert main(["plan", "2.2", "-0.4", "0.2", "--approach-deg", "-50", "--budget", "1"]) == 0
+    capsys.readouterr()
+    assert main(["plan", "6", "0", "0", "--approach-deg", "-50", "--budget", "1"]) == 2
     err = capsys.readouterr().err
-    assert "budget" in err and "Traceback" not in err
+    assert "too far" in err and "Traceback" not in err
     with pytest.raises(SystemExit):
         main(["plan", "2.2", "-0.4", "0.2", "--budget", "lots"])
 
