@@ -502,8 +502,9 @@ def speed(n: int, seed: int) -> dict[str, Any]:
             "warm_used": sum(bool(r["warm"]["planned"] and r["warm"].get("start") == "warm start")
                              for r in rows if r["warm"] is not None),
             "refusal_median": percentile(refusals, 50), "refusal_count": len(refusals),
-            "beyond_rows": beyond, "beyond_median": percentile([r["time"] for r in beyond if r["refused"]], 50),
-            "beyond_refused": sum(r["refused"] for r in beyond),
+            "beyond_rows": beyond, "beyond_refused": sum(r["refused"] for r in beyond),
+            "beyond_median": {stroke: percentile([r["time"] for r in beyond if r["refused"]
+                                                  and r["request"]["stroke"] == stroke], 50) for stroke in STROKES},
             "planned": len(cold_planned), "budget_spent": sum(r["cold"]["budget_spent"] for r in rows),
             "warm_budget_spent": sum(r["warm"]["budget_spent"] for r in rows if r["warm"] is not None)}
 
@@ -593,9 +594,9 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
         ["speed: median time to a refusal [ms]",
          f"{spd['refusal_median'] * 1e3:.1f} (of {spd['refusal_count']})", f"≤ {REFUSAL_REQUIRED * 1e3:g} ms",
          verdict(spd["refusal_median"] <= REFUSAL_REQUIRED)],
-        ["speed: median time to refuse a target beyond the reach [ms] (4.5–6 m, datasheet limits)",
-         f"{spd['beyond_median'] * 1e3:.1f} (of {spd['beyond_refused']} refused, {len(spd['beyond_rows'])} asked)",
-         "", ""],
+        ["speed: median time to refuse a target beyond the reach [ms] (4.5–6 m, datasheet limits), free / seed "
+         "stroke", " / ".join(f"{spd['beyond_median'][s] * 1e3:.1f}" for s in STROKES)
+         + f" ({spd['beyond_refused']} of {len(spd['beyond_rows'])} refused)", "", ""],
         ["budget spent: refusals with `budget_spent`, share of requests",
          f"{budget_refusals}/{budget_requests} = {100 * budget_share:.2f} %", "≤ 1 %",
          verdict(budget_share <= BUDGET_REQUIRED)],
