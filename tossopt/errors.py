@@ -29,8 +29,9 @@ class InfeasibleThrow(TossoptError):
             search is local, so the true reach may be a little longer), if one was found.
         feasible_angles: ``(steepest, shallowest)`` approach angles [rad] of checked throws found
             to this target (angles outside may work too), or ``None`` if none was found.
-        budget_spent: whether the search ended because its iteration budget was spent (then
-            a throw may still exist: ``plan(..., budget=None)`` searches without a bound).
+        budget_spent: whether the search's iteration budget was spent and the evidence does not
+            explain the refusal (then a throw may still exist: ``plan(..., budget=None)``
+            searches without a bound).
     """
 
     def __init__(
