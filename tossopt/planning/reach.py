@@ -258,8 +258,13 @@ class ReachMap:
 
     # -- on disk --------------------------------------------------------------------------------
     def _load(self) -> None:
-        """Merge the corners on disk in, if the file changed since last read."""
-        if self._path is None or self.is_complete:
+        """Merge the corners on disk in, unless the map is complete already (see :meth:`_merge`)."""
+        if not self.is_complete:
+            self._merge()
+
+    def _merge(self) -> None:
+        """Merge the corners on disk in (the farther of each), if the file changed since last read."""
+        if self._path is None:
             return
         with contextlib.suppress(OSError, ValueError, KeyError, EOFError):
             changed = self._path.stat().st_mtime_ns
@@ -277,11 +282,8 @@ class ReachMap:
         """Write the known corners, merged with what another process wrote meanwhile (the farther of each)."""
         if self._path is None:
             return
-        complete = self.is_complete
-        self.is_complete = False  # (so that _load merges)
-        self._load()
+        self._merge()
         with self._lock:
-            self.is_complete |= complete
             corners, complete = dict(self._corners), self.is_complete
         with contextlib.suppress(OSError):
             _write(self._path, corners, complete, self._planner.problem.size)
