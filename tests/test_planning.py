@@ -46,6 +46,27 @@ def test_a_table_throw_lands_on_its_target_at_its_angle_by_pinocchio():
     assert checked >= 10
 
 
+def test_a_line_table_throw_inside_a_range_meets_every_constraint_as_it_stands():
+    """On the seed's stroke line the table's throw that arrives inside a requested range is a
+    start the problem takes as it is (its ramps run the whole line), so no IPOPT solve is needed."""
+    from tossopt.planning import starts
+    from tossopt.planning.problem import parameters
+
+    planner = get_planner("iiwa7", "seed", "seed")
+    feasible = 0
+    for target, bounds in (((2.5, 1.0, 0.5), (-70.0, -40.0)), ((-1.5, 3.0, -1.0), (-80.0, -45.0)),
+                           ((1.0, -2.0, 1.5), (-60.0, -30.0))):
+        request = parse_approach_angle(tuple(np.radians(bounds)))
+        params = parameters(np.array(target), request.tan_low, request.tan_high, settings=planner.problem.settings)
+        for start in starts.table_starts(planner, np.array(target), request, count=4):
+            if start.source == "table":
+                assert planner.problem.violation(start.x, params, exact_angle=False) <= 1e-9
+                feasible += 1
+    assert feasible >= 6
+    plan = planner.plan((2.5, 1.0, 0.5), tuple(np.radians((-70.0, -40.0))))
+    assert plan.solver.iterations == 0 and _lands(plan)
+
+
 def test_a_solution_vector_is_the_stroke_the_trajectory_moves():
     plan = tossopt.plan((1.6, -0.4, 0.1), np.radians(-50))
     problem = get_planner().problem

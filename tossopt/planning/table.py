@@ -48,6 +48,8 @@ ball above the lowest height are kept (about 3,400 for an iiwa). ``benchmarks/pl
 measured 64 of 90 requests planned with this size, 63 with 8,192 and with 16,384."""
 LINE_SIZE = 512
 """Release points along a fixed stroke line."""
+LINE_HEIGHTS = 257
+"""Points along a fixed stroke line at which the ball's height is kept (interpolated between)."""
 MIN_THROW = 0.1
 """Shortest horizontal throw [m] from the release point the closed form is used for (nearer, the
 launch heading is ill-defined)."""
@@ -118,6 +120,7 @@ class ReleaseTable:
         self.low = limits.position_lower + settings.position_margin
         self.high = limits.position_upper - settings.position_margin
         self.direction: np.ndarray | None = None
+        fractions = np.zeros(0)
         if stroke.kind == "free":
             sample = qmc.Sobol(n - 1, scramble=True, seed=seed).random(size or TABLE_SIZE)
             q = np.zeros((sample.shape[0], n))
@@ -138,6 +141,16 @@ class ReleaseTable:
         keep = out[:, 2] >= settings.min_height
         q, out = q[keep], out[keep]
         self.q = q
+        if self.direction is not None:
+            assert stroke.pre is not None and stroke.post is not None
+            # Where each row lies along the line (0: its start, 1: its end), and the ball's height
+            # along the whole line, for the heights the problem bounds along a stroke of the line.
+            self.fraction = fractions[keep]
+            along = np.linspace(0.0, 1.0, LINE_HEIGHTS)
+            ends = stroke.pre + along[:, None] * (stroke.post - stroke.pre)
+            ends[:, 0] = 0.0
+            self._line_height = (along, np.array(ca.Function("heights", [qs], [kinematics.position(qs)[2]])
+                                                 .map(along.size)(ends.T)).ravel())
         self.position = out[:, :3]
         rotation = out[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major
         self.finger_normal, self.palm_axis = rotation[:, :, 0].copy(), rotation[:, :, 1].copy()
@@ -175,20 +188,22 @@ class ReleaseTable:
 
     # -- scoring ----------------------------------------------------------------------------------
     def score(self, distance: float, height: float, heading: float, angles: np.ndarray, *,
-              count: int | None = None, robust: bool = False) -> Scored:
+              count: int | None = None, robust: bool = False, rows: np.ndarray | None = None) -> Scored:
         """Throws of the table's configurations to the target at ``distance`` [m] from the base
         axis, ``height`` [m] and ``heading`` [rad], at each of ``angles`` [rad] (negative): the
         best ``count`` (default all), best first. ``robust``: throws whose landing does not move
-        with the release instant (:func:`.timing.robust_release`)."""
+        with the release instant (:func:`.timing.robust_release`). ``rows``: score only these
+        of the table's configurations (default all)."""
         if self.direction is not None:
             return self._score_line(distance, height, heading, np.asarray(angles, float), count, robust)
         tan_a = np.tan(np.abs(np.asarray(angles, float))).repeat(2)[None, :]  # (1, B)
         branch = np.tile([1.0, -1.0], tan_a.size // 2)[None, :]
         # One step of the fixed point for every row, angle and branch; the rest for the most
         # promising of these throws only, each on its own from there on (arrays of shape (M, 1)).
-        rows = np.arange(len(self))
+        rows = np.arange(len(self)) if rows is None else np.asarray(rows, int)
         velocity, d, flight, ex, ey, ok = self._launch(rows, distance, height, tan_a, branch, 1, None)
-        peak = np.max(np.abs(velocity @ self.pinv_t), axis=-1)
+        pinv_t = self.pinv_t if rows.size == len(self) else self.pinv_t[rows]
+        peak = np.max(np.abs(velocity @ pinv_t), axis=-1)
         key = np.where(ok, peak, 10.0 + peak).ravel()
         best = np.argpartition(key, ROUGH_SELECT)[:ROUGH_SELECT] if key.size > ROUGH_SELECT else np.arange(key.size)
         local, column = np.divmod(best, tan_a.size)
@@ -274,7 +289,8 @@ class ReleaseTable:
     def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray,
                     count: int | None, robust: bool = False) -> Scored:
         """:meth:`score` for a fixed stroke line: the launch direction is the line's own, so only
-        its speed is free; the approach angle it gives is compared with the requested ones."""
+        its speed is free; the approach angle it gives is compared with the requested one (with
+        the span of several: a range)."""
         assert self.direction is not None
         N = len(self)
         p = self.position
@@ -304,20 +320,30 @@ class ReleaseTable:
             np.arange(N), dq)
         if robust:
             release = release + timing_violation
-        mismatch = np.abs(arrives[:, None] - angles[None, :])  # (N, A)
+        if angles.size > 1:  # a range, scored over the span of its angles: a throw inside it meets it
+            low, high = float(angles.min()), float(angles.max())
+            mismatch = (np.maximum(low - arrives, 0.0) + np.maximum(arrives - high, 0.0))[:, None]
+            angles = np.clip(arrives, low, high)[:, None]
+        else:
+            mismatch = np.abs(arrives[:, None] - angles[None, :])  # (N, 1)
+            angles = np.broadcast_to(angles[None, :], mismatch.shape)
         violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
         turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
-        A = angles.size
+        A = mismatch.shape[1]
         rows = np.arange(N).repeat(A)
-        return self._finish(rows, np.tile(angles, N), (dq / self.limits.velocity)[rows], velocity[rows],
+        ends = (self.fraction / scale, (1.0 - self.fraction) / scale)  # the stroke runs the whole line
+        return self._finish(rows, angles.ravel(), (dq / self.limits.velocity)[rows], velocity[rows],
                             acceleration[rows], turn[rows], flight[rows], violation.ravel(), count,
-                            None if push is None else push[rows])
+                            None if push is None else push[rows], line=(rows, *ends))
 
     def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, velocity: np.ndarray,
                 acceleration: np.ndarray, turn: np.ndarray, flight: np.ndarray, violation: np.ndarray,
-                count: int | None, push: np.ndarray | None = None) -> Scored:
-        """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``."""
+                count: int | None, push: np.ndarray | None = None,
+                line: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> Scored:
+        """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``;
+        ``line``: the rows' indices into the line's and the line's wind and follow times
+        (a fixed stroke line runs from its start to its end)."""
         lim, st = self.limits, self.settings
         dq = ratios * lim.velocity
         peak = np.max(np.abs(ratios), axis=1)
@@ -329,29 +355,39 @@ class ReleaseTable:
             ramp = 0.5 * by_acceleration + 0.5 * by_jerk / by_acceleration
         else:
             ramp = timing.pushed_ramp(push, by_acceleration, by_jerk)
-        ramp = ramp * (1 + 3 * st.stroke_margin) + 1e-3
+        if line is not None:  # the line's own ramps: each must be as long as the problem's (see .problem)
+            at, wind, follow = line[0], line[1][line[0]], line[2][line[0]]
+            spare = st.stroke_margin * (wind + follow) + 1e-6
+            violation = violation + np.maximum(ramp + spare - wind, 0.0) + np.maximum(ramp + spare - follow, 0.0)
+        else:
+            wind = follow = ramp = ramp * (1 + 3 * st.stroke_margin) + 1e-3
         q = self.q[rows]
         # The base joint turns the throw to its heading; a full turn either way where that fits better.
         over = np.full(rows.size, np.inf)
         base = turn
         for shift in (0.0, 2 * np.pi, -2 * np.pi):
             q0 = turn + shift
-            reach = ramp * np.abs(dq[:, 0])
+            reach = wind * np.abs(dq[:, 0])  # (a line's base joint does not move: 0)
             out = np.maximum(self.low[0] - (q0 - reach), 0.0) + np.maximum(q0 + reach - self.high[0], 0.0)
             better = out < over
             over, base = np.where(better, out, over), np.where(better, q0, base)
         q[:, 0] = base
-        r = ramp[:, None]
-        outside = (np.maximum(self.low - (q - r * dq), 0.0) + np.maximum(q - r * dq - self.high, 0.0)
-                   + np.maximum(self.low - (q + r * dq), 0.0) + np.maximum(q + r * dq - self.high, 0.0))
+        start, end = q - wind[:, None] * dq, q + follow[:, None] * dq
+        outside = (np.maximum(self.low - start, 0.0) + np.maximum(start - self.high, 0.0)
+                   + np.maximum(self.low - end, 0.0) + np.maximum(end - self.high, 0.0))
         violation = violation + outside[:, 1:].sum(axis=1) + over
-        # The ball's height along the stroke, to second order in the path (the problem checks five points).
-        z, vz, az = self.position[rows, 2], velocity[:, 2], acceleration[:, 2]
-        for s in (-1.0, -0.5, 0.5, 1.0):
-            violation += np.maximum(st.min_height - (z + s * ramp * vz + 0.5 * (s * ramp) ** 2 * az), 0.0)
+        if line is not None:  # the ball's height along the line at the points the problem bounds
+            f = self.fraction[at]
+            along, height = self._line_height
+            for point in (0.0, 0.5 * f, 0.5 * (1.0 + f), 1.0):
+                violation += np.maximum(st.min_height - np.interp(point, along, height), 0.0)
+        else:  # the ball's height along the stroke, to second order in the path (the problem checks five points)
+            z, vz, az = self.position[rows, 2], velocity[:, 2], acceleration[:, 2]
+            for s in (-1.0, -0.5, 0.5, 1.0):
+                violation += np.maximum(st.min_height - (z + s * ramp * vz + 0.5 * (s * ramp) ** 2 * az), 0.0)
         key = np.where(violation <= 0.0, peak, 10.0 + violation)
         pick = np.argpartition(key, count)[:count] if count is not None and count < key.size else np.arange(key.size)
         order = pick[np.argsort(key[pick], kind="stable")]
-        return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=ramp[order],
-                      follow=ramp[order], flight=flight[order], peak=peak[order], violation=violation[order],
+        return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=wind[order],
+                      follow=follow[order], flight=flight[order], peak=peak[order], violation=violation[order],
                       push=push[order])
