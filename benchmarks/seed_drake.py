@@ -2,6 +2,8 @@
 
     python benchmarks/seed_drake.py            # 175 targets (about 25 minutes on 2 cores)
     python benchmarks/seed_drake.py --quick    # 6 targets, written as seed_drake_quick.*
+    python benchmarks/seed_drake.py --variants-only   # part 2's pick-up and station rows alone (a few minutes),
+                                                      # written as seed_drake_variants.*
 
 Three parts, written to benchmarks/results/seed_drake.md/.json:
 
@@ -15,6 +17,11 @@ Three parts, written to benchmarks/results/seed_drake.md/.json:
    the stroke's own velocity, the WSG's own finger boxes, friction 0.5 and 2; the 0.1 ms step (ten
    times slower) and the seed's planner under other seeds of its differential evolution on the
    targets within 3 m; and the rebuilt planner's strokes beside those of the paper's saved plans.
+   Also on the targets within 3 m, what the rebuild leaves out: the ball's seat in the grasp after
+   a pick-up (5 and 10 mm nearer the palm or farther out along the fingers, 10 mm either way
+   across their thickness) and the station's own iiwa 7 and WSG 50 models (``drake_models``'
+   SDFs as Drake shipped them in 2020; Drake downloads the package on first use).
+   ``--variants-only`` runs only these, beside the seed's cell, into seed_drake_variants.md/.json.
 3. tossopt's throws after the ball leaves the fingers (``seed_drake_exit.py``): which touch the
    robot again in Drake, where and when, and how the fingers opened, beside MuJoCo.
 """
@@ -65,6 +72,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
 NEAR_ONLY = {"0.1 ms step (targets within 3 m)": ({"time_step": 1e-4}, None)}
 NEAR_ONLY |= {f"the planner's differential evolution with seed {seed} (targets within 3 m)": ({}, seed)
               for seed in (0, 1, 2, 3)}
+SEAT = {"y": "along the fingers (+: out towards their tips)", "z": "across the fingers' thickness"}
+LEFT_OUT: dict[str, dict[str, Any]] = {
+    f"ball seated {1e3 * offset:+g} mm {SEAT[axis]} (targets within 3 m)":
+        {"ball_offset": tuple(offset if a == axis else 0.0 for a in "xyz")}
+    for axis, offsets in (("y", (-0.01, -0.005, 0.005, 0.01)), ("z", (-0.01, 0.01))) for offset in offsets}
+LEFT_OUT["the station's iiwa 7 and WSG 50 (drake_models' SDFs as of 2020; targets within 3 m)"] = {"models": "station"}
+"""What the rebuild leaves out (the pick-up's seat, the station's models), each alone, within 3 m."""
+NEAR_ONLY |= {name: (changes, None) for name, changes in LEFT_OUT.items()}
 THRESHOLD = 3.0
 PAPER_PLANS = {
     "source": "the seed's saved results of its 700 runs (175 targets, 4 thresholds), from its public code",
@@ -122,11 +137,92 @@ def rms(values: list[float]) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if values else math.nan
 
 
+def summarise(throws: list[dict[str, Any]], names: list[str], near: list[int]
+              ) -> tuple[list[list[Any]], list[dict[str, Any]]]:
+    """Part 2's table rows and summaries, one per variant in ``names`` (``near``: the targets within 3 m)."""
+    rows, summary = [], []
+    for name in names:
+        mine = [t for t in throws if t["variant"] == name and t["landed"]]
+        close = [t for t in mine if t["index"] in near]
+        entry = {"variant": name, "landed": len(mine), "rms_xy_m": rms([t["xy_error"] for t in mine]),
+                 "near_rms_xy_m": rms([t["xy_error"] for t in close]),
+                 "rms_angle_deg": math.degrees(rms([t["angle_error"] for t in mine])),
+                 "short_fraction": float(np.mean([t["range_error"] < 0 for t in mine])) if mine else math.nan,
+                 "mean_decision_delay_ms": 1e3 * float(np.mean([t["decision_delay"] for t in mine])) if mine
+                 else math.nan,
+                 "mean_slip_mm": 1e3 * float(np.mean([t["slip"] for t in mine])) if mine else math.nan,
+                 "mean_release_speed_error_m_s": float(np.mean([t["release_speed_error"] for t in mine
+                                                                if math.isfinite(t["release_speed_error"])]))
+                 if mine else math.nan,
+                 "near_mean_tau_s": float(np.mean([t["tau"] for t in close])) if close else math.nan,
+                 "near_mean_lam": float(np.mean([t["lam"] for t in close])) if close else math.nan}
+        summary.append(entry)
+        rows.append([name, entry["landed"], f"{100 * entry['rms_xy_m']:.1f}", f"{100 * entry['near_rms_xy_m']:.1f}",
+                     f"{entry['rms_angle_deg']:.2f}", f"{100 * entry['short_fraction']:.0f}%",
+                     f"{entry['mean_decision_delay_ms']:.1f}", f"{entry['mean_slip_mm']:.2f}",
+                     f"{entry['mean_release_speed_error_m_s']:+.3f}", f"{entry['near_mean_tau_s']:.3f}",
+                     f"{entry['near_mean_lam']:.3f}"])
+    return rows, summary
+
+
+def drake_versions() -> dict[str, str]:
+    """The installed Drake's version and the ``drake_models`` commit it pins (where the station's SDFs come from)."""
+    import importlib.metadata
+
+    import pydrake
+
+    pin = Path(pydrake.__file__).parent / "share" / "drake" / "multibody" / "parsing" / "drake_models.json"
+    return {"drake": importlib.metadata.version("drake"), "drake_models": json.loads(pin.read_text())["commit"]}
+
+
+def variants_only(workers: int) -> None:
+    """Part 2's rows of what the rebuild leaves out (:data:`LEFT_OUT`), beside the seed's cell, within 3 m."""
+    env = environment() | drake_versions()
+    targets, _ = grid_targets("seed", False)
+    near = [i for i, t in enumerate(targets) if math.hypot(t[0], t[1]) <= 3.0 + 1e-9]
+    base = next(iter(VARIANTS))
+    names = [base, *LEFT_OUT]
+    jobs = [(i, tuple(map(float, targets[i])), name, LEFT_OUT.get(name, {}), None) for name in names for i in near]
+    started = time.perf_counter()
+    with Pool(workers) as pool:
+        throws = pool.map(throw_variant, jobs, chunksize=2)
+    wall = time.perf_counter() - started
+    rows, summary = summarise(throws, names, near)
+    mine = {t["index"]: t["range_error"] for t in throws if t["variant"] == base}
+    for row, entry in zip(rows, summary):
+        moved = [t["range_error"] - mine[t["index"]] for t in throws if t["variant"] == entry["variant"]]
+        entry["near_rms_change_m"] = rms(moved)
+        row.insert(4, f"{100 * entry['near_rms_change_m']:.1f}")
+    command = "python benchmarks/seed_drake.py --variants-only" + ("" if workers == 2 else f" --workers {workers}")
+    lines = [header("The seed's Drake cell: what the rebuild leaves out", command, env).rstrip("\n"), "",
+             f"Drake {env['drake']}, its `drake_models` at `{env['drake_models'][:10]}`. The seed's own Drake cell at "
+             f"the +{THRESHOLD:g}° threshold on the {len(near)} targets within 3 m, one difference at a time: the "
+             "ball seated off the grasp frame's origin (0.11 m along the gripper's y), where a pick-up could "
+             "have left it (the planner and the release still assume the origin, as the seed's did), and the "
+             "station's own iiwa 7 and WSG 50 models in place of the planner's URDF "
+             "(`tossopt.drake.seed_models`). Columns as in `seed_drake.md`'s part 2; \"change\": the RMS over the "
+             "targets of each landing's signed range error minus the seed's cell's. "
+             f"Wall time {wall:.0f} s on {workers} worker(s).", "",
+             markdown_table(["variant", "landed", "RMS XY [cm]", "≤ 3 m: RMS XY [cm]", "change [cm]",
+                             "RMS angle [°]", "short", "decision delay [ms]", "slip [mm]", "speed error [m/s]",
+                             "≤ 3 m: τ [s]", "≤ 3 m: λ"], rows)]
+    data = {"command": command, "environment": env, "workers": workers, "variants_wall_time_s": wall,
+            "threshold_deg": THRESHOLD, "variants": summary, "variant_throws": throws}
+    json_path, md_path = write_results("seed_drake_variants", False, data, "\n".join(lines))
+    print("\n".join(lines))
+    print(f"wrote {json_path} and {md_path}", file=sys.stderr)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--variants-only", action="store_true",
+                        help="only what the rebuild leaves out, beside the seed's cell, within 3 m")
     args = parser.parse_args()
+    if args.variants_only:
+        variants_only(args.workers)
+        return
     env = environment()
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as folder:
@@ -151,28 +247,7 @@ def main() -> None:
     with Pool(args.workers) as pool:
         throws = pool.map(throw_variant, jobs, chunksize=4)
     variant_time = time.perf_counter() - variant_started
-    rows, summary = [], []
-    for name in [*VARIANTS, *NEAR_ONLY]:
-        mine = [t for t in throws if t["variant"] == name and t["landed"]]
-        close = [t for t in mine if t["index"] in near]
-        entry = {"variant": name, "landed": len(mine), "rms_xy_m": rms([t["xy_error"] for t in mine]),
-                 "near_rms_xy_m": rms([t["xy_error"] for t in close]),
-                 "rms_angle_deg": math.degrees(rms([t["angle_error"] for t in mine])),
-                 "short_fraction": float(np.mean([t["range_error"] < 0 for t in mine])) if mine else math.nan,
-                 "mean_decision_delay_ms": 1e3 * float(np.mean([t["decision_delay"] for t in mine])) if mine
-                 else math.nan,
-                 "mean_slip_mm": 1e3 * float(np.mean([t["slip"] for t in mine])) if mine else math.nan,
-                 "mean_release_speed_error_m_s": float(np.mean([t["release_speed_error"] for t in mine
-                                                                if math.isfinite(t["release_speed_error"])]))
-                 if mine else math.nan,
-                 "near_mean_tau_s": float(np.mean([t["tau"] for t in close])) if close else math.nan,
-                 "near_mean_lam": float(np.mean([t["lam"] for t in close])) if close else math.nan}
-        summary.append(entry)
-        rows.append([name, entry["landed"], f"{100 * entry['rms_xy_m']:.1f}", f"{100 * entry['near_rms_xy_m']:.1f}",
-                     f"{entry['rms_angle_deg']:.2f}", f"{100 * entry['short_fraction']:.0f}%",
-                     f"{entry['mean_decision_delay_ms']:.1f}", f"{entry['mean_slip_mm']:.2f}",
-                     f"{entry['mean_release_speed_error_m_s']:+.3f}", f"{entry['near_mean_tau_s']:.3f}",
-                     f"{entry['near_mean_lam']:.3f}"])
+    rows, summary = summarise(throws, [*VARIANTS, *NEAR_ONLY], near)
 
     tossopt_drake = [r for r in part1["engine_throws"] if r["engine"] == "drake" and r["method"] == "tossopt"]
     from tossopt.eval.metrics import RECONTACT

@@ -30,6 +30,15 @@ def test_seed_cell_options_refuse_an_unknown_choice_saying_what_is_allowed() -> 
         SeedCellOptions(time_step=1.0)
     with pytest.raises(InvalidRequest, match="'urdf', 'wsg_sdf'"):
         SeedCellOptions(finger_geometry="robotiq")
+    with pytest.raises(InvalidRequest, match="ball_offset must be three values within"):
+        SeedCellOptions(ball_offset=(0.0, 0.02, 0.0))
+    with pytest.raises(InvalidRequest, match="ball_offset"):
+        SeedCellOptions(ball_offset=(0.0, 0.01))  # type: ignore[arg-type]
+    with pytest.raises(InvalidRequest, match="'urdf', 'station'"):
+        SeedCellOptions(models="iiwa14")
+    with pytest.raises(InvalidRequest, match="gripper must be 'wsg'"):
+        SeedCellOptions(models="station", gripper="profile")
+    assert SeedCellOptions(ball_offset=[0, 0.01, 0]).ball_offset == (0.0, 0.01, 0.0)  # type: ignore[arg-type]
 
 
 def test_the_wsg_sdf_fingers_are_its_boxes_with_their_inner_faces_where_the_urdfs_are() -> None:
@@ -89,6 +98,40 @@ def test_the_seed_decision_on_the_20_hz_tick_opens_no_earlier_than_straight_thro
     assert through.decision_delay - 1e-9 <= ticked.decision_delay <= through.decision_delay + 0.05 + 1e-3
     assert ticked.landed and through.landed
     assert ticked.range_error != pytest.approx(through.range_error, abs=1e-4)
+
+
+def test_the_ball_offset_seats_the_ball_there_in_the_grasp_and_moves_the_landing(pydrake, seed_throw) -> None:
+    from tossopt.drake.seed_cell import SeedCellOptions
+    from tossopt.drake.seed_throw import simulate_seed_drake
+
+    nominal = simulate_seed_drake(seed_throw, 3.0)
+    offset = (0.0, 0.01, -0.005)
+    seated = simulate_seed_drake(seed_throw, 3.0, SeedCellOptions(ball_offset=offset))
+    assert seated.landed and nominal.landed
+    # The release reads the arm, not the ball: it decides at the same instant, and the ball,
+    # 10 mm farther out on the same stroke, leaves faster and lands elsewhere.
+    assert seated.decision_delay == pytest.approx(nominal.decision_delay, abs=1e-9)
+    assert abs(seated.range_error - nominal.range_error) > 0.01
+    assert seated.slip < 0.01  # it stays where it was seated
+
+
+def test_the_ball_offset_is_where_the_cell_seats_the_ball_before_the_stroke(pydrake, seed_throw) -> None:
+    from pydrake.systems.analysis import Simulator
+
+    from tossopt.drake.seed_cell import SeedCellOptions, build_seed_cell
+    from tossopt.drake.seed_throw import grasp_pose, seat_robot_and_ball, seed_command
+
+    offset = np.array([0.0, -0.01, 0.01])
+    q_traj, t0 = seed_command(seed_throw)
+    cell = build_seed_cell(seed_throw.robot, q_traj, t0, 0.5, 0.0, SeedCellOptions(ball_offset=tuple(offset)))
+    simulator = Simulator(cell.diagram)
+    seat_robot_and_ball(cell, simulator.get_mutable_context(), seed_throw)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.5)  # halfway through the hold, before the stroke
+    plant_context = cell.plant.GetMyContextFromRoot(simulator.get_context())
+    ball = cell.plant.EvalBodyPoseInWorld(plant_context, cell.ball_body).translation()
+    rotation, origin = grasp_pose(seed_throw.robot, np.array([j.get_angle(plant_context) for j in cell.arm_joints]))
+    np.testing.assert_allclose(rotation.T @ (ball - origin), offset, atol=5e-4)
 
 
 def test_a_panda_plan_throws_in_the_drake_engine_with_its_own_joints_and_gripper_force(pydrake) -> None:

@@ -7,9 +7,9 @@ from the same Drake systems, around the planner's URDF and the seed's ball:
   its penalty defaults (stiffness and damping estimated from the 1 mm penetration allowance,
   1e-4 m/s stiction tolerance): the station's plant of 2020, which had no other solver. Only
   the ball collides, and only with the gripper (the seed's arm was ``iiwa7_no_collision``):
-  the URDF's finger boxes, or those of the WSG's own SDF (:mod:`tossopt.drake.seed_parts`).
-  No effort limits (the seed's Drake ignored them); the URDF's position ranges stay, as the
-  seed's SDF had them.
+  the URDF's finger boxes, or those of the WSG's own SDF (:mod:`tossopt.drake.seed_parts`); or
+  the station's own iiwa 7 and WSG 50 models (:mod:`tossopt.drake.seed_models`). No effort
+  limits (the seed's Drake ignored them); the position ranges stay, as the seed's SDF had them.
 * **Arm**: the joint-position command goes through a ``StateInterpolatorWithDiscreteDerivative``
   at the plant's step (the desired velocity is the command's backward difference) into Drake's
   ``InverseDynamicsController`` with kp 100, ki 1, kd 20 and no reference acceleration, on a
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,20 +43,17 @@ from ..robot import Robot
 from ..sim.gripper import GripperSettings
 from ..sim.release import launch_angle
 from .cell import require_drake
-from .seed_parts import (
-    FINGER_GEOMETRIES,
-    GRIPPER_CLOSED,
-    GRIPPER_OPEN,
-    GRIPPERS,
-    ProfileGripperSystem,
-    wsg_finger_urdf,
-)
+from .seed_models import MODELS, add_robot, arm_joints, controller_plant, finger_sides
+from .seed_parts import FINGER_GEOMETRIES, GRIPPER_CLOSED, GRIPPER_OPEN, GRIPPERS, ProfileGripperSystem
 
 CONTACT_SOLVERS = ("tamsi", "sap")
 REST_SPEED = 0.01
 """Below this ball speed [m/s] the release does not read the launch angle: the direction of a ball
 at rest is noise. The seed's state machine was armed during its 1 s hold at the pre-throw pose and
 never opened there in its runs; here the arm's rest noise would open it at random."""
+MAX_BALL_OFFSET = 0.015
+"""The largest offset of the ball's seat from the grasp frame [m] per axis: half the URDF fingers'
+thickness (30 mm), well inside their length, so the pads still hold the ball across its centre."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +76,12 @@ class SeedCellOptions:
         analytic_reference: the arm tracks the stroke's own velocity and acceleration (as
             tossopt's controller does) instead of the command's backward difference.
         kp, ki, kd: the inverse-dynamics controller's gains.
+        models: one of :data:`~tossopt.drake.seed_models.MODELS`: the planner's URDF, or the
+            station's own iiwa 7 and WSG 50 (with Drake's WSG controller and its own fingers).
+        ball_offset: the ball's centre from the grasp frame's origin, in that frame [m] (3,):
+            where a pick-up left it; the seed's planner and release still assume the origin
+            (0.11 m along the gripper's y), as the seed's did. Each component within
+            ±:data:`MAX_BALL_OFFSET`.
     """
 
     time_step: float = 1e-3
@@ -95,18 +97,29 @@ class SeedCellOptions:
     kp: float = 100.0
     ki: float = 1.0
     kd: float = 20.0
+    ball_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    models: str = "urdf"
 
     def __post_init__(self) -> None:
         if not 1e-5 <= self.time_step <= 1e-2:
             raise InvalidRequest(f"time_step must lie in [1e-5, 1e-2] s, got {self.time_step!r}")
         for name, allowed in (("contact_solver", CONTACT_SOLVERS), ("gripper", GRIPPERS),
                               ("finger_geometry", FINGER_GEOMETRIES),
-                              ("velocity_estimate", ("true", "difference"))):
+                              ("velocity_estimate", ("true", "difference")), ("models", MODELS)):
             if getattr(self, name) not in allowed:
                 raise InvalidRequest(f"{name} must be one of {', '.join(map(repr, allowed))}, "
                                      f"got {getattr(self, name)!r}")
         if not self.gripper_period > 0:
             raise InvalidRequest(f"gripper_period must be positive [s], got {self.gripper_period!r}")
+        if self.models == "station" and (self.gripper, self.finger_geometry) != ("wsg", "urdf"):
+            raise InvalidRequest("models='station' brings the WSG 50's own fingers under Drake's WSG controller: "
+                                 f"gripper must be 'wsg' and finger_geometry 'urdf', got {self.gripper!r}, "
+                                 f"{self.finger_geometry!r}")
+        offset = tuple(float(v) for v in self.ball_offset)
+        if len(offset) != 3 or not all(abs(v) <= MAX_BALL_OFFSET for v in offset):
+            raise InvalidRequest(f"ball_offset must be three values within ±{MAX_BALL_OFFSET} m (x, y, z in the "
+                                 f"grasp frame), got {self.ball_offset!r}")
+        object.__setattr__(self, "ball_offset", offset)
 
     def changed(self, **changes: Any) -> SeedCellOptions:
         """These options with ``changes`` applied."""
@@ -167,40 +180,14 @@ class SeedCell:
     release: Any
     ball_log: Any
     robot_log: Any
-    robot_instance: Any
+    robot_instances: tuple[Any, ...]
     ball_body: Any
     arm_joints: tuple[Any, ...]
     finger_joints: tuple[Any, ...]
+    finger_closed: tuple[float, float]
+    arm_positions: tuple[int, ...]
     grasp_frame: Any
     start_time: float
-
-
-def _welded_controller_plant(robot: Robot, grip: float) -> Any:
-    """The arm with its fingers welded shut on the ball's width: the inverse-dynamics model."""
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
-
-    plant = MultibodyPlant(0.0)
-    instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
-    plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
-    for name in robot.gripper["finger_joints"]:
-        joint = plant.GetJointByName(name, instance)
-        prismatic: Any = joint
-        parent, child = joint.frame_on_parent(), joint.frame_on_child()
-        offset: Any = grip * np.asarray(prismatic.translation_axis())
-        plant.RemoveJoint(joint)
-        plant.WeldFrames(parent, child, RigidTransform(offset))
-    for name in list(robot.model.names)[1:]:
-        joint = plant.GetJointByName(name, instance)
-        plant.AddJointActuator(f"{name}_motor", joint, math.inf)
-    plant.Finalize()
-    return plant
-
-
-def _root(plant: Any, instance: Any) -> Any:
-    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices(instance)}
-    return next(plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children)
 
 
 def _ball_properties(options: SeedCellOptions) -> Any:
@@ -235,7 +222,6 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, RoleAssign, Sphere
     from pydrake.manipulation import SchunkWsgPositionController
     from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.multibody.tree import SpatialInertia
     from pydrake.systems.controllers import InverseDynamicsController
@@ -256,25 +242,21 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
                                   discrete_contact_approximation=options.contact_solver)
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY])
-    if options.finger_geometry == "urdf":
-        instance = Parser(plant).AddModels(Path(robot.urdf_path))[0]
-    else:
-        instance = Parser(plant).AddModelsFromString(wsg_finger_urdf(robot), "urdf")[0]
-    plant.WeldFrames(plant.world_frame(), _root(plant, instance).body_frame())
+    instances, grasp_frame = add_robot(plant, robot, options.models, options.finger_geometry)
     ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
                               SpatialInertia.SolidSphereWithMass(robot.ball.mass, robot.ball.radius))
     plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(robot.ball.radius), "ball",
                                     _ball_properties(options))
-    arm = tuple(plant.GetJointByName(name, instance) for name in list(robot.model.names)[1:])
-    fingers = tuple(plant.GetJointByName(name, instance) for name in robot.gripper["finger_joints"])
-    for joint in (*arm, *fingers):
-        plant.AddJointActuator(f"{joint.name()}_motor", joint, math.inf)  # no effort limits, as in the seed
+    arm, fingers = arm_joints(plant, robot, instances, options.models)
+    if options.models == "urdf":
+        for joint in (*arm, *fingers):
+            plant.AddJointActuator(f"{joint.name()}_motor", joint, math.inf)  # no effort limits, as in the seed
     plant.Finalize()
 
     # Only the gripper (its palm and fingers) collides with the ball, as on iiwa7_no_collision.
     gripper_bodies = {j.child_body().index() for j in fingers} | {fingers[0].parent_body().index()}
     robot_geometries, arm_geometries = [], []
-    for index in plant.GetBodyIndices(instance):
+    for index in (b for instance in instances for b in plant.GetBodyIndices(instance)):
         for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
             robot_geometries.append(geometry)
             if index not in gripper_bodies:
@@ -284,14 +266,17 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     filters.ExcludeBetween(GeometrySet(arm_geometries), GeometrySet(plant.GetCollisionGeometriesForBody(ball)))
     scene_graph.collision_filter_manager().Apply(filters)
 
-    n = plant.num_positions(instance)
-    n_state = 2 * n
-    start = min(j.position_start() for j in (*arm, *fingers))
-    arm_q = [j.position_start() - start for j in arm]
-    arm_v = [n + j.velocity_start() - start for j in arm]
-    finger_q = [j.position_start() - start for j in fingers]
-    finger_v = [n + j.velocity_start() - start for j in fingers]
-    state = plant.get_state_output_port(instance)
+    # The robot's state as [arm q, finger q, arm v, finger v], from the plant's whole state.
+    nq, n_state = len(arm), 2 * (len(arm) + len(fingers))
+    arm_q, finger_q = list(range(nq)), [nq, nq + 1]
+    arm_v, finger_v = [nq + 2 + i for i in range(nq)], [2 * nq + 2, 2 * nq + 3]
+    rows = [j.position_start() for j in (*arm, *fingers)]
+    rows += [plant.num_positions() + j.velocity_start() for j in (*arm, *fingers)]
+    pick: Any = np.zeros((n_state, plant.num_multibody_states()))
+    pick[np.arange(n_state), rows] = 1.0
+    robot_state = builder.AddSystem(MatrixGain(pick))
+    builder.Connect(plant.get_state_output_port(), robot_state.get_input_port())
+    state = robot_state.get_output_port()
 
     def selector(rows: list[int], signs: list[float] | None = None) -> Any:
         matrix: Any = np.zeros((len(rows), n_state))
@@ -302,11 +287,11 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     arm_state = selector(arm_q + arm_v)
     builder.Connect(state, arm_state.get_input_port())
     grip = robot.ball.radius
-    controller_plant = _welded_controller_plant(robot, grip)
-    nq = len(arm)
+    left_side, right_side = finger_sides(options.models)
     kp, ki, kd = (np.full(nq, value) for value in (options.kp, options.ki, options.kd))
     make_idc: Any = InverseDynamicsController
-    idc: Any = builder.AddSystem(make_idc(controller_plant, kp, ki, kd, options.analytic_reference))
+    idc: Any = builder.AddSystem(make_idc(controller_plant(robot, grip, options.models), kp, ki, kd,
+                                          options.analytic_reference))
     measured = arm_state
     if options.velocity_estimate == "difference":
         position_only = selector(arm_q)
@@ -338,12 +323,12 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
     builder.Connect(idc.get_output_port_control(), actuation.get_input_port(0))
     if options.gripper == "wsg":
         wsg: Any = builder.AddSystem(SchunkWsgPositionController(time_step=options.gripper_period))
-        # Drake's WSG convention: width = q_right − q_left; this URDF opens both fingers positive.
-        wsg_state = selector(finger_q + finger_v, [-1.0, 1.0, -1.0, 1.0])
+        # Drake's WSG convention: width = q_right − q_left; the URDF opens both fingers positive.
+        wsg_state = selector(finger_q + finger_v, [-left_side, right_side, -left_side, right_side])
         builder.Connect(state, wsg_state.get_input_port())
         builder.Connect(wsg_state.get_output_port(), wsg.get_state_input_port())
         builder.Connect(command, wsg.get_desired_position_input_port())
-        flip_matrix: Any = np.diag([-1.0, 1.0])
+        flip_matrix: Any = np.diag([-left_side, right_side])
         flip = builder.AddSystem(MatrixGain(flip_matrix))
         builder.Connect(wsg.get_generalized_force_output_port(), flip.get_input_port())
         builder.Connect(flip.get_output_port(), actuation.get_input_port(1))
@@ -354,15 +339,16 @@ def build_seed_cell(robot: Robot, q_traj: Any, start_time: float, planned_launch
         builder.Connect(command, profile.get_input_port(0))
         builder.Connect(state, profile.get_input_port(1))
         builder.Connect(profile.get_output_port(), actuation.get_input_port(1))
-    builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port(instance))
+    builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
     ball_log = builder.AddSystem(VectorLogSink(13, 1e-3))
     builder.Connect(plant.get_state_output_port(plant.GetModelInstanceByName("ball")), ball_log.get_input_port())
     robot_log = builder.AddSystem(VectorLogSink(n_state, 1e-3))
     builder.Connect(state, robot_log.get_input_port())
     diagram = builder.Build()
     return SeedCell(robot=robot, options=options, diagram=diagram, plant=plant, release=release, ball_log=ball_log,
-                    robot_log=robot_log, robot_instance=instance, ball_body=ball, arm_joints=arm,
-                    finger_joints=fingers, grasp_frame=plant.GetFrameByName(robot.object_frame, instance),
+                    robot_log=robot_log, robot_instances=tuple(instances), ball_body=ball, arm_joints=arm,
+                    finger_joints=fingers, finger_closed=(left_side * grip, right_side * grip),
+                    arm_positions=tuple(arm_q), grasp_frame=grasp_frame,
                     start_time=float(start_time))
 
 

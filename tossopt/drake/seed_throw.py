@@ -4,7 +4,8 @@ The seed's command (its ``benchmark.py``): a 1 s hold at the pre-throw pose (ten
 stroke as 30 evenly spaced knots of the constant-velocity interpolation from ``q_pre`` to
 ``q_post`` over τ, all through Drake's ``PiecewisePolynomial.CubicShapePreserving`` (so the
 first stroke interval, τ/29, ramps up from rest). The throw starts with the ball held at the
-pre-throw pose (the seed's pick-up and transit phases are left out). The seed's measurement,
+pre-throw pose (the seed's pick-up and transit phases are left out; ``SeedCellOptions.ball_offset``
+seats the ball where a pick-up could have left it). The seed's measurement,
 from the ball's position logged at 1 kHz:
 
 * landing: the last sample at which the ball is above the target's height;
@@ -27,7 +28,7 @@ import numpy as np
 from ..ballistics import seed_prediction
 from ..baselines.seed_sim import SeedThrow
 from ..robot import Robot
-from .seed_cell import SeedCellOptions, build_seed_cell, planned_launch_angle
+from .seed_cell import SeedCell, SeedCellOptions, build_seed_cell, planned_launch_angle
 
 HOLD = 1.0
 """The seed's hold at the pre-throw pose before the stroke [s]."""
@@ -96,12 +97,7 @@ def simulate_seed_drake(throw: SeedThrow, threshold_deg: float = 0.0,
     simulator = Simulator(cell.diagram)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    for joint, value in zip(cell.arm_joints, throw.trajectory.q_pre):
-        joint.set_angle(plant_context, float(value))
-    for joint in cell.finger_joints:
-        joint.set_translation(plant_context, robot.ball.radius)
-    plant.SetFreeBodyPose(plant_context, cell.ball_body,
-                          plant.CalcRelativeTransform(plant_context, plant.world_frame(), cell.grasp_frame))
+    seat_robot_and_ball(cell, context, throw)
     simulator.Initialize()
     target = np.asarray(throw.target, dtype=float)
     _, planned_angle = seed_prediction(np.asarray(throw.release.position), release_velocity, target)
@@ -141,14 +137,29 @@ def simulate_seed_drake(throw: SeedThrow, threshold_deg: float = 0.0,
                            release_speed_error=speed_error, wall_time=time.perf_counter() - started)
 
 
+def seat_robot_and_ball(cell: SeedCell, context: Any, throw: SeedThrow) -> None:
+    """Put the arm at the throw's pre-throw pose, the fingers closed on the ball's width and the ball at
+    its seat (the grasp frame moved by ``cell.options.ball_offset``), in the diagram's ``context``."""
+    from pydrake.math import RigidTransform
+
+    plant = cell.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    for joint, value in zip(cell.arm_joints, throw.trajectory.q_pre):
+        joint.set_angle(plant_context, float(value))
+    for joint, value in zip(cell.finger_joints, cell.finger_closed):
+        joint.set_translation(plant_context, value)
+    grasp = plant.CalcRelativeTransform(plant_context, plant.world_frame(), cell.grasp_frame)
+    offset: Any = np.array(cell.options.ball_offset)
+    plant.SetFreeBodyPose(plant_context, cell.ball_body, grasp @ RigidTransform(offset))
+
+
 def _slip(cell, context, times: np.ndarray, positions: np.ndarray, decided: float) -> float:  # type: ignore[no-untyped-def]
     """The ball's displacement in the grasp frame from the first sample to the decision [m]."""
     robot_log = cell.robot_log.FindLog(context)
     k = min(int(np.searchsorted(times, decided)), len(times) - 1)
     offsets = []
     n = robot_log.data().shape[0] // 2
-    arm = [j.position_start() - min(x.position_start() for x in (*cell.arm_joints, *cell.finger_joints))
-           for j in cell.arm_joints]
+    arm = list(cell.arm_positions)
     for i in (0, k):
         q = robot_log.data()[:n, i][arm]
         rotation, origin = grasp_pose(cell.robot, q)
