@@ -2,8 +2,9 @@
 
     python benchmarks/seed_drake.py            # 175 targets (about 25 minutes on 2 cores)
     python benchmarks/seed_drake.py --quick    # 6 targets, written as seed_drake_quick.*
-    python benchmarks/seed_drake.py --variants-only   # part 2's pick-up and station rows alone (a few minutes),
-                                                      # written as seed_drake_variants.*
+    python benchmarks/seed_drake.py --variants-only   # the pick-up's seat and the station's models alone,
+                                                      # and the seat at every threshold (about 20 minutes on
+                                                      # 2 cores), written as seed_drake_variants.*
 
 Three parts, written to benchmarks/results/seed_drake.md/.json:
 
@@ -14,14 +15,15 @@ Three parts, written to benchmarks/results/seed_drake.md/.json:
    cell at the +3° threshold (the paper's best), over the same targets: the decision reaching the
    fingers only on the gripper's 20 Hz clock, tossopt's gripper (the WSG 50's datasheet opening),
    SAP contact at tossopt's stiffness, the velocity estimated by differencing, the arm tracking
-   the stroke's own velocity, the WSG's own finger boxes, friction 0.5 and 2; the 0.1 ms step (ten
-   times slower) and the seed's planner under other seeds of its differential evolution on the
-   targets within 3 m; and the rebuilt planner's strokes beside those of the paper's saved plans.
-   Also on the targets within 3 m, what the rebuild leaves out: the ball's seat in the grasp after
-   a pick-up (5 and 10 mm nearer the palm or farther out along the fingers, 10 mm either way
-   across their thickness) and the station's own iiwa 7 and WSG 50 models (``drake_models``'
-   SDFs as Drake shipped them in 2020; Drake downloads the package on first use).
-   ``--variants-only`` runs only these, beside the seed's cell, into seed_drake_variants.md/.json.
+   the stroke's own velocity, the WSG's own finger boxes, friction 0.5 and 2, and what the rebuild
+   leaves out: the ball's seat in the grasp after a pick-up (5 and 10 mm nearer the palm or
+   farther out along the fingers, 10 mm either way across their thickness) and the station's own
+   iiwa 7 and WSG 50 models (``drake_models``' SDFs as Drake shipped them in 2020; Drake
+   downloads the package on first use); the 0.1 ms step (ten times slower) and the seed's planner
+   under other seeds of its differential evolution on the targets within 3 m; and the rebuilt
+   planner's strokes beside those of the paper's saved plans. ``--variants-only`` runs only what
+   the rebuild leaves out, beside the seed's cell, and the two seats nearer the palm at every
+   threshold beside the paper's, into seed_drake_variants.md/.json (``--quick``: 6 targets).
 3. tossopt's throws after the ball leaves the fingers (``seed_drake_exit.py``): which touch the
    robot again in Drake, where and when, and how the fingers opened, beside MuJoCo.
 """
@@ -72,14 +74,16 @@ VARIANTS: dict[str, dict[str, Any]] = {
 NEAR_ONLY = {"0.1 ms step (targets within 3 m)": ({"time_step": 1e-4}, None)}
 NEAR_ONLY |= {f"the planner's differential evolution with seed {seed} (targets within 3 m)": ({}, seed)
               for seed in (0, 1, 2, 3)}
-SEAT = {"y": "along the fingers (+: out towards their tips)", "z": "across the fingers' thickness"}
+SEAT = {"y": "along the fingers (−: towards the palm)", "z": "across the fingers' thickness"}
 LEFT_OUT: dict[str, dict[str, Any]] = {
-    f"ball seated {1e3 * offset:+g} mm {SEAT[axis]} (targets within 3 m)":
-        {"ball_offset": tuple(offset if a == axis else 0.0 for a in "xyz")}
+    f"ball seated {1e3 * offset:+g} mm {SEAT[axis]}": {"ball_offset": tuple(offset * (a == axis) for a in "xyz")}
     for axis, offsets in (("y", (-0.01, -0.005, 0.005, 0.01)), ("z", (-0.01, 0.01))) for offset in offsets}
-LEFT_OUT["the station's iiwa 7 and WSG 50 (drake_models' SDFs as of 2020; targets within 3 m)"] = {"models": "station"}
-"""What the rebuild leaves out (the pick-up's seat, the station's models), each alone, within 3 m."""
-NEAR_ONLY |= {name: (changes, None) for name, changes in LEFT_OUT.items()}
+LEFT_OUT["the station's iiwa 7 and WSG 50 (drake_models' SDFs as of 2020)"] = {"models": "station"}
+"""What the rebuild leaves out (the seat a pick-up leaves the ball in, the station's models), each alone."""
+VARIANTS |= LEFT_OUT
+SEAT_SWEEP = {name: LEFT_OUT[name] for name in list(LEFT_OUT)[:2]}
+"""The seats nearer the palm, thrown at every threshold beside the seed's cell (``--variants-only``)."""
+THRESHOLDS = (-3.0, 0.0, 3.0, 6.0)
 THRESHOLD = 3.0
 PAPER_PLANS = {
     "source": "the seed's saved results of its 700 runs (175 targets, 4 thresholds), from its public code",
@@ -92,23 +96,25 @@ PAPER_PLANS = {
 """The paper's plans as its saved results give them: (least, median, largest); NaN where not saved."""
 
 
-def throw_variant(job: tuple[int, tuple[float, ...], str, dict[str, Any], int | None]) -> dict[str, Any]:
-    """One target's seed throw in one variant of the seed's Drake cell (``de_seed``: the planner's
-    differential evolution under another random seed; None for the seed's own, 43)."""
+def throw_variant(job: tuple[int, tuple[float, ...], str, dict[str, Any], int | None, float]) -> dict[str, Any]:
+    """One target's seed throw in one variant of the seed's Drake cell at a threshold [°] (``de_seed``: the
+    planner's differential evolution under another random seed; None for the seed's own, 43)."""
     from unittest import mock
 
     import tossopt.baselines.seed as seed_planner
     from tossopt.baselines.seed_sim import plan_seed_throw
     from tossopt.drake.seed_cell import SeedCellOptions
-    from tossopt.drake.seed_throw import simulate_seed_drake
+    from tossopt.drake.seed_throw import grasp_pose, simulate_seed_drake
 
-    index, target, name, changes, de_seed = job
+    index, target, name, changes, de_seed, threshold = job
     with mock.patch.object(seed_planner, "DE_SEED", seed_planner.DE_SEED if de_seed is None else de_seed):
         throw = plan_seed_throw(np.array(target))
-    result = simulate_seed_drake(throw, THRESHOLD, SeedCellOptions(**changes))
+    result = simulate_seed_drake(throw, threshold, SeedCellOptions(**changes))
     plan = throw.seed
+    fingers = grasp_pose(throw.robot, plan.release_q)[0][:, 1]  # the gripper's y axis in the world
     speeds = np.abs(plan.release_dq[[3, 5]])
-    return {"index": index, "target": list(target), "variant": name, "tau": plan.tau, "lam": plan.lam,
+    return {"index": index, "target": list(target), "variant": name, "threshold_deg": threshold,
+            "fingers_elevation_deg": math.degrees(math.asin(float(fingers[2]))), "tau": plan.tau, "lam": plan.lam,
             "joint_speed": float(np.max(speeds)), "release_speed": float(np.linalg.norm(plan.release_velocity)),
             "release_height": float(plan.release_position[2]),
             "planned_approach_deg": math.degrees(plan.approach_angle),
@@ -175,40 +181,73 @@ def drake_versions() -> dict[str, str]:
     return {"drake": importlib.metadata.version("drake"), "drake_models": json.loads(pin.read_text())["commit"]}
 
 
-def variants_only(workers: int) -> None:
-    """Part 2's rows of what the rebuild leaves out (:data:`LEFT_OUT`), beside the seed's cell, within 3 m."""
+def variants_only(workers: int, quick: bool) -> None:
+    """What the rebuild leaves out (:data:`LEFT_OUT`) beside the seed's cell at +3°, and the seats nearer the
+    palm (:data:`SEAT_SWEEP`) at every threshold beside the paper's, over the seed's 175 targets."""
+    from tossopt.baselines.seed_paper import paper_rows
+
     env = environment() | drake_versions()
-    targets, _ = grid_targets("seed", False)
+    targets, _ = grid_targets("seed", quick)
     near = [i for i, t in enumerate(targets) if math.hypot(t[0], t[1]) <= 3.0 + 1e-9]
     base = next(iter(VARIANTS))
     names = [base, *LEFT_OUT]
-    jobs = [(i, tuple(map(float, targets[i])), name, LEFT_OUT.get(name, {}), None) for name in names for i in near]
+    runs = [(name, THRESHOLD) for name in names]
+    runs += [(name, threshold) for name in (base, *SEAT_SWEEP) for threshold in THRESHOLDS if threshold != THRESHOLD]
+    jobs = [(i, tuple(map(float, t)), name, LEFT_OUT.get(name, {}), None, threshold) for name, threshold in runs
+            for i, t in enumerate(targets)]
     started = time.perf_counter()
     with Pool(workers) as pool:
-        throws = pool.map(throw_variant, jobs, chunksize=2)
+        throws = pool.map(throw_variant, jobs, chunksize=4)
     wall = time.perf_counter() - started
-    rows, summary = summarise(throws, names, near)
-    mine = {t["index"]: t["range_error"] for t in throws if t["variant"] == base}
+    at = [t for t in throws if t["threshold_deg"] == THRESHOLD]
+    rows, summary = summarise(at, names, near)
+    mine = {t["index"]: t["range_error"] for t in at if t["variant"] == base}
     for row, entry in zip(rows, summary):
-        moved = [t["range_error"] - mine[t["index"]] for t in throws if t["variant"] == entry["variant"]]
-        entry["near_rms_change_m"] = rms(moved)
-        row.insert(4, f"{100 * entry['near_rms_change_m']:.1f}")
-    command = "python benchmarks/seed_drake.py --variants-only" + ("" if workers == 2 else f" --workers {workers}")
+        own = [t for t in at if t["variant"] == entry["variant"]]
+        entry["near_rms_change_m"] = rms([t["range_error"] - mine[t["index"]] for t in own if t["index"] in near])
+        entry["near_mean_range_error_m"] = float(np.mean([t["range_error"] for t in own if t["index"] in near]))
+        entry["mean_slip_y_mm"] = 1e3 * float(np.mean([t["slip_offset"][1] for t in own]))
+        row[4:4] = [f"{100 * entry['near_rms_change_m']:.1f}", f"{100 * entry['near_mean_range_error_m']:+.1f}"]
+        row.insert(10, f"{entry['mean_slip_y_mm']:+.2f}")
+    paper = {r.threshold_deg: r for r in paper_rows()}
+    sweep = []
+    for name in (base, *SEAT_SWEEP):
+        for threshold in THRESHOLDS:
+            own = [t for t in throws if t["variant"] == name and t["threshold_deg"] == threshold and t["landed"]]
+            close = [t for t in own if t["index"] in near]
+            sweep.append([name, f"{threshold:+g}°", len(own), f"{100 * paper[threshold].rms_xy:.1f}",
+                          f"{100 * rms([t['xy_error'] for t in own]):.1f}", f"{100 * paper[threshold].near_rms_xy:.1f}",
+                          f"{100 * rms([t['xy_error'] for t in close]):.1f}",
+                          f"{paper[threshold].near_rms_angle_deg:.2f}",
+                          f"{math.degrees(rms([t['angle_error'] for t in close])):.2f}",
+                          f"{100 * np.mean([t['range_error'] < 0 for t in own]):.0f}%"])
+    elevation = np.array([t["fingers_elevation_deg"] for t in at if t["variant"] == base])
+    command = ("python benchmarks/seed_drake.py --variants-only" + (" --quick" if quick else "")
+               + ("" if workers == 2 else f" --workers {workers}"))
     lines = [header("The seed's Drake cell: what the rebuild leaves out", command, env).rstrip("\n"), "",
              f"Drake {env['drake']}, its `drake_models` at `{env['drake_models'][:10]}`. The seed's own Drake cell at "
-             f"the +{THRESHOLD:g}° threshold on the {len(near)} targets within 3 m, one difference at a time: the "
-             "ball seated off the grasp frame's origin (0.11 m along the gripper's y), where a pick-up could "
-             "have left it (the planner and the release still assume the origin, as the seed's did), and the "
-             "station's own iiwa 7 and WSG 50 models in place of the planner's URDF "
+             f"the +{THRESHOLD:g}° threshold on its {len(targets)} targets ({len(near)} within 3 m), one difference "
+             "at a time: the ball seated off the grasp frame's origin (0.11 m along the gripper's y), where a "
+             "pick-up could have left it (the planner and the release still assume the origin, as the seed's "
+             "did), and the station's own iiwa 7 and WSG 50 models in place of the planner's URDF "
              "(`tossopt.drake.seed_models`). Columns as in `seed_drake.md`'s part 2; \"change\": the RMS over the "
-             "targets of each landing's signed range error minus the seed's cell's. "
-             f"Wall time {wall:.0f} s on {workers} worker(s).", "",
-             markdown_table(["variant", "landed", "RMS XY [cm]", "≤ 3 m: RMS XY [cm]", "change [cm]",
-                             "RMS angle [°]", "short", "decision delay [ms]", "slip [mm]", "speed error [m/s]",
-                             "≤ 3 m: τ [s]", "≤ 3 m: λ"], rows)]
+             "targets within 3 m of each landing's signed range error minus the seed's cell's; \"range\": their "
+             "mean signed range error (+: overthrow); \"slip y\": the slip's mean component along the fingers "
+             f"(−: towards the palm). Wall time {wall:.0f} s on {workers} worker(s) for both tables.", "",
+             markdown_table(["variant", "landed", "RMS XY [cm]", "≤ 3 m: RMS XY [cm]", "≤ 3 m: change [cm]",
+                             "≤ 3 m: range [cm]", "RMS angle [°]", "short", "decision delay [ms]", "slip [mm]",
+                             "slip y [mm]", "speed error [m/s]", "≤ 3 m: τ [s]", "≤ 3 m: λ"], rows), "",
+             f"At release the fingers (the gripper's +y) point {np.min(elevation):.0f}° to {np.max(elevation):.0f}° "
+             f"above the horizontal (median {np.median(elevation):.0f}°): a ball seated nearer the palm sits "
+             f"{'lower' if np.median(elevation) > 0 else 'higher'}.",
+             "", "The seats nearer the palm at every threshold, beside the seed's cell and the paper's Fig. 5 "
+             "(\"short\": over all targets).", "",
+             markdown_table(["variant", "threshold", "landed", "paper: RMS XY [cm]", "RMS XY [cm]",
+                             "paper ≤ 3 m [cm]", "≤ 3 m: RMS XY [cm]", "paper ≤ 3 m: angle [°]",
+                             "≤ 3 m: RMS angle [°]", "short"], sweep)]
     data = {"command": command, "environment": env, "workers": workers, "variants_wall_time_s": wall,
-            "threshold_deg": THRESHOLD, "variants": summary, "variant_throws": throws}
-    json_path, md_path = write_results("seed_drake_variants", False, data, "\n".join(lines))
+            "threshold_deg": THRESHOLD, "variants": summary, "threshold_sweep": sweep, "variant_throws": throws}
+    json_path, md_path = write_results("seed_drake_variants", quick, data, "\n".join(lines))
     print("\n".join(lines))
     print(f"wrote {json_path} and {md_path}", file=sys.stderr)
 
@@ -221,7 +260,7 @@ def main() -> None:
                         help="only what the rebuild leaves out, beside the seed's cell, within 3 m")
     args = parser.parse_args()
     if args.variants_only:
-        variants_only(args.workers)
+        variants_only(args.workers, args.quick)
         return
     env = environment()
     started = time.perf_counter()
@@ -239,10 +278,10 @@ def main() -> None:
 
     targets, _ = grid_targets("seed", args.quick)
     near = [i for i, t in enumerate(targets) if math.hypot(t[0], t[1]) <= 3.0 + 1e-9]
-    jobs = [(i, tuple(map(float, t)), name, changes, None) for name, changes in VARIANTS.items()
+    jobs = [(i, tuple(map(float, t)), name, changes, None, THRESHOLD) for name, changes in VARIANTS.items()
             for i, t in enumerate(targets)]
-    jobs += [(i, tuple(map(float, targets[i])), name, changes, seed) for name, (changes, seed) in NEAR_ONLY.items()
-             for i in near]
+    jobs += [(i, tuple(map(float, targets[i])), name, changes, seed, THRESHOLD)
+             for name, (changes, seed) in NEAR_ONLY.items() for i in near]
     variant_started = time.perf_counter()
     with Pool(args.workers) as pool:
         throws = pool.map(throw_variant, jobs, chunksize=4)

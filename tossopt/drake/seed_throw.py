@@ -47,6 +47,7 @@ class SeedDrakeResult:
         angle_error: measured minus planned approach angle [rad]. heading_error: [rad].
         decision_delay: decision time minus the plan's release time λτ [s].
         slip: how far the ball moved in the grasp frame between the start and the decision [m].
+        slip_offset: that displacement in the grasp frame (x, y, z) [m] (NaN without a decision).
         release_speed_error: ball speed 30 ms after the decision minus the planned speed [m/s].
         wall_time: [s].
     """
@@ -61,6 +62,7 @@ class SeedDrakeResult:
     slip: float
     release_speed_error: float
     wall_time: float
+    slip_offset: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
 
 def seed_command(throw: SeedThrow) -> tuple[object, float]:
@@ -125,16 +127,19 @@ def simulate_seed_drake(throw: SeedThrow, threshold_deg: float = 0.0,
         angle = math.atan(v[2] / np.hypot(v[0], v[1])) - planned_angle
         heading = math.atan2(p[1], p[0]) - math.atan2(target[1], target[0])
     slip = speed_error = delay = math.nan
+    slip_offset = (math.nan, math.nan, math.nan)
     if decided is not None:
         delay = decided - t0 - throw.release.time
-        slip = _slip(cell, context, times, positions, decided)
+        moved = _slip(cell, context, times, positions, decided)
+        slip, slip_offset = float(np.linalg.norm(moved)), (float(moved[0]), float(moved[1]), float(moved[2]))
         after = np.searchsorted(times, decided + 0.03)
         if after < len(times) - 1:
             v = (positions[after + 1] - positions[after]) / (times[after + 1] - times[after])
             speed_error = float(np.linalg.norm(v) - np.linalg.norm(release_velocity))
     return SeedDrakeResult(landed=bool(landed), released=decided is not None, xy_error=xy, range_error=signed,
                            angle_error=angle, heading_error=heading, decision_delay=delay, slip=slip,
-                           release_speed_error=speed_error, wall_time=time.perf_counter() - started)
+                           release_speed_error=speed_error, wall_time=time.perf_counter() - started,
+                           slip_offset=slip_offset)
 
 
 def seat_robot_and_ball(cell: SeedCell, context: Any, throw: SeedThrow) -> None:
@@ -153,8 +158,8 @@ def seat_robot_and_ball(cell: SeedCell, context: Any, throw: SeedThrow) -> None:
     plant.SetFreeBodyPose(plant_context, cell.ball_body, grasp @ RigidTransform(offset))
 
 
-def _slip(cell, context, times: np.ndarray, positions: np.ndarray, decided: float) -> float:  # type: ignore[no-untyped-def]
-    """The ball's displacement in the grasp frame from the first sample to the decision [m]."""
+def _slip(cell, context, times: np.ndarray, positions: np.ndarray, decided: float) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The ball's displacement in the grasp frame from the first sample to the decision [m] (3,)."""
     robot_log = cell.robot_log.FindLog(context)
     k = min(int(np.searchsorted(times, decided)), len(times) - 1)
     offsets = []
@@ -164,7 +169,7 @@ def _slip(cell, context, times: np.ndarray, positions: np.ndarray, decided: floa
         q = robot_log.data()[:n, i][arm]
         rotation, origin = grasp_pose(cell.robot, q)
         offsets.append(rotation.T @ (positions[i] - origin))
-    return float(np.linalg.norm(offsets[1] - offsets[0]))
+    return np.asarray(offsets[1] - offsets[0])
 
 
 def grasp_pose(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
