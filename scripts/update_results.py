@@ -35,6 +35,7 @@ SECTIONS = (
     ("eval_reach_datasheet", "python benchmarks/eval_grids.py"),
     ("eval_seed_seed", "python benchmarks/eval_grids.py"),
     ("seed_drake", "python benchmarks/seed_drake.py"),
+    ("seed_drake_variants", "python benchmarks/seed_drake.py --variants-only"),
     ("robustness", "python benchmarks/robustness.py"),
     ("ray_scale_full", "python benchmarks/ray_scale.py --full"),
     ("ray_scale", "python benchmarks/ray_scale.py"),
