@@ -1,6 +1,6 @@
 """The seed's table in the seed's own simulator: the paper's Fig. 5 beside the rebuilt seed and tossopt in both engines.
 
-    python benchmarks/seed_drake.py            # 175 targets (about 25 minutes on 2 cores)
+    python benchmarks/seed_drake.py            # 175 targets (about an hour on 2 busy cores)
     python benchmarks/seed_drake.py --quick    # 6 targets, written as seed_drake_quick.*
     python benchmarks/seed_drake.py --variants-only   # the pick-up's seat and the station's models alone,
                                                       # and the seat at every threshold (about 20 minutes on
