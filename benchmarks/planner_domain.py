@@ -24,7 +24,8 @@ datasheet limits, 6 m under seed limits), heading uniform in (−π, π], height
    and, apart, the median time to refuse half as many requests moved 4.5–6 m out under datasheet
    limits (beyond the reach), the case the reach map answers without a search.
    Every planner and its table is built, and one plan made, before anything is timed; every
-   planner's reach map is completed before section 1 (once per machine: kept in the cache).
+   planner's reach map and atlas are completed before section 1 (``Planner.prepare``: once per
+   machine, kept in the cache).
 5. **Budget spent.** Refusals whose ``InfeasibleThrow.budget_spent`` is set, as a share of all
    requests (target ≤ 1 %).
 
@@ -401,15 +402,16 @@ def seed_grid(workers: int) -> dict[str, Any]:
 
 
 def map_reach(configs: tuple[tuple[str, str, str], ...] = CONFIGS) -> dict[str, float]:
-    """Complete the reach map of every planner (once per machine: kept in the cache, so the
-    worker processes load it and every section sees the same map), timed [s]; 0 when cached."""
+    """Complete the reach map and the atlas of every planner (``Planner.prepare``; once per
+    machine: kept in the cache, so the worker processes load them and every section sees the
+    same), timed [s]; 0 when cached."""
     out = {}
     for robot, limits, stroke in configs:
         planner = planner_for(robot, limits, stroke)
         t0 = time.perf_counter()
-        planner.reach_map.complete()
+        planner.prepare()
         out[f"{robot}/{limits}/{stroke}"] = time.perf_counter() - t0
-        print(f"reach map {robot}/{limits}/{stroke}: {out[f'{robot}/{limits}/{stroke}']:.1f} s", flush=True)
+        print(f"reach map and atlas {robot}/{limits}/{stroke}: {out[f'{robot}/{limits}/{stroke}']:.1f} s", flush=True)
     return out
 
 
@@ -667,9 +669,9 @@ def report(args: argparse.Namespace, env: dict, cov: dict, mono: dict, grid: dic
            "throw that far may exist, so the figure is a lower bound, not a defect. Listed for the record.\n\n")
     md += (markdown_table(["source", "request"], [[f["source"], f["request"]] for f in noted])
            if noted else "None.") + "\n"
-    md += ("\n## One-off costs (not in the statistics)\n\nThe reach map is completed once per machine "
-           "(before the sections; 0 s where the cache had it).\n\n") + markdown_table(
-        ["planner", "build + table [ms]", "first plan [ms]", "reach map [s]"], setup_rows) + "\n"
+    md += ("\n## One-off costs (not in the statistics)\n\nThe reach map and the atlas are completed once per "
+           "machine (`Planner.prepare`, before the sections; 0 s where the cache had them).\n\n") + markdown_table(
+        ["planner", "build + table [ms]", "first plan [ms]", "reach map and atlas [s]"], setup_rows) + "\n"
     data = {"benchmark": "planner_domain", "quick": args.quick, "seed": args.seed, "workers": args.workers,
             "environment": env, "wall_time": wall, "targets": targets, "defects": found, "noted": noted,
             "budget": {"refusals": budget_refusals, "requests": budget_requests, "share": budget_share},

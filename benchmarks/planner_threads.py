@@ -94,7 +94,7 @@ def main() -> None:
 
     planner = get_planner(args.robot, args.limits, args.stroke)
     planner.table  # noqa: B018 - built before either run
-    planner.reach_map.complete()  # (once per machine; a map completing between the runs would change refusals)
+    planner.prepare()  # (once per machine; a map or atlas completing between the runs would change answers)
     answer(planner, Request(args.robot, args.limits, args.stroke, (1.5, -0.5, 0.1), math.radians(-40), "exact"))
     requests = sample_requests(np.random.default_rng(args.seed), args.threads * per_thread,
                                ((args.robot, args.limits, args.stroke),))

@@ -191,7 +191,7 @@ def map_reach() -> float:
     for robot in ROBOTS:
         for limits in LIMITS:
             for stroke in STROKES:
-                get_planner(robot, limits, stroke).reach_map.complete()
+                get_planner(robot, limits, stroke).prepare()
     return time.perf_counter() - started
 
 

@@ -274,11 +274,14 @@ def test_plan_takes_a_robot_object_and_each_arm_keeps_its_own_gripper_figures():
 
 
 def test_a_throw_whose_torques_exceed_their_limits_is_planned_again_with_gentler_ramps():
-    from tossopt.planning.planner import get_planner
+    from tossopt.planning.planner import Planner
+    from tossopt.planning.reach import ReachMap
 
-    # A UR5 throw whose full-acceleration ramps ask more torque of a joint than it has.
-    plan = get_planner("ur5").plan(np.array([1.775742766102711, 0.2935759109049552, -0.25678349596896366]),
-                                   -1.1085200039535592)
+    # A UR5 throw whose full-acceleration ramps ask more torque of a joint than it has, from the
+    # quasi-random table alone (a complete reach map's throws in the table start it elsewhere).
+    planner = Planner("ur5")
+    planner.reach_map = ReachMap(planner)  # (in memory, not complete)
+    plan = planner.plan(np.array([1.775742766102711, 0.2935759109049552, -0.25678349596896366]), -1.1085200039535592)
     assert plan.acceleration_share < 1.0 and "slowed" in plan.solver.start
     assert any("torque" in reason for reason in plan.solver.rejected)
     assert plan.checks.max_torque_ratio <= 1.0

@@ -101,26 +101,3 @@ def test_a_map_that_falls_short_does_not_refuse_what_the_table_throws(planner, m
     monkeypatch.setattr(planner, "reach_map", _known_map(planner, 0.5))
     found = planner.plan((1.5, 0.2, 0.0), math.radians(-45))
     assert np.linalg.norm(found.landing - np.array([1.5, 0.2, 0.0])) < 1e-3
-
-
-def test_the_first_refusal_starts_completing_the_map_in_the_background(planner, cache, monkeypatch):
-    monkeypatch.setenv(reach.MAP_MODE, "background")
-    mapping = ReachMap(planner, planner.problem.fingerprint())
-    mapping.start()
-    try:
-        deadline = time.time() + 60
-        while not mapping._corners and time.time() < deadline:
-            time.sleep(0.1)
-        assert mapping._corners, "the background completion solved nothing in a minute"
-    finally:
-        mapping.stop()
-    assert not mapping._thread.is_alive()
-    kept = ReachMap(planner, planner.problem.fingerprint())
-    assert set(kept._corners) >= set(mapping._corners) - {None}
-
-
-def test_lazy_mode_starts_no_thread(planner, monkeypatch):
-    monkeypatch.setenv(reach.MAP_MODE, "lazy")
-    mapping = ReachMap(planner)
-    mapping.start()
-    assert mapping._thread is None

@@ -23,7 +23,7 @@ from .robot import Limits, Robot, load_robot
 __version__ = "0.1.0"
 
 # The planner builds CasADi functions and MuJoCo is heavy: these load on first use.
-_LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "load_plan": "planning.planner",
+_LAZY = {"plan": "planning.planner", "Planner": "planning.planner", "load_plan": "planning.replay",
          "Plan": "plans", "Release": "plans", "simulate": "sim"}
 
 _SUBPACKAGES = ("viz", "sim", "eval", "checks", "planning", "baselines", "export")

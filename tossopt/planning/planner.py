@@ -10,13 +10,11 @@ robot, limits profile and stroke, and also answers how far the robot can throw
 from __future__ import annotations
 
 import functools
-import json
 import math
 import threading
 import time
 from collections.abc import Iterator
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,10 +38,12 @@ from ..validation import (
 )
 from . import diagnosis, reach, search
 from .arm import base_turns_throws, collision_free_limits, relaxes, seed_stroke_line, shipped
+from .atlas import Atlas, prepare, prepare_in_background
 from .loads import torque_function
 from .problem import Solution, Stroke, ThrowProblem
 from .reach import Reach, ReachMap
 from .settings import ProblemSettings
+from .starts import retargeted
 from .table import ReleaseTable
 
 ROBUST_JITTER = 0.02
@@ -92,7 +92,7 @@ class Planner:
         self._variants: dict[bool, Planner] = {self.robust: self}
         self.problem.compile()
         self._table_size = table_size
-        self._table: ReleaseTable | None = None
+        self._tables: tuple[ReleaseTable, Atlas, bool] | None = None
         self._lock = threading.Lock()
         self.reach_map = ReachMap(self, self.problem.fingerprint())
 
@@ -102,8 +102,7 @@ class Planner:
         under one of those is a throw here too, so the search tries them before refusing."""
         if not shipped(self.robot):
             return []
-        mine = self.robot.limits
-        out = []
+        mine, out = self.robot.limits, []
         for profile in (name for name in LIMIT_PROFILES if name != mine.name):
             try:
                 other = load_robot(self.robot.name, profile).limits
@@ -115,8 +114,7 @@ class Planner:
 
     def variant(self, robust: bool) -> Planner:
         """The planner of the same robot, limits and stroke whose throws are (``robust=True``) or
-        are not robust to the release instant (shared for the shipped robots, built once here
-        for others)."""
+        are not robust to the release instant (shared for the shipped robots)."""
         robust = bool(robust)
         if robust not in self._variants:
             with self._lock:
@@ -130,9 +128,8 @@ class Planner:
         return self._variants[robust]
 
     def wait_compiled(self, timeout: float | None = None) -> bool:
-        """Block until the problem's and the checks' compiled code is in use (on a machine's first
-        use it compiles in the background, in a minute or so, while CasADi's virtual machine
-        serves; later processes load it from the cache). True if it is."""
+        """Block until the problem's and the checks' compiled code is in use (compiled once per
+        machine, in a minute or so, while CasADi's virtual machine serves). True if it is."""
         return self.problem.wait_compiled(timeout) and verify_compiled(self.robot, timeout)
 
     @property
@@ -152,13 +149,32 @@ class Planner:
 
     @property
     def table(self) -> ReleaseTable:
-        """The release table, built on first use (about 0.1–1 s)."""
-        if self._table is None:
+        """The release table, built on first use (about 0.1–1 s) and again, once, when the reach
+        map is complete, with the release configurations of the map's throws added (known to throw
+        far, where few quasi-random ones do)."""
+        return self._prepared()[0]
+
+    @property
+    def atlas(self) -> Atlas:
+        """The :class:`.atlas.Atlas` of the release table (complete once :meth:`prepare` is done)."""
+        return self._prepared()[1]
+
+    def _prepared(self) -> tuple[ReleaseTable, Atlas, bool]:
+        if self._tables is None or (not self._tables[2] and self.reach_map.is_complete):
             with self._lock:
-                if self._table is None:
-                    self._table = ReleaseTable(self.kinematics, self.problem.limits, self.problem.settings,
-                                               self.problem.stroke, size=self._table_size, torques=self._torques)
-        return self._table
+                mapped = self.reach_map.is_complete
+                if self._tables is None or (not self._tables[2] and mapped):
+                    table = ReleaseTable(self.kinematics, self.problem.limits, self.problem.settings,
+                                         self.problem.stroke, size=self._table_size, torques=self._torques,
+                                         extra=self.reach_map.configurations() if mapped else None)
+                    self._tables = (table, Atlas(table, self.problem.fingerprint(), robust=self.robust), mapped)
+        return self._tables
+
+    def prepare(self) -> None:
+        """Complete the reach map and the atlas now (once per machine: both are kept in the cache;
+        minutes on first use). By default :meth:`plan` starts this in a background thread; see
+        :data:`.reach.MAP_MODE`."""
+        prepare(self)
 
     # -- planning -------------------------------------------------------------------------------
     def plan(self, target: Any, approach_angle: float | tuple[float, float] | None = None, *,
@@ -177,8 +193,7 @@ class Planner:
             return self.variant(jitter > 0).plan(target, approach_angle, warm_start=warm_start, diagnose=diagnose,
                                                  budget=budget, initial_guess=initial_guess,
                                                  initial_multipliers=initial_multipliers, release_jitter=jitter)
-        target_arr = check_target(target)
-        request = parse_approach_angle(approach_angle)
+        target_arr, request = check_target(target), parse_approach_angle(approach_angle)
         record = search.Record(request, target_arr, budget=check_budget(budget), started_at=time.perf_counter(),
                                jitter=jitter)
         if warm_start is not None and not isinstance(warm_start, Plan):
@@ -188,14 +203,14 @@ class Planner:
             guess = np.asarray(initial_guess, float)
             if guess.shape != (self.problem.size,):
                 raise InvalidRequest(f"initial_guess must have shape ({self.problem.size},), got {guess.shape}")
-        if initial_multipliers is not None:
-            shapes = {"lam_x": (self.problem.size,), "lam_g": (self.problem.lbg.size,)}
-            if not isinstance(initial_multipliers, dict) or {
-                    k: np.asarray(initial_multipliers[k]).shape if k in initial_multipliers else None
-                    for k in shapes} != shapes:
-                raise InvalidRequest(f"initial_multipliers must be a dict of lam_x {shapes['lam_x']} and lam_g "
-                                     f"{shapes['lam_g']} arrays")
+        shapes = {"lam_x": (self.problem.size,), "lam_g": (self.problem.lbg.size,)}
+        if initial_multipliers is not None and (not isinstance(initial_multipliers, dict) or {
+                k: np.asarray(initial_multipliers[k]).shape if k in initial_multipliers else None
+                for k in shapes} != shapes):
+            raise InvalidRequest(f"initial_multipliers must be a dict of lam_x {shapes['lam_x']} and lam_g "
+                                 f"{shapes['lam_g']} arrays")
         given = list(self._given(record, warm_start, guess, initial_multipliers))
+        prepare_in_background(self)  # (once; see .atlas)
         result = search.search(self, record, given)
         if result is not None:
             return result
@@ -214,13 +229,18 @@ class Planner:
             if warm_start.robot is not self.robot and (warm_start.robot.name, warm_start.robot.nq) != (
                     self.robot.name, self.robot.nq) or warm_start.solution.size != self.problem.size:
                 raise InvalidRequest("warm_start is a plan of another robot or problem; plan without it")
+            share, multipliers = warm_start.acceleration_share, dict(warm_start.multipliers)
+            again = retargeted(self, warm_start.release.q, record.target, record.request)
+            if again is not None:  # the same configuration, its throw to this target in closed form
+                yield replace(again, tightening=warm_start.release_tightening, acceleration_share=share)
             x = search.turned(self, warm_start.solution, warm_start.heading, heading)
             x[self.problem.layout["reach"]] = 0.0
-            share = warm_start.acceleration_share
+            if not any(np.any(v) for v in multipliers.values()):  # a table throw as it stood has none
+                multipliers = None
             if warm_start.release_tightening < 1.0 or share < 1.0:  # its neighbours usually need the same
-                yield search.Start(x, "warm start", dict(warm_start.multipliers), warm_start.release_tightening,
+                yield search.Start(x, "warm start", multipliers, warm_start.release_tightening,
                                    acceleration_share=share)
-            yield search.Start(x, "warm start", dict(warm_start.multipliers))
+            yield search.Start(x, "warm start", multipliers)
 
     def finish(self, record: search.Record, solution: Solution, start: search.Start) -> Plan:
         """The checked :class:`Plan` of a solution (raises :class:`PlanCheckFailed`)."""
@@ -305,33 +325,6 @@ def _build_planner(robot: str, limits: str, stroke: str, robust: bool) -> Planne
 def _shared_planner(robot: str, limits: str, stroke: str, robust: bool) -> Planner:
     with _PLANNERS_LOCK:  # one planner per key, also when many threads ask at once
         return _build_planner(robot, limits, stroke, robust)
-
-
-def load_plan(path: str | Path) -> Plan:
-    """Replay a plan saved with :meth:`Plan.save`: the same request planned again with the
-    same robot, limits and stroke, starting from the saved solution (and its multipliers).
-
-    Raises:
-        InvalidRequest: the file is missing, is not a saved plan, or names an unknown robot.
-    """
-    try:
-        data = json.loads(Path(path).read_text())
-        robot, limits, stroke = data["robot"], data["limits"], data["stroke"]
-        low, high = (float(v) for v in data["approach_angle_request"])
-        target, solution = data["target"], np.asarray(data["solution"], float)
-        multipliers = {k: np.asarray(v, float) for k, v in data.get("multipliers", {}).items()} or None
-        jitter = float(data.get("checks", {}).get("release_jitter", 0.0))
-    except OSError as exc:
-        raise InvalidRequest(f"cannot read a saved plan from {str(path)!r}: {exc.strerror or exc}") from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InvalidRequest(f"{str(path)!r} is not a plan saved by Plan.save ({type(exc).__name__}: {exc})") from None
-    request: float | tuple[float, float] = low if low == high else (low, high)
-    planner = get_planner(robot, limits, stroke, robust=jitter > 0)
-    if multipliers is not None and {k: v.shape for k, v in multipliers.items()} != {
-            "lam_x": (planner.problem.size,), "lam_g": (planner.problem.lbg.size,)}:
-        multipliers = None  # saved by another version of the problem: the solution alone
-    return planner.plan(target, request, initial_guess=solution, initial_multipliers=multipliers,
-                        release_jitter=jitter)
 
 
 def plan(target: Any, approach_angle: float | tuple[float, float] | None = None, *, robot: str | Robot = "iiwa7",

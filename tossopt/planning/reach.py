@@ -13,9 +13,10 @@ every bound it scores (a corner is a local optimum: it may fall short).
 The map is completed once per machine (:meth:`ReachMap.complete`: every corner from height 0 up
 and down to the first height without a throw, then each corner solved again from its
 neighbours' throws where they reach farther) and cached on disk beside the compiled code
-(``$TOSSOPT_CACHE``), keyed by a fingerprint of the problem. By default the first refusal
-starts completing it in a background thread (:data:`MAP_MODE`); until it is complete, the
-corners a refusal needs are solved when it needs them, and kept.
+(``$TOSSOPT_CACHE``), keyed by a fingerprint of the problem. By default a planner's first
+request starts completing it, and then the release table's atlas (:func:`.atlas.prepare`), in
+a background thread (:data:`MAP_MODE`); until it is complete, the corners a refusal needs are
+solved when it needs them, and kept.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -69,8 +70,9 @@ SWEEPS = 3
 """Passes of the complete map in which each corner is solved again from a neighbour that reaches
 farther (a local optimum seldom survives its neighbours' throws: one pass moved most)."""
 MAP_MODE = "TOSSOPT_REACH_MAP"
-"""Environment variable: ``background`` (default) completes the map in a thread from the first
-refusal on; ``sync`` completes it at the first refusal; ``lazy`` solves only the corners refusals need."""
+"""Environment variable: ``background`` (default) completes the map and the atlas in a thread
+from a planner's first request on; ``sync`` completes them at the first request; ``lazy`` solves
+only the corners refusals need (and the table is scored whole)."""
 MAP_VERSION = 1
 """Part of the cached map's name: a map made by other rules (or constants) is made again."""
 _ANGLES = round(math.radians(80.0) / ANGLE_STEP) + 1
@@ -137,7 +139,6 @@ class ReachMap:
         self._lock = threading.Lock()
         self._path = cache_dir() / f"reach-{MAP_VERSION}-{fingerprint}.npz" if fingerprint else None
         self.is_complete = False
-        self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._read_at: int | None = None
         self._load()
@@ -182,6 +183,14 @@ class ReachMap:
         here = (1 - w_angle) * column[0] + w_angle * column[-1] if w_angle is not None else max(column)
         farthest = max(corners, key=lambda r: r.distance)
         return farthest if distance > factor * here and farthest.solution is not None else None
+
+    def configurations(self) -> np.ndarray:
+        """The release configurations of the corners' farthest throws, (corners with a throw, nq),
+        in the corners' order: configurations known to throw far (the release table takes them)."""
+        with self._lock:
+            found = [self._corners[key].solution for key in sorted(self._corners)]
+        q = self._planner.problem.layout["q"]
+        return np.array([x[q] for x in found if x is not None]).reshape(-1, q.stop - q.start)
 
     # -- the whole map --------------------------------------------------------------------------
     def complete(self, *, progress: Callable[[int], None] | None = None) -> None:
@@ -236,25 +245,9 @@ class ReachMap:
             self._save()
         return moved
 
-    def start(self) -> None:
-        """Complete the map as :data:`MAP_MODE` says: in a background thread (once), now, or not."""
-        mode = os.environ.get(MAP_MODE, "background")
-        if self.is_complete or mode == "lazy":
-            return
-        if mode == "sync":
-            self.complete()
-            return
-        with self._lock:
-            if self._thread is None:
-                self._thread = threading.Thread(target=self.complete, daemon=True, name="reach map")
-                self._thread.start()
-                _RUNNING.add(self)
-
     def stop(self, timeout: float | None = 10.0) -> None:
-        """Stop a background completion (after the solve in progress; what it solved is kept)."""
+        """Stop a completion in another thread (after its solve in progress; what it solved is kept)."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout)
 
     # -- on disk --------------------------------------------------------------------------------
     def _load(self) -> None:
@@ -343,7 +336,12 @@ def _write(path: Path, corners: dict[tuple[int, int], Reach], complete: bool, si
     os.replace(temporary, path)
 
 
-_RUNNING: weakref.WeakSet[ReachMap] = weakref.WeakSet()
+_RUNNING: weakref.WeakSet[Any] = weakref.WeakSet()
+
+
+def stop_at_exit(completion: Any) -> None:
+    """Stop a background completion (anything with ``stop(timeout=)``: a map, an atlas) at exit."""
+    _RUNNING.add(completion)
 
 
 @atexit.register

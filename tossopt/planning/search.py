@@ -38,7 +38,17 @@ from ..validation import AngleRequest, parse_approach_angle
 from . import reach
 from .problem import Solution, parameters
 from .reach import Reach
-from .starts import STARTS, PlannerParts, Start, scored_angles, start_vector, table_starts, turned
+from .starts import (
+    STARTS,
+    PlannerParts,
+    Start,
+    candidate_starts,
+    scored_angles,
+    start_vector,
+    starts_for,
+    table_starts,
+    turned,
+)
 
 if TYPE_CHECKING:
     from ..plans import Plan
@@ -108,7 +118,6 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
                                                 plain_starts(planner, record)))
     if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
-    planner.reach_map.start()  # a refusal may follow: refusals beyond the completed map are quick
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
     if plan is not None:
         return plan
@@ -116,10 +125,15 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
-    """:func:`table_starts` of the record's request, scored when the first is asked for; then,
-    if each of them solved but failed a check that the problem does not model (the torques,
-    the ball's way out past the fingers), the next :data:`MORE_STARTS`."""
-    starts = table_starts(planner, record.target, record.request, count=STARTS + MORE_STARTS)
+    """The atlas's candidates (:func:`.starts.candidate_starts`), then :func:`table_starts` of
+    the record's request not among them, scored when the first is asked for; then, if each of
+    those solved but failed a check that the problem does not model (the torques, the ball's
+    way out past the fingers), the next :data:`MORE_STARTS`."""
+    first = candidate_starts(planner, record.target, record.request)
+    yield from first
+    seen = {start.row for start in first}
+    starts = [s for s in table_starts(planner, record.target, record.request, count=STARTS + MORE_STARTS)
+              if s.row not in seen]
     yield from starts[:STARTS]
     tried = record.failures[-STARTS:]
     if len(tried) == STARTS and all("check failed" in f for f in tried):
@@ -289,7 +303,7 @@ def out_of_reach(planner: PlannerParts, record: Record) -> bool:
     if corner is None:
         return False
     record.reach = reach.solve(planner, record.heading, height, record.request, warm=corner)
-    if record.distance <= record.reach.distance or any(
+    if record.distance <= record.reach.distance or candidate_starts(planner, record.target, record.request, 1) or any(
             s.source == "table" for s in table_starts(planner, record.target, record.request, count=1)):
         return False
     if record.request.low > STEEPEST or record.request.high < 0.0:
@@ -336,7 +350,7 @@ def angle_range(planner: PlannerParts, record: Record) -> list[tuple[np.ndarray,
     throws, ends first."""
     problem, target = planner.problem, record.target
     anywhere = Record(ANY_ANGLE, target)
-    found = run(planner, anywhere, iter(table_starts(planner, target, ANY_ANGLE)), budgeted=False)
+    found = run(planner, anywhere, starts_for(planner, target, ANY_ANGLE), budgeted=False)
     if found is None:
         return []
     throws = []

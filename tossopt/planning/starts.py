@@ -9,7 +9,8 @@ these need of a planner, so that nothing here depends on :mod:`.planner` itself.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -40,6 +41,9 @@ class PlannerParts(Protocol):
     reach_map: Any  # a .reach.ReachMap (built on these starts, so not named here)
 
     @property
+    def atlas(self) -> Any: ...  # an .atlas.Atlas
+
+    @property
     def table(self) -> ReleaseTable: ...
 
     def finish(self, record: Any, solution: Any, start: Start) -> Any: ...
@@ -68,6 +72,8 @@ class Start:
     """A throw already solved under every constraint of this request: checked as it stands."""
     loaded: bool = False
     """Solved with the stroke's torques bounded too (the planner's ``loaded_problem``)."""
+    row: int | None = None
+    """The release table's row it comes from (``None``: not from the table)."""
 
 
 def scored_angles(request: AngleRequest) -> np.ndarray:
@@ -81,21 +87,47 @@ def scored_angles(request: AngleRequest) -> np.ndarray:
     return np.linspace(low, high, SCORED_ANGLES)
 
 
-def table_starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int = STARTS) -> list[Start]:
-    """The table's best ``count`` throws for the request, from distinct configurations."""
+def table_starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int = STARTS, *,
+                 rows: np.ndarray | None = None, table: ReleaseTable | None = None) -> list[Start]:
+    """The best ``count`` throws for the request of ``table`` (default the planner's), from
+    distinct configurations (of ``rows`` only, if given)."""
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
-    scored = planner.table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count,
-                                 robust=planner.problem.robust)
+    table = table or planner.table
+    scored = table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count,
+                         robust=planner.problem.robust, rows=rows)
     starts, seen = [], set()
     for k in range(len(scored)):
         row = int(scored.index[k])
         if row in seen:
             continue
         seen.add(row)
-        starts.append(Start(start_vector(planner, scored, k), "table" if scored.violation[k] <= 0 else "table (rough)"))
+        starts.append(Start(start_vector(planner, scored, k), "table" if scored.violation[k] <= 0 else "table (rough)",
+                            row=row))
         if len(starts) == count:
             break
     return starts
+
+
+def candidate_starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
+                     count: int = STARTS) -> list[Start]:
+    """The best throws for the request among the atlas's rows around it (:mod:`.atlas`) that
+    meet every bound the table scores ([] where it keeps none, or is not complete)."""
+    atlas = planner.atlas
+    rows = atlas.rows(math.hypot(target[0], target[1]), float(target[2]), request)
+    if rows is None:
+        return []
+    return [s for s in table_starts(planner, target, request, count, rows=rows, table=atlas.table)
+            if s.source == "table"]
+
+
+def starts_for(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
+               count: int = STARTS) -> Iterator[Start]:
+    """:func:`candidate_starts`, then the whole table's best throws not among them (the whole
+    table is scored only if none of the candidates is taken)."""
+    first = candidate_starts(planner, target, request, count)
+    yield from first
+    seen = {start.row for start in first}
+    yield from (start for start in table_starts(planner, target, request, count) if start.row not in seen)
 
 
 def start_vector(planner: PlannerParts, scored: Scored, k: int) -> np.ndarray:
@@ -117,3 +149,17 @@ def turned(planner: PlannerParts, x: np.ndarray, from_heading: float, to_heading
     return x
 
 
+
+
+def retargeted(planner: PlannerParts, q: np.ndarray, target: np.ndarray, request: AngleRequest) -> Start | None:
+    """The table's closed-form throw to ``target`` from the table row that release configuration
+    ``q`` is (a plan that the table gave as it stood, turned by the base joint), if it is within
+    the table's bounds there: a warm start that keeps the previous motion's configuration."""
+    table = planner.table
+    gap = np.max(np.abs(table.q[:, 1:] - np.asarray(q, float)[1:]), axis=1)
+    row = int(np.argmin(gap))
+    if gap[row] > 1e-9:
+        return None
+    found = table_starts(planner, target, request, 1, rows=np.array([row]), table=table)
+    ok = found and found[0].source == "table" and found[0].row == row
+    return replace(found[0], source="warm start") if ok else None

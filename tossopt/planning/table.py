@@ -2,10 +2,11 @@
 
 The base joint only turns a throw: a release configuration with the base joint at zero,
 turned by ``θ``, throws to every target on a circle about the base axis. So the table holds
-configurations with the base joint at zero (quasi-random over the other joints' ranges) and,
-for each, what the score needs: the ball's position, the gripper's axes, the weighted
-pseudo-inverse of the Jacobian and the hand's centripetal acceleration as a quadratic form of
-the ball's velocity (CasADi's kinematics, evaluated over the whole table at once).
+configurations with the base joint at zero (quasi-random over the other joints' ranges, and
+any given: a complete reach map's throws') and, for each, what the score needs: the ball's
+position, the gripper's axes, the weighted pseudo-inverse of the Jacobian and the hand's
+centripetal acceleration as a quadratic form of the ball's velocity (CasADi's kinematics,
+evaluated over the whole table at once).
 
 For a target at horizontal distance ``D`` and height ``z`` and an exact approach angle ``α``,
 each configuration's throw follows in closed form (:meth:`ReleaseTable.score`):
@@ -27,6 +28,7 @@ often satisfies it outright; the best-scored ones are what the search tries.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -73,10 +75,6 @@ def _smooth_max(x: np.ndarray) -> np.ndarray:
     return (np.sum(power, axis=-1) + 1e-30) ** (1.0 / SMOOTH_NORM)
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2 * np.pi) - np.pi
-
-
 @dataclass(frozen=True)
 class Scored:
     """The best throws of one request from table configurations, best first.
@@ -114,7 +112,7 @@ class ReleaseTable:
 
     def __init__(self, kinematics: FrameKinematics, limits: Limits, settings: ProblemSettings,
                  stroke: Stroke, *, size: int | None = None, seed: int = 0,
-                 torques: ca.Function | None = None) -> None:
+                 torques: ca.Function | None = None, extra: np.ndarray | None = None) -> None:
         self.limits, self.settings, self.stroke = limits, settings, stroke
         n = kinematics.nq
         self.low = limits.position_lower + settings.position_margin
@@ -125,6 +123,8 @@ class ReleaseTable:
             sample = qmc.Sobol(n - 1, scramble=True, seed=seed).random(size or TABLE_SIZE)
             q = np.zeros((sample.shape[0], n))
             q[:, 1:] = self.low[1:] + sample * (self.high[1:] - self.low[1:])
+            if extra is not None:  # configurations known to throw (the base joint turns them: at 0 here)
+                q = np.vstack([q, np.asarray(extra, float).reshape(-1, n) * np.r_[0.0, np.ones(n - 1)]])
         else:
             assert stroke.pre is not None and stroke.post is not None
             fractions = np.linspace(0.02, 0.98, size or LINE_SIZE)
@@ -143,8 +143,7 @@ class ReleaseTable:
         self.q = q
         if self.direction is not None:
             assert stroke.pre is not None and stroke.post is not None
-            # Where each row lies along the line (0: its start, 1: its end), and the ball's height
-            # along the whole line, for the heights the problem bounds along a stroke of the line.
+            # Each row's place along the line (0 to 1) and the ball's height along it (for the stroke's).
             self.fraction = fractions[keep]
             along = np.linspace(0.0, 1.0, LINE_HEIGHTS)
             ends = stroke.pre + along[:, None] * (stroke.post - stroke.pre)
@@ -186,6 +185,11 @@ class ReleaseTable:
     def __len__(self) -> int:
         return int(self.q.shape[0])
 
+    @property
+    def fingerprint(self) -> str:
+        """A hash of the table's configurations (what its rows are)."""
+        return hashlib.sha256(np.ascontiguousarray(self.q).tobytes()).hexdigest()[:16]
+
     # -- scoring ----------------------------------------------------------------------------------
     def score(self, distance: float, height: float, heading: float, angles: np.ndarray, *,
               count: int | None = None, robust: bool = False, rows: np.ndarray | None = None) -> Scored:
@@ -223,7 +227,7 @@ class ReleaseTable:
         keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
         velocity, d, chosen = velocity[keep], d[keep], rows[keep]
         target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[keep], ey[keep]], axis=-1)
-        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
+        turn = (heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi) % (2 * np.pi) - np.pi  # wrapped
         ratios = ratios[keep]
         if robust:
             acceleration = acceleration[keep]
@@ -329,7 +333,7 @@ class ReleaseTable:
             angles = np.broadcast_to(angles[None, :], mismatch.shape)
         violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
-        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
+        turn = (heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi) % (2 * np.pi) - np.pi  # wrapped
         A = mismatch.shape[1]
         rows = np.arange(N).repeat(A)
         ends = (self.fraction / scale, (1.0 - self.fraction) / scale)  # the stroke runs the whole line
