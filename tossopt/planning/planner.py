@@ -210,8 +210,10 @@ class Planner:
             raise InvalidRequest(f"initial_multipliers must be a dict of lam_x {shapes['lam_x']} and lam_g "
                                  f"{shapes['lam_g']} arrays")
         given = list(self._given(record, warm_start, guess, initial_multipliers))
-        prepare_in_background(self)  # (once; see .atlas)
-        result = search.search(self, record, given)
+        try:
+            result = search.search(self, record, given)
+        finally:
+            prepare_in_background(self)  # once, after the first request (see .atlas)
         if result is not None:
             return result
         if not diagnose:
