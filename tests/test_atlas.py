@@ -158,3 +158,21 @@ def test_lazy_mode_prepares_nothing(cache, monkeypatch):
     time.sleep(0.5)
     assert not planner.reach_map.is_complete and not planner.atlas.is_complete
     assert not list(cache.glob("atlas-*.npz"))
+
+
+def test_tossopt_prepare_completes_the_map_and_the_atlas_once(cache, monkeypatch, capsys):
+    from tossopt.cli import main
+    from tossopt.planning import planner as planning
+
+    for module in (reach, atlas):
+        monkeypatch.setattr(module, "_ANGLES", 2)
+        monkeypatch.setattr(module, "MAP_ROWS", 0)
+    monkeypatch.setattr(atlas, "MAX_DISTANCE", 1.0)
+    monkeypatch.setattr(planning, "_build_planner", planning._build_planner.__wrapped__)  # planners of this cache
+    assert main(["prepare", "--robot", "iiwa7"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split(": ")[1].split(" ")[0] for line in out] == ["reach", "atlas"]
+    assert all("completed in" in line for line in out)
+    assert list(cache.glob("reach-*.npz")) and list(cache.glob("atlas-*.npz"))
+    assert main(["prepare", "--robot", "iiwa7"]) == 0
+    assert all("in the cache already" in line for line in capsys.readouterr().out.splitlines())

@@ -1,4 +1,4 @@
-"""The ``tossopt`` command: plan, reach, throw, play and eval.
+"""The ``tossopt`` command: plan, reach, throw, play, eval and prepare.
 
 Degrees at this edge only; everything inside is SI. Every argument is checked before any
 planning, simulation or evaluation starts, output paths included; a bad one, or a throw the
@@ -22,15 +22,17 @@ from collections.abc import Callable, Sequence
 from ..errors import TossoptError
 from .arguments import build_parser
 from .commands import cmd_eval, cmd_plan, cmd_play, cmd_throw
+from .prepare import cmd_prepare
 from .reach import cmd_reach, verified_reach
 from .text import cli_message
 
 __all__ = ["COMMANDS", "build_parser", "cli_message", "finish_compiling", "main", "verified_reach"]
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
-    "plan": cmd_plan, "reach": cmd_reach, "throw": cmd_throw, "play": cmd_play, "eval": cmd_eval}
+    "plan": cmd_plan, "reach": cmd_reach, "throw": cmd_throw, "play": cmd_play, "eval": cmd_eval,
+    "prepare": cmd_prepare}
 """Each command's name and the function that runs it (it returns the exit status)."""
-LEAVE_CACHE = ("plan", "reach", "throw", "eval")
+LEAVE_CACHE = ("plan", "reach", "throw", "eval", "prepare")
 """The commands that wait for the background compiles before they exit (``play`` ends on Ctrl-C)."""
 COMPILING_NOTE = "compiling the planner's code for next time (once per machine)..."
 NOTE_AFTER = 0.5

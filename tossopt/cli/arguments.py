@@ -262,6 +262,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, metavar="FILE", help="also save the reach map as this PNG file")
     _add_executor(p, workers=1)
 
+    p = sub.add_parser("prepare", help="complete a planner's reach map and atlas now (once per machine)",
+                       description="Complete the reach map and the atlas of a robot's planner now and keep them in "
+                                   "the cache (minutes; otherwise a planner's first request starts this in a "
+                                   "background thread).")
+    _add_robot(p)
+    p.add_argument("--stroke", default="free", choices=("free", "seed", "both"),
+                   help="'free' (default), 'seed' or 'both'")
+
     p = sub.add_parser("throw", help="plan a throw, simulate it in MuJoCo, optionally write an HTML playback",
                        description="Plan a throw, simulate it in MuJoCo and print where the ball lands.")
     _add_request(p)
