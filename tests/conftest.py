@@ -8,9 +8,10 @@ from tossopt.checks import safety_checker
 from tossopt.robot import load_robot
 
 # The planners of the tests (and the commands and notebooks they run) solve only the reach-map
-# corners their refusals need: completing whole maps in background threads would share the CPU
-# with every test after the first refusal (tests/test_reach_map.py tests the completion).
-os.environ.setdefault("TOSSOPT_REACH_MAP", "lazy")
+# corners their refusals need, and neither read nor keep a reach map or an atlas in the cache:
+# every machine's tests see the planner of a fresh machine, and no background preparation shares
+# the CPU with them (tests/test_reach_map.py and tests/test_atlas.py test those).
+os.environ.setdefault("TOSSOPT_REACH_MAP", "off")
 
 
 @pytest.fixture(scope="session")

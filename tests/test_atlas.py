@@ -164,6 +164,7 @@ def test_tossopt_prepare_completes_the_map_and_the_atlas_once(cache, monkeypatch
     from tossopt.cli import main
     from tossopt.planning import planner as planning
 
+    monkeypatch.setenv(reach.MAP_MODE, "lazy")  # (kept in the cache, not prepared in the background)
     for module in (reach, atlas):
         monkeypatch.setattr(module, "_ANGLES", 2)
         monkeypatch.setattr(module, "MAP_ROWS", 0)
@@ -176,3 +177,16 @@ def test_tossopt_prepare_completes_the_map_and_the_atlas_once(cache, monkeypatch
     assert list(cache.glob("reach-*.npz")) and list(cache.glob("atlas-*.npz"))
     assert main(["prepare", "--robot", "iiwa7"]) == 0
     assert all("in the cache already" in line for line in capsys.readouterr().out.splitlines())
+
+
+def test_off_mode_reads_nothing_from_the_cache(cache, monkeypatch):
+    monkeypatch.setenv(reach.MAP_MODE, "lazy")
+    kept = Planner(load_robot("iiwa7"), table_size=256)
+    known = kept.reach_map
+    known._corners = {(0, 8): Reach(1.0)}
+    known.is_complete = True
+    known._save()
+    assert Planner(load_robot("iiwa7"), table_size=256).reach_map.is_complete
+    monkeypatch.setenv(reach.MAP_MODE, "off")
+    fresh = Planner(load_robot("iiwa7"), table_size=256)
+    assert not fresh.reach_map.is_complete and not fresh.reach_map._corners

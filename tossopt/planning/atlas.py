@@ -209,10 +209,10 @@ _STARTED_LOCK = threading.Lock()
 
 def prepare_in_background(planner: Any) -> None:
     """:func:`prepare` as :data:`.reach.MAP_MODE` says: in a background thread (once per planner;
-    the default), now (``sync``), or not (``lazy``)."""
+    the default), now (``sync``), or not (``lazy``, ``off``)."""
     mode = os.environ.get(MAP_MODE, "background")
     with _STARTED_LOCK:
-        if mode == "lazy" or planner in _STARTED:
+        if mode in ("lazy", "off") or planner in _STARTED:
             return
         _STARTED.add(planner)
     if mode == "sync":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import threading
 import time
 from collections.abc import Iterator
@@ -94,7 +95,9 @@ class Planner:
         self._table_size = table_size
         self._tables: tuple[ReleaseTable, Atlas, bool] | None = None
         self._lock = threading.Lock()
-        self.reach_map = ReachMap(self, self.problem.fingerprint())
+        # What is kept in the cache: nothing with TOSSOPT_REACH_MAP=off (a planner as on a fresh machine).
+        self._kept = None if os.environ.get(reach.MAP_MODE) == "off" else self.problem.fingerprint()
+        self.reach_map = ReachMap(self, self._kept)
 
     def stricter(self) -> list[Planner]:
         """The shared planners of this robot and stroke under the shipped limit profiles that
@@ -167,7 +170,7 @@ class Planner:
                     table = ReleaseTable(self.kinematics, self.problem.limits, self.problem.settings,
                                          self.problem.stroke, size=self._table_size, torques=self._torques,
                                          extra=self.reach_map.configurations() if mapped else None)
-                    self._tables = (table, Atlas(table, self.problem.fingerprint(), robust=self.robust), mapped)
+                    self._tables = (table, Atlas(table, self._kept, robust=self.robust), mapped)
         return self._tables
 
     def prepare(self) -> None:

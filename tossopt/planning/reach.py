@@ -72,7 +72,9 @@ farther (a local optimum seldom survives its neighbours' throws: one pass moved 
 MAP_MODE = "TOSSOPT_REACH_MAP"
 """Environment variable: ``background`` (default) completes the map and the atlas in a thread
 from a planner's first request on; ``sync`` completes them at the first request; ``lazy`` solves
-only the corners refusals need (and the table is scored whole)."""
+only the corners refusals need (and the table is scored whole until the atlas is complete);
+``off``: as ``lazy``, and nothing is read from or kept in the cache (a planner as on a fresh
+machine, whatever this one has prepared: the tests' mode)."""
 MAP_VERSION = 1
 """Part of the cached map's name: a map made by other rules (or constants) is made again."""
 _ANGLES = round(math.radians(80.0) / ANGLE_STEP) + 1
