@@ -2,10 +2,13 @@
 
 0. A target beyond the reach map (:mod:`.reach`) around it, beyond the reach solved at its own
    height and angle, and without a table throw inside the table's bounds, is refused at once.
-1. The caller's warm start (a previous plan), turned to the new target's heading, with its
-   multipliers (and its tighter release first, if it needed one).
-2. The release table's best throws for the request (:mod:`.table`), from distinct configurations,
-   each polished by IPOPT under every constraint; the first that passes the checks is the plan.
+1. The caller's warm start (a previous plan): the same table row's closed-form throw to the new
+   target if the table gave it as it stood, then the plan turned to the new target's heading,
+   with its multipliers (and its tighter release first, if it needed one).
+2. The release table's best throws for the request (:mod:`.table`), from distinct configurations
+   (the atlas's candidates around it first, :mod:`.atlas`), each polished by IPOPT under every
+   constraint (or checked as it stands when it meets them); the first that passes the checks is
+   the plan.
    For a throw robust to the release instant, then the plain throw of the same request (after
    the table's, whose robust scoring meets the timing equations: the plain throw seldom lies
    near a robust one, and it costs a whole plain plan first).
