@@ -22,3 +22,18 @@ def robot():
 @pytest.fixture(scope="session")
 def checker(robot):
     return safety_checker(robot)
+
+
+@pytest.fixture()
+def cache(tmp_path, monkeypatch):
+    """A compiled-code, reach-map and atlas cache of this test's own."""
+    monkeypatch.setenv("TOSSOPT_CACHE", str(tmp_path))
+    return tmp_path
+
+
+@pytest.fixture(scope="module")
+def planner():
+    """The iiwa 7's planner (datasheet limits, free stroke), built once per test module."""
+    from tossopt.planning.planner import Planner
+
+    return Planner(load_robot("iiwa7"))

@@ -5,7 +5,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 
 from tossopt.errors import InfeasibleThrow
 from tossopt.planning import atlas, reach, starts
@@ -14,17 +13,6 @@ from tossopt.planning.planner import Planner
 from tossopt.planning.reach import Reach, ReachMap
 from tossopt.robot import load_robot
 from tossopt.validation import parse_approach_angle
-
-
-@pytest.fixture()
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("TOSSOPT_CACHE", str(tmp_path))
-    return tmp_path
-
-
-@pytest.fixture(scope="module")
-def planner():
-    return Planner(load_robot("iiwa7"))
 
 
 def _around(book: Atlas, distance: float, height: float, angle: float) -> None:

@@ -14,17 +14,6 @@ from tossopt.robot import load_robot
 
 
 @pytest.fixture()
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("TOSSOPT_CACHE", str(tmp_path))
-    return tmp_path
-
-
-@pytest.fixture(scope="module")
-def planner():
-    return Planner(load_robot("iiwa7"))
-
-
-@pytest.fixture()
 def small_map(monkeypatch):
     """A map of three angles at two heights (0 and 0.25 m): the whole completion in seconds."""
     monkeypatch.setattr(reach, "_ANGLES", 3)

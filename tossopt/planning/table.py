@@ -75,6 +75,10 @@ def _smooth_max(x: np.ndarray) -> np.ndarray:
     return (np.sum(power, axis=-1) + 1e-30) ** (1.0 / SMOOTH_NORM)
 
 
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
 @dataclass(frozen=True)
 class Scored:
     """The best throws of one request from table configurations, best first.
@@ -227,7 +231,7 @@ class ReleaseTable:
         keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
         velocity, d, chosen = velocity[keep], d[keep], rows[keep]
         target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[keep], ey[keep]], axis=-1)
-        turn = (heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi) % (2 * np.pi) - np.pi  # wrapped
+        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
         ratios = ratios[keep]
         if robust:
             acceleration = acceleration[keep]
@@ -333,21 +337,20 @@ class ReleaseTable:
             angles = np.broadcast_to(angles[None, :], mismatch.shape)
         violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
-        turn = (heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi) % (2 * np.pi) - np.pi  # wrapped
+        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
         A = mismatch.shape[1]
         rows = np.arange(N).repeat(A)
         ends = (self.fraction / scale, (1.0 - self.fraction) / scale)  # the stroke runs the whole line
         return self._finish(rows, angles.ravel(), (dq / self.limits.velocity)[rows], velocity[rows],
                             acceleration[rows], turn[rows], flight[rows], violation.ravel(), count,
-                            None if push is None else push[rows], line=(rows, *ends))
+                            None if push is None else push[rows], line=ends)
 
     def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, velocity: np.ndarray,
                 acceleration: np.ndarray, turn: np.ndarray, flight: np.ndarray, violation: np.ndarray,
                 count: int | None, push: np.ndarray | None = None,
-                line: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> Scored:
+                line: tuple[np.ndarray, np.ndarray] | None = None) -> Scored:
         """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``;
-        ``line``: the rows' indices into the line's and the line's wind and follow times
-        (a fixed stroke line runs from its start to its end)."""
+        ``line``: each row's wind and follow times on a fixed stroke line (start to end)."""
         lim, st = self.limits, self.settings
         dq = ratios * lim.velocity
         peak = np.max(np.abs(ratios), axis=1)
@@ -360,7 +363,7 @@ class ReleaseTable:
         else:
             ramp = timing.pushed_ramp(push, by_acceleration, by_jerk)
         if line is not None:  # the line's own ramps: each must be as long as the problem's (see .problem)
-            at, wind, follow = line[0], line[1][line[0]], line[2][line[0]]
+            wind, follow = line[0][rows], line[1][rows]
             spare = st.stroke_margin * (wind + follow) + 1e-6
             violation = violation + np.maximum(ramp + spare - wind, 0.0) + np.maximum(ramp + spare - follow, 0.0)
         else:
@@ -381,7 +384,7 @@ class ReleaseTable:
                    + np.maximum(self.low - end, 0.0) + np.maximum(end - self.high, 0.0))
         violation = violation + outside[:, 1:].sum(axis=1) + over
         if line is not None:  # the ball's height along the line at the points the problem bounds
-            f = self.fraction[at]
+            f = self.fraction[rows]
             along, height = self._line_height
             for point in (0.0, 0.5 * f, 0.5 * (1.0 + f), 1.0):
                 violation += np.maximum(st.min_height - np.interp(point, along, height), 0.0)
