@@ -139,6 +139,18 @@ def test_the_first_request_prepares_the_map_and_the_atlas_in_the_background(cach
     assert planner.atlas.table is planner.table and len(planner.table) > 0
 
 
+def test_a_preparation_in_the_background_is_stopped_and_joined_at_exit(cache, monkeypatch):
+    import threading
+
+    monkeypatch.setenv(reach.MAP_MODE, "background")
+    planner = Planner(load_robot("iiwa7"), table_size=256)
+    planner.plan((1.2, 0.2, 0.0), math.radians(-45.0))
+    assert any(thread.name == "tossopt prepare" for thread in threading.enumerate())
+    reach._stop_all()  # (what runs at exit)
+    assert not any(thread.name == "tossopt prepare" for thread in threading.enumerate())
+    assert not planner.reach_map.is_complete and list(cache.glob("reach-*.npz"))  # (the corners done kept)
+
+
 def test_lazy_mode_prepares_nothing(cache, monkeypatch):
     monkeypatch.setenv(reach.MAP_MODE, "lazy")
     planner = Planner(load_robot("iiwa7"), table_size=256)

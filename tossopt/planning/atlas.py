@@ -147,7 +147,7 @@ class Atlas:
             i_distance += 1
         return last is not None
 
-    def stop(self, timeout: float | None = 10.0) -> None:
+    def stop(self) -> None:
         """Stop a completion (after the node in progress; the heights done are kept)."""
         self._stop.set()
 
@@ -198,9 +198,42 @@ def prepare(planner: Any) -> None:
     holds the map's throws too: :attr:`tossopt.planning.planner.Planner.table`)."""
     planner.reach_map.complete()
     if planner.reach_map.is_complete:  # (not stopped)
-        atlas = planner.atlas
-        stop_at_exit(atlas)
-        atlas.complete()
+        planner.atlas.complete()
+
+
+class _Preparation:
+    """:func:`prepare` of one planner in a background thread, stopped and joined at exit
+    (:func:`.reach.stop_at_exit`): the map's corners and the atlas's heights done are kept."""
+
+    def __init__(self, planner: Any) -> None:
+        self._map = planner.reach_map
+        self._atlas: Atlas | None = None
+        self._stopped = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(weakref.ref(planner),), daemon=True,
+                                        name="tossopt prepare")
+
+    def start(self) -> None:
+        stop_at_exit(self)
+        self._thread.start()
+
+    def _run(self, planner_ref: weakref.ref[Any]) -> None:
+        self._map.complete()
+        planner = planner_ref()
+        if planner is None or self._stopped.is_set() or not self._map.is_complete:
+            return
+        self._atlas = planner.atlas
+        del planner
+        if not self._stopped.is_set():
+            self._atlas.complete()
+
+    def stop(self, timeout: float | None = 10.0) -> None:
+        """Stop the map's completion and the atlas's, then wait up to ``timeout`` [s] for the thread
+        (its solve in progress)."""
+        self._stopped.set()
+        self._map.stop()
+        if self._atlas is not None:
+            self._atlas.stop()
+        self._thread.join(timeout)
 
 
 _STARTED: weakref.WeakSet[Any] = weakref.WeakSet()
@@ -218,5 +251,4 @@ def prepare_in_background(planner: Any) -> None:
     if mode == "sync":
         prepare(planner)
         return
-    stop_at_exit(planner.reach_map)
-    threading.Thread(target=prepare, args=(planner,), daemon=True, name="tossopt prepare").start()
+    _Preparation(planner).start()

@@ -247,7 +247,7 @@ class ReachMap:
             self._save()
         return moved
 
-    def stop(self, timeout: float | None = 10.0) -> None:
+    def stop(self) -> None:
         """Stop a completion in another thread (after its solve in progress; what it solved is kept)."""
         self._stop.set()
 
@@ -342,7 +342,8 @@ _RUNNING: weakref.WeakSet[Any] = weakref.WeakSet()
 
 
 def stop_at_exit(completion: Any) -> None:
-    """Stop a background completion (anything with ``stop(timeout=)``: a map, an atlas) at exit."""
+    """Stop a background completion (anything with ``stop(timeout=)``: :mod:`.atlas`'s preparation
+    of a map and an atlas) at exit, and wait for it."""
     _RUNNING.add(completion)
 
 
