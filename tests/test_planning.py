@@ -143,3 +143,39 @@ def test_a_warm_start_of_another_robot_is_an_invalid_request():
     with pytest.raises(tossopt.InvalidRequest, match="warm_start"):
         tossopt.plan((1.8, 0.6, 0.0), np.radians(-45), warm_start="x")
 
+
+
+def _landing_rate(robot, q, dq, flight) -> float:
+    """The table's ``|dL/dδ|`` of a release state (constant joint speed), read with Pinocchio."""
+    from tossopt.planning import timing
+
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q, dq, np.zeros_like(dq))
+    pin.updateFramePlacements(robot.model, data)
+    a = pin.getFrameClassicalAcceleration(robot.model, data, robot.object_frame_id, pin.LOCAL_WORLD_ALIGNED).linear
+    _, v = robot.object_state(q, dq)
+    return float(timing.landing_rate(v[None], np.asarray(a)[None], np.array([flight]))[0])
+
+
+def test_the_table_ranks_its_throws_by_their_release_timing_too():
+    """Within the table's bounds the score prefers throws whose landing moves least with the
+    release instant (its rate is the plan's measured sensitivity), not the gentlest alone (long
+    throws under the relaxed limits, where the rates differ most)."""
+    planner = get_planner("iiwa7", "seed")
+    robot = planner.robot
+    rng = np.random.default_rng(5)
+    differing = 0
+    for _ in range(8):
+        distance, heading, height = rng.uniform(2.5, 5.0), rng.uniform(-math.pi, math.pi), rng.uniform(-1.5, 1.5)
+        angle = np.array([math.radians(rng.uniform(-70, -25))])
+        timed = planner.table.score(distance, height, heading, angle, count=4)
+        gentle = planner.table.score(distance, height, heading, angle, count=4, timing_weight=0.0)
+        if not (timed.feasible[0] and gentle.feasible[0]):
+            continue
+        rates = [_landing_rate(robot, s.q[0], s.dq[0], float(s.flight[0])) for s in (timed, gentle)]
+        assert rates[0] <= rates[1] + 1e-9 and timed.peak[0] >= gentle.peak[0] - 1e-12
+        differing += timed.index[0] != gentle.index[0]
+    assert differing >= 4
+    plan = planner.plan((3.5, 0.5, 0.0), math.radians(-40.0))
+    rate = _landing_rate(robot, plan.release.q, plan.release.dq, plan.flight_time)
+    assert rate == pytest.approx(plan.checks.release_sensitivity, rel=0.05)

@@ -4,11 +4,12 @@ The base joint only turns a throw, so which of the table's configurations throw 
 target depends on its distance from the base axis, its height and the approach angle alone,
 and changes little between neighbours. The atlas keeps, at the nodes of a grid of
 :data:`DISTANCE_STEP` × :data:`.reach.HEIGHT_STEP` × :data:`.reach.ANGLE_STEP`, the rows of the
-table's best :data:`CANDIDATES` throws there (by the table's score: those within every bound it
-scores first). A request is first scored on the rows of the nodes around it only
-(a few hundred of the table's thousands; :func:`.starts.candidate_starts`); where none of them
-throws within the table's bounds, or none of their throws plans, the whole table is scored as
-before. So the atlas changes which start comes first and how fast, not what the search can find.
+table's best :data:`CANDIDATES` throws there (by the table's score without its release-timing
+term, :data:`.table.TIMING_WEIGHT`: those within every bound it scores first, the gentlest of
+them next). A request is first scored on the rows of the nodes around it only (a few hundred
+of the table's thousands; :func:`.starts.candidate_starts`); where none of them throws within
+the table's bounds, or none of their throws plans, the whole table is scored as before. So
+the atlas changes which start comes first and how fast, not what the search can find.
 
 Made once per machine, after the reach map (:func:`prepare`; the table then holds the map's
 throws too, see :attr:`tossopt.planning.planner.Planner.table`): every height from 0 up and
@@ -89,7 +90,7 @@ class Atlas:
         if key not in self._nodes:
             angle = np.array([_LOW_ANGLE + i_angle * ANGLE_STEP])
             scored = self.table.score(i_distance * DISTANCE_STEP, i_height * HEIGHT_STEP, 0.0, angle,
-                                      count=4 * CANDIDATES, robust=self._robust)
+                                      count=4 * CANDIDATES, robust=self._robust, timing_weight=0.0)
             rows = np.array(list(dict.fromkeys(int(r) for r in scored.index))[:CANDIDATES], np.int32)
             with self._lock:
                 self._nodes[key] = rows

@@ -23,7 +23,8 @@ each configuration's throw follows in closed form (:meth:`ReleaseTable.score`):
   the floor along them (to second order).
 
 A throw the score finds inside every one of these bounds is a start of the full problem that
-often satisfies it outright; the best-scored ones are what the search tries.
+often satisfies it outright; the best-scored ones (the gentlest, and the least sensitive to the
+release instant: :data:`TIMING_WEIGHT`) are what the search tries.
 """
 
 from __future__ import annotations
@@ -62,17 +63,13 @@ PRESELECT = 512
 """Throws of a request scored in full (the clean-release bounds, the stroke's ranges and
 heights), chosen by what is cheap to score for every row: whether the closed form has a
 throw, and its peak joint speed ratio."""
+TIMING_WEIGHT = 0.02
+"""Weight [s/m] of the landing's speed with the release instant (mm per ms: :mod:`.timing`) beside
+the peak joint speed ratio in a throw's score: ``benchmarks/table_timing.py`` measured 96 domain
+requests planned at 0 / 0.01 / 0.02 / 0.04 alike, median sensitivity of the plans 16.8 / 8.2 mm per ms."""
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
-
-
-def _smooth_max(x: np.ndarray) -> np.ndarray:
-    """:func:`.problem.smooth_max` of each row."""
-    power = x * x
-    for _ in range(int(math.log2(SMOOTH_NORM)) - 1):
-        power = power * power
-    return (np.sum(power, axis=-1) + 1e-30) ** (1.0 / SMOOTH_NORM)
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -196,14 +193,16 @@ class ReleaseTable:
 
     # -- scoring ----------------------------------------------------------------------------------
     def score(self, distance: float, height: float, heading: float, angles: np.ndarray, *,
-              count: int | None = None, robust: bool = False, rows: np.ndarray | None = None) -> Scored:
+              count: int | None = None, robust: bool = False, rows: np.ndarray | None = None,
+              timing_weight: float | None = None) -> Scored:
         """Throws of the table's configurations to the target at ``distance`` [m] from the base
         axis, ``height`` [m] and ``heading`` [rad], at each of ``angles`` [rad] (negative): the
         best ``count`` (default all), best first. ``robust``: throws whose landing does not move
         with the release instant (:func:`.timing.robust_release`). ``rows``: score only these
-        of the table's configurations (default all)."""
+        of the table's configurations (default all). ``timing_weight``: default :data:`TIMING_WEIGHT`."""
+        timing_weight = TIMING_WEIGHT if timing_weight is None else timing_weight
         if self.direction is not None:
-            return self._score_line(distance, height, heading, np.asarray(angles, float), count, robust)
+            return self._score_line(distance, height, heading, np.asarray(angles, float), count, robust, timing_weight)
         tan_a = np.tan(np.abs(np.asarray(angles, float))).repeat(2)[None, :]  # (1, B)
         branch = np.tile([1.0, -1.0], tan_a.size // 2)[None, :]
         # One step of the fixed point for every row, angle and branch; the rest for the most
@@ -240,7 +239,8 @@ class ReleaseTable:
         violation = self._release_violation(chosen, velocity, acceleration) + rough[keep] \
             + self._torque_violation(chosen, ratios * self.limits.velocity)
         return self._finish(chosen, -np.arctan(tan_a[keep, 0]), ratios, velocity, acceleration,
-                            turn, flight[keep], violation, count, push[keep] if robust else None)
+                            turn, flight[keep], violation, count, push[keep] if robust else None,
+                            timing_weight=timing_weight)
 
     def _launch(self, rows: np.ndarray, distance: float, height: float, tan_a: np.ndarray, branch: np.ndarray,
                 steps: int, d: np.ndarray | None) -> tuple[np.ndarray, ...]:
@@ -287,18 +287,16 @@ class ReleaseTable:
         return violation
 
     def _torque_violation(self, rows: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """How far each throw's torques at release (at constant speed) are beyond
-        :data:`.loads.TORQUE_SHARE` of the effort limits (0 for a table without torques)."""
+        """How far each throw's release torques (at constant speed) exceed :data:`.loads.TORQUE_SHARE`."""
         if self.gravity is None:
             return np.zeros(rows.size)
         tau = self.gravity[rows] + np.einsum("nj,nijk,nk->ni", dq, self.coriolis[rows], dq)
         return np.sum(np.maximum(np.abs(tau) - TORQUE_SHARE, 0.0), axis=-1)
 
     def _score_line(self, distance: float, height: float, heading: float, angles: np.ndarray,
-                    count: int | None, robust: bool = False) -> Scored:
-        """:meth:`score` for a fixed stroke line: the launch direction is the line's own, so only
-        its speed is free; the approach angle it gives is compared with the requested one (with
-        the span of several: a range)."""
+                    count: int | None, robust: bool, timing_weight: float) -> Scored:
+        """:meth:`score` for a fixed stroke line: only its speed is free (the launch direction is the
+        line's own); the approach angle it gives is compared with the requested one (a range's span)."""
         assert self.direction is not None
         N = len(self)
         p = self.position
@@ -343,12 +341,12 @@ class ReleaseTable:
         ends = (self.fraction / scale, (1.0 - self.fraction) / scale)  # the stroke runs the whole line
         return self._finish(rows, angles.ravel(), (dq / self.limits.velocity)[rows], velocity[rows],
                             acceleration[rows], turn[rows], flight[rows], violation.ravel(), count,
-                            None if push is None else push[rows], line=ends)
+                            None if push is None else push[rows], line=ends, timing_weight=timing_weight)
 
     def _finish(self, rows: np.ndarray, angle: np.ndarray, ratios: np.ndarray, velocity: np.ndarray,
                 acceleration: np.ndarray, turn: np.ndarray, flight: np.ndarray, violation: np.ndarray,
                 count: int | None, push: np.ndarray | None = None,
-                line: tuple[np.ndarray, np.ndarray] | None = None) -> Scored:
+                line: tuple[np.ndarray, np.ndarray] | None = None, timing_weight: float = 0.0) -> Scored:
         """The stroke of each throw (ramps, ends, heights), the violations, the best ``count``;
         ``line``: each row's wind and follow times on a fixed stroke line (start to end)."""
         lim, st = self.limits, self.settings
@@ -356,7 +354,7 @@ class ReleaseTable:
         peak = np.max(np.abs(ratios), axis=1)
         violation = violation + np.maximum(peak - 1.0, 0.0)
         # The ramp the problem allows (its smooth path limits, see .problem), with a little to spare.
-        by_acceleration, by_jerk = _smooth_max(dq / lim.acceleration), _smooth_max(dq / lim.jerk)
+        by_acceleration, by_jerk = (np.linalg.norm(dq / a, SMOOTH_NORM, axis=-1) for a in (lim.acceleration, lim.jerk))
         if push is None:
             push = np.zeros(rows.size)
             ramp = 0.5 * by_acceleration + 0.5 * by_jerk / by_acceleration
@@ -392,7 +390,8 @@ class ReleaseTable:
             z, vz, az = self.position[rows, 2], velocity[:, 2], acceleration[:, 2]
             for s in (-1.0, -0.5, 0.5, 1.0):
                 violation += np.maximum(st.min_height - (z + s * ramp * vz + 0.5 * (s * ramp) ** 2 * az), 0.0)
-        key = np.where(violation <= 0.0, peak, 10.0 + violation)
+        rate = timing_weight * timing.landing_rate(velocity, acceleration, flight) if timing_weight else 0.0
+        key = np.where(violation <= 0.0, peak + rate, 10.0 + violation)
         pick = np.argpartition(key, count)[:count] if count is not None and count < key.size else np.arange(key.size)
         order = pick[np.argsort(key[pick], kind="stable")]
         return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=wind[order],

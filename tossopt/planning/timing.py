@@ -75,6 +75,14 @@ def constraints(push: ca.SX, by_acceleration: ca.SX, by_jerk: ca.SX, speed_ratio
     ]
 
 
+def landing_rate(velocity: np.ndarray, acceleration: np.ndarray, flight: np.ndarray) -> np.ndarray:
+    """``|dL/dδ|`` [m/s: mm per ms] of ``M`` throws, from the ball's velocity (M, 3), the hand's
+    acceleration at release (M, 3) and the flight time (M,)."""
+    down = np.maximum(GRAVITY * flight - velocity[:, 2], 1e-6)  # −v_z,land
+    drift = acceleration[:, :2] + velocity[:, :2] * ((acceleration[:, 2] + GRAVITY) / down)[:, None]
+    return flight * np.linalg.norm(drift, axis=1)
+
+
 def robust_release(velocity: np.ndarray, ratios: np.ndarray, flight: np.ndarray, jacobian: np.ndarray,
                    pinv_t: np.ndarray, hessians: np.ndarray, limits: Limits) -> tuple[np.ndarray, ...]:
     """Closed-form robust releases of ``M`` table throws (the release table's scoring, see
