@@ -65,8 +65,9 @@ heights), chosen by what is cheap to score for every row: whether the closed for
 throw, and its peak joint speed ratio."""
 TIMING_WEIGHT = 0.02
 """Weight [s/m] of the landing's speed with the release instant (mm per ms: :mod:`.timing`) beside
-the peak joint speed ratio in a throw's score: ``benchmarks/table_timing.py`` measured 96 domain
-requests planned at 0 / 0.01 / 0.02 / 0.04 alike, median sensitivity of the plans 16.8 / 8.2 mm per ms."""
+the peak joint speed ratio in a throw's score. ``benchmarks/table_timing.py``, 96 domain requests
+at 0 / 0.01 / 0.02 / 0.04: 50 planned at each (49 at 0.08 and above), 16 / 29 / 29 / 30 of them
+as the table's throw stood, median sensitivity 25.5 / 13.9 / 13.9 / 12.6 mm per ms."""
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
