@@ -64,10 +64,9 @@ PRESELECT = 512
 heights), chosen by what is cheap to score for every row: whether the closed form has a
 throw, and its peak joint speed ratio."""
 TIMING_WEIGHT = 0.02
-"""Weight [s/m] of the landing's speed with the release instant (mm per ms: :mod:`.timing`) beside
-the peak joint speed ratio in a throw's score. ``benchmarks/table_timing.py``, 96 domain requests
-at 0 / 0.01 / 0.02 / 0.04: 50 planned at each (49 at 0.08 and above), 16 / 29 / 29 / 30 of them
-as the table's throw stood, median sensitivity 25.5 / 13.9 / 13.9 / 12.6 mm per ms."""
+"""Weight [s/m] of the landing's speed with the release instant (mm per ms, :mod:`.timing`) beside
+the peak joint speed ratio in a throw's score: ``benchmarks/table_timing.py`` (96 domain requests,
+planned alike at 0–0.04, one fewer at 0.08) halved the plans' median sensitivity, 25.7 → 13.9 at 0.02."""
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
@@ -355,7 +354,8 @@ class ReleaseTable:
         peak = np.max(np.abs(ratios), axis=1)
         violation = violation + np.maximum(peak - 1.0, 0.0)
         # The ramp the problem allows (its smooth path limits, see .problem), with a little to spare.
-        by_acceleration, by_jerk = (np.linalg.norm(dq / a, SMOOTH_NORM, axis=-1) for a in (lim.acceleration, lim.jerk))
+        by_acceleration, by_jerk = ((np.sum((dq / a) ** SMOOTH_NORM, axis=-1) + 1e-30) ** (1.0 / SMOOTH_NORM)
+                                    for a in (lim.acceleration, lim.jerk))  # as the problem's (1e-30 too)
         if push is None:
             push = np.zeros(rows.size)
             ramp = 0.5 * by_acceleration + 0.5 * by_jerk / by_acceleration
