@@ -179,3 +179,26 @@ def test_the_table_ranks_its_throws_by_their_release_timing_too():
     plan = planner.plan((3.5, 0.5, 0.0), math.radians(-40.0))
     rate = _landing_rate(robot, plan.release.q, plan.release.dq, plan.flight_time)
     assert rate == pytest.approx(plan.checks.release_sensitivity, rel=0.05)
+
+
+def test_a_table_throw_within_its_bounds_meets_the_problem_under_either_profile():
+    """The score's ramps are the problem's (its smooth maxima, floor included): a throw the score
+    finds within its bounds satisfies every constraint of the problem, also under the seed
+    profile's large jerk limits (where a tiny jerk ratio makes the floor count)."""
+    from tossopt.planning import starts
+    from tossopt.planning.problem import parameters
+
+    for limits in ("datasheet", "seed"):
+        planner = get_planner("iiwa7", limits)
+        rng = np.random.default_rng(9)
+        within = 0
+        for _ in range(16):
+            distance, heading, height = rng.uniform(0.8, 2.2), rng.uniform(-math.pi, math.pi), rng.uniform(-0.5, 0.5)
+            target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
+            request = parse_approach_angle(math.radians(rng.uniform(-65, -30)))
+            params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings)
+            for start in starts.table_starts(planner, target, request, count=2):
+                if start.source == "table":
+                    assert planner.problem.violation(start.x, params, exact_angle=True) <= 1e-9
+                    within += 1
+        assert within >= 6, limits
