@@ -110,9 +110,10 @@ class Record:
 
 
 # -- the search -----------------------------------------------------------------------------------
-def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Plan | None:
+def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evidence: bool = True) -> Plan | None:
     """The plan of the first start that solves and passes the checks, in the order of the
-    module's docstring; ``None`` with the evidence of a refusal in ``record``."""
+    module's docstring; ``None`` with the evidence of a refusal in ``record`` (without step 3
+    unless ``evidence``)."""
     given = list(given)
     if not given and out_of_reach(planner, record):
         return None
@@ -122,7 +123,7 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start]) -> Pla
     if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
     plan = run(planner, record, stricter_starts(planner, record), budgeted=False)
-    if plan is not None:
+    if plan is not None or not evidence:
         return plan
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
 
@@ -161,11 +162,13 @@ def plain_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
 
 def stricter_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
     """Throws of the same request found under stricter limit profiles of the same robot (each a
-    throw under these limits too: a looser profile never refuses what a stricter one plans)."""
+    throw under these limits too: a looser profile never refuses what a stricter one plans),
+    by their searches up to the evidence (step 3 of this search is the same under looser limits)."""
     for other in planner.stricter():
-        try:
-            found = other.plan(record.target, record.request.as_argument(), diagnose=False)
-        except InfeasibleThrow:
+        tried = Record(record.request, record.target, budget=record.budget, started_at=time.perf_counter(),
+                       jitter=record.jitter)
+        found = search(other, tried, [], evidence=False)
+        if found is None:
             continue
         # Without its multipliers: the bounds active under the stricter limits are not active here.
         yield Start(np.array(found.solution), f"throw under {other.robot.limits.name} limits",
