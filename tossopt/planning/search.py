@@ -129,19 +129,14 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
-    """The atlas's candidates (:func:`.starts.candidate_starts`), then :func:`table_starts` of
-    the record's request not among them, scored when the first is asked for; then, if each of
-    those solved but failed a check that the problem does not model (the torques, the ball's
-    way out past the fingers), the next :data:`MORE_STARTS`."""
-    first = candidate_starts(planner, record.target, record.request)
-    yield from first
-    seen = {start.row for start in first}
-    starts = [s for s in table_starts(planner, record.target, record.request, count=STARTS + MORE_STARTS)
-              if s.row not in seen]
-    yield from starts[:STARTS]
-    tried = record.failures[-STARTS:]
-    if len(tried) == STARTS and all("check failed" in f for f in tried):
-        yield from starts[STARTS:]
+    """:func:`.starts.starts_for` the record's request; then, if each of the table's solved but
+    failed a check that the problem does not model (the torques, the ball's way out past the
+    fingers), the next :data:`MORE_STARTS`."""
+    def all_failed_checks() -> bool:
+        tried = record.failures[-STARTS:]
+        return len(tried) == STARTS and all("check failed" in f for f in tried)
+
+    return starts_for(planner, record.target, record.request, extra=MORE_STARTS, wanted=all_failed_checks)
 
 
 def plain_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:

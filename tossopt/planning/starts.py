@@ -9,7 +9,7 @@ these need of a planner, so that nothing here depends on :mod:`.planner` itself.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -120,14 +120,18 @@ def candidate_starts(planner: PlannerParts, target: np.ndarray, request: AngleRe
             if s.source == "table"]
 
 
-def starts_for(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
-               count: int = STARTS) -> Iterator[Start]:
-    """:func:`candidate_starts`, then the whole table's best throws not among them (the whole
-    table is scored only if none of the candidates is taken)."""
+def starts_for(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int = STARTS, *,
+               extra: int = 0, wanted: Callable[[], bool] | None = None) -> Iterator[Start]:
+    """:func:`candidate_starts`, then the whole table's best ``count`` throws not among them (the
+    whole table is scored only if none of the candidates is taken); then its next ``extra`` if
+    ``wanted()`` says so when they are asked for."""
     first = candidate_starts(planner, target, request, count)
     yield from first
     seen = {start.row for start in first}
-    yield from (start for start in table_starts(planner, target, request, count) if start.row not in seen)
+    rest = [start for start in table_starts(planner, target, request, count + extra) if start.row not in seen]
+    yield from rest[:count]
+    if extra and wanted is not None and wanted():
+        yield from rest[count:]
 
 
 def start_vector(planner: PlannerParts, scored: Scored, k: int) -> np.ndarray:
