@@ -9,7 +9,7 @@ every robot × profile × stroke, exact angles, ranges and ``None``) and the sma
 whether the table's throw was taken as it stood, and the call's time. Weight 0 ranks by the peak
 joint speed ratio alone (the gentlest first).
 
-    python benchmarks/table_timing.py [--requests 96] [--weights 0 0.01 0.02 0.04]
+    python benchmarks/table_timing.py [--requests 96] [--weights 0 0.01 0.02 0.04 0.08 0.16]
 
 Writes benchmarks/results/table_timing.{json,md}.
 """
@@ -35,6 +35,8 @@ from planner_domain import CONFIGS, planner_for, sample_requests  # noqa: E402
 from tossopt.errors import InfeasibleThrow  # noqa: E402
 from tossopt.eval.grids import reach_grid  # noqa: E402
 from tossopt.planning import table  # noqa: E402
+
+WEIGHTS = (0.0, 0.01, 0.02, 0.04, 0.08, 0.16)
 
 
 def jobs(n: int, seed: int) -> list[tuple[str, tuple[str, str, str], np.ndarray, Any]]:
@@ -65,7 +67,7 @@ def run(weight: float, requests: list, ticker: Progress) -> list[dict[str, Any]]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--requests", type=int, default=96, help="planner-domain requests")
-    parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 0.01, 0.02, 0.04])
+    parser.add_argument("--weights", type=float, nargs="+", default=list(WEIGHTS))
     parser.add_argument("--seed", type=int, default=11)
     args = parser.parse_args()
     env = environment()
@@ -92,8 +94,9 @@ def main() -> None:
                             "sensitivity_median": percentile(sens, 50) if sens else math.nan,
                             "sensitivity_p90": percentile(sens, 90) if sens else math.nan,
                             "time_median": percentile([r["time"] for r in rows], 50)})
-    command = "python benchmarks/table_timing.py" + (
-        f" --requests {args.requests}" if args.requests != 96 else "")
+    command = "python benchmarks/table_timing.py" + (f" --requests {args.requests}" if args.requests != 96 else "") + (
+        f" --seed {args.seed}" if args.seed != 11 else "") + (
+        " --weights " + " ".join(f"{w:g}" for w in args.weights) if tuple(args.weights) != WEIGHTS else "")
     md = [header("Ranking table throws by their release timing", command, env),
           f"{args.requests} planner-domain requests (seed {args.seed}; every robot, profile and stroke) and the "
           f"small reach grid at −45° (iiwa 7, datasheet limits), planned at each weight of the landing's speed "
