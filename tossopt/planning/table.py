@@ -65,8 +65,8 @@ heights), chosen by what is cheap to score for every row: whether the closed for
 throw, and its peak joint speed ratio."""
 TIMING_WEIGHT = 0.02
 """Weight [s/m] of the landing's speed with the release instant (mm per ms, :mod:`.timing`) beside
-the peak joint speed ratio in a throw's score: ``benchmarks/table_timing.py`` (96 domain requests,
-planned alike at 0–0.04, one fewer at 0.08) halved the plans' median sensitivity, 25.7 → 13.9 at 0.02."""
+the peak joint speed ratio (or the violation) in a throw's score: ``benchmarks/table_timing.py``
+(96 domain requests, planned alike at 0–0.04, one fewer at 0.08) halved the plans' median sensitivity."""
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
@@ -392,7 +392,7 @@ class ReleaseTable:
             for s in (-1.0, -0.5, 0.5, 1.0):
                 violation += np.maximum(st.min_height - (z + s * ramp * vz + 0.5 * (s * ramp) ** 2 * az), 0.0)
         rate = timing_weight * timing.landing_rate(velocity, acceleration, flight) if timing_weight else 0.0
-        key = np.where(violation <= 0.0, peak + rate, 10.0 + violation)
+        key = np.where(violation <= 0.0, peak + rate, 10.0 + violation + rate)
         pick = np.argpartition(key, count)[:count] if count is not None and count < key.size else np.arange(key.size)
         order = pick[np.argsort(key[pick], kind="stable")]
         return Scored(index=rows[order], angle=angle[order], q=q[order], dq=dq[order], wind=wind[order],
