@@ -66,7 +66,7 @@ throw, and its peak joint speed ratio."""
 TIMING_WEIGHT = 0.02
 """Weight [s/m] of the landing's speed with the release instant (mm per ms, :mod:`.timing`) beside
 the peak joint speed ratio (or the violation) in a throw's score: ``benchmarks/table_timing.py``
-(96 domain requests, planned alike at 0–0.04, one fewer at 0.08) halved the plans' median sensitivity."""
+(96 domain requests, 50 planned at every weight 0–0.16) halved the plans' median sensitivity."""
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
