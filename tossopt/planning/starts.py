@@ -27,6 +27,11 @@ STARTS = 8
 """Table throws polished per request, best first: ``benchmarks/planner_constants.py`` found the
 first plan within 1 start for 53 of 64 planned requests, within 4 for 63, within 8 for 63 and
 within 16 for 64."""
+DISTINCT = 0.1
+"""Least difference [rad] of some joint (the base's aside) between two free-stroke table starts of one request:
+the reach map's throws at neighbouring corners join the table as near-copies (0.02–0.05 rad apart;
+quasi-random rows lie about a radian apart), and each copy took a start that another row needed
+(the reach grid's (3, 0, −0.5) m at −45°, iiwa 7: three of the first eight starts)."""
 SCORED_ANGLES = 7
 """Approach angles a range (or ``None``) is scored at, evenly spread over it."""
 
@@ -90,17 +95,19 @@ def scored_angles(request: AngleRequest) -> np.ndarray:
 def table_starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int = STARTS, *,
                  rows: np.ndarray | None = None, table: ReleaseTable | None = None) -> list[Start]:
     """The best ``count`` throws for the request of ``table`` (default the planner's), from
-    distinct configurations (of ``rows`` only, if given)."""
+    distinct configurations (:data:`DISTINCT` apart; of ``rows`` only, if given)."""
     distance, heading = math.hypot(target[0], target[1]), math.atan2(target[1], target[0])
     table = table or planner.table
-    scored = table.score(distance, float(target[2]), heading, scored_angles(request), count=4 * count,
+    scored = table.score(distance, float(target[2]), heading, scored_angles(request), count=6 * count,
                          robust=planner.problem.robust, rows=rows)
-    starts, seen = [], set()
+    starts: list[Start] = []
+    taken = np.zeros((0, table.q.shape[1] - 1))
     for k in range(len(scored)):
         row = int(scored.index[k])
-        if row in seen:
-            continue
-        seen.add(row)
+        q = table.q[row, 1:]  # (the base joint only turns the throw)
+        if np.any(np.max(np.abs(taken - q), axis=1) < (DISTINCT if table.direction is None else 1e-12)):
+            continue  # (a fixed line's rows are its points: neighbours are distinct throws)
+        taken = np.vstack([taken, q])
         starts.append(Start(start_vector(planner, scored, k), "table" if scored.violation[k] <= 0 else "table (rough)",
                             row=row))
         if len(starts) == count:
