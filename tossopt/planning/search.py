@@ -66,8 +66,10 @@ TORQUE_SHARES = (0.6, 0.3)
 """Shares of the acceleration limits the stroke's ramps are solved again at, in turn, when a
 throw's torques exceed their limits (the new arms' refusals failed on torque most of all)."""
 MORE_STARTS = 8
-"""Table throws tried after the first :data:`~.starts.STARTS` when each of those solved and failed a
-check (on the Panda and the xArm 7 whole batches did, where the coverage reference hit at its 10th, 14th)."""
+"""Table throws tried after the first :data:`~.starts.STARTS` when each of those failed and some
+failed a check, not the solve (IPOPT found throws there: on the Panda and the xArm 7 whole batches
+failed checks, where the coverage reference hit at its 10th, 14th; the reach grid's (2.12, −2.12,
+−0.5) m at −45° plans at the 10th)."""
 AS_IS_VIOLATION = 1e-9
 """A start that violates no constraint of the problem by more than this (a table throw often
 does: the closed form is exact in the landing and the angle) is checked as it stands before
@@ -129,14 +131,14 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
-    """:func:`.starts.starts_for` the record's request; then, if each of the table's solved but
-    failed a check that the problem does not model (the torques, the ball's way out past the
-    fingers), the next :data:`MORE_STARTS`."""
-    def all_failed_checks() -> bool:
+    """:func:`.starts.starts_for` the record's request; then, if each of the table's failed and
+    some failed a check that the problem does not model (the torques, the ball's way out past
+    the fingers, the motion's clearance), the next :data:`MORE_STARTS`."""
+    def some_failed_checks() -> bool:
         tried = record.failures[-STARTS:]
-        return len(tried) == STARTS and all("check failed" in f for f in tried)
+        return len(tried) == STARTS and any("check failed" in f for f in tried)
 
-    return starts_for(planner, record.target, record.request, extra=MORE_STARTS, wanted=all_failed_checks)
+    return starts_for(planner, record.target, record.request, extra=MORE_STARTS, wanted=some_failed_checks)
 
 
 def plain_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
