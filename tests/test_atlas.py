@@ -190,3 +190,25 @@ def test_off_mode_reads_nothing_from_the_cache(cache, monkeypatch):
     monkeypatch.setenv(reach.MAP_MODE, "off")
     fresh = Planner(load_robot("iiwa7"), table_size=256)
     assert not fresh.reach_map.is_complete and not fresh.reach_map._corners
+
+
+def test_a_requests_table_starts_come_from_distinct_configurations(cache):
+    """Near-copies of a configuration (the reach map's throws at neighbouring corners) give a
+    request one start between them, so they do not crowd out the other rows."""
+    planner = Planner(load_robot("iiwa7"), table_size=256)
+    target, request = np.array([1.5, 0.2, 0.0]), parse_approach_angle(math.radians(-45.0))
+    first = starts.table_starts(planner, target, request, 8)
+    best = planner.table.q[first[0].row]
+    copies = best + np.r_[0.0, np.full(planner.robot.nq - 1, 0.01)] * np.arange(1, 4)[:, None]
+    known = ReachMap(planner)
+    known._corners = {(0, k): Reach(1.0, np.r_[q, np.zeros(planner.problem.size - q.size)])
+                      for k, q in enumerate(copies)}
+    known.is_complete = True
+    planner.reach_map = known
+    again = starts.table_starts(planner, target, request, 8)
+    q = np.array([planner.table.q[s.row, 1:] for s in again])
+    gaps = np.max(np.abs(q[:, None] - q[None]), axis=-1) + np.eye(len(q))
+    assert len(again) == 8 and gaps.min() >= starts.DISTINCT
+    cluster = {first[0].row, *range(len(planner.table) - 3, len(planner.table))}  # the copies are the last rows
+    assert sum(s.row in cluster for s in again) == 1
+    assert [s.row for s in again if s.row not in cluster] == [s.row for s in first[1:]]
