@@ -1,11 +1,14 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
 0. A target beyond the reach map (:mod:`.reach`) around it, beyond the reach solved at its own
-   height and angle, and without a table throw inside the table's bounds, is refused at once.
+   height and angle, and without a table throw inside the table's bounds, is refused at once;
+   so is, on a fixed stroke line, a request no point of the line can meet (:mod:`.line`: in
+   closed form, the evidence too).
 1. The caller's warm start (a previous plan): the same table row's closed-form throw to the new
    target if the table gave it as it stood, then the plan turned to the new target's heading,
    with its multipliers (and its tighter release first, if it needed one).
-2. The release table's best throws for the request (:mod:`.table`), from distinct configurations
+2. On a fixed line, the line's own throws to the target (:func:`.line.starts`); then the
+   release table's best throws for the request (:mod:`.table`), from distinct configurations
    (the atlas's candidates around it first, :mod:`.atlas`), each polished by IPOPT under every
    constraint (or checked as it stands when it meets them); the first that passes the checks is
    the plan.
@@ -38,7 +41,7 @@ import numpy as np
 
 from ..errors import InfeasibleThrow, PlanCheckFailed
 from ..validation import AngleRequest, parse_approach_angle
-from . import reach
+from . import line, reach
 from .problem import Solution, parameters
 from .reach import Reach
 from .starts import (
@@ -119,8 +122,15 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
     given = list(given)
     if not given and out_of_reach(planner, record):
         return None
+    if line.excludes(planner, record.target, record.request):  # a fixed line's verdict, without a solve
+        if evidence:
+            found = line.evidence(planner, record.target, record.request,
+                                  lambda x: passes_checks(planner, record.target, x))
+            record.reach, record.reach_any_angle, record.angles = found.reach, found.reach_any_angle, found.angles
+        return None
     # The table is scored only if the given starts do not plan.
-    plan = run(planner, record, itertools.chain(given, lazy_table_starts(planner, record),
+    along = (Start(x, "the line's throw") for x in line.starts(planner, record.target, record.request, STARTS))
+    plan = run(planner, record, itertools.chain(given, along, lazy_table_starts(planner, record),
                                                 plain_starts(planner, record)))
     if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
@@ -233,6 +243,15 @@ def _recovered(planner: PlannerParts, record: Record, solution: Solution, start:
     if "after release" in failure and start.tightening == 1.0:
         return _tightened(planner, record, solution, start)
     return None
+
+
+def passes_checks(planner: PlannerParts, target: np.ndarray, x: np.ndarray) -> bool:
+    """Whether a throw (a solution vector of the problem for ``target`` at any angle) passes the checks."""
+    try:
+        planner.finish(Record(ANY_ANGLE, target), as_solved(planner, x), Start(x, "throw"))
+    except PlanCheckFailed:
+        return False
+    return True
 
 
 def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlier") -> Solution:
