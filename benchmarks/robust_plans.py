@@ -14,7 +14,9 @@ open loop and corrected once (closed loop). The XY errors are summarised over th
 kinds planned (paired) and over all each planned. What only this benchmark measures: the reach,
 the farthest distance ``plan()`` plans at z = 0, −45° (the reach benchmark's verified figure,
 ``benchmarks/planner_reach.py``), plain and robust; and the plan times, the two plans' wall times
-on the targets both planned, one after the other in the same process.
+on the targets both planned, one after the other in the same process (both planners prepared
+first: their reach maps and atlases complete, so that no background preparation shares the
+timed calls' CPU and IPOPT).
 """
 
 from __future__ import annotations
@@ -71,6 +73,10 @@ def main() -> None:
     headings = (0.0,) if args.quick else (0.0, 90.0)
     reach_jobs = [("iiwa7", "datasheet", "free", 0.0, -45.0, h, robust) for robust in (False, True) for h in headings]
     print(f"robust plans: {len(targets)} targets, {len(reach_jobs)} reach rows, {args.workers} process(es)", flush=True)
+    from tossopt.planning.planner import get_planner
+
+    for robust in (False, True):  # the reach maps and atlases complete before anything is timed (kept in the
+        get_planner("iiwa7", "datasheet", robust=robust).prepare()  # cache, where the workers load them)
     started = time.perf_counter()
     records = [record for scenarios, controllers in GROUPS
                for record in run_pool(evaluate_robustness, throw_jobs(targets, scenarios, controllers, args.jitter,

@@ -26,6 +26,7 @@ DOC = ROOT / "docs" / "results.md"
 
 SECTIONS = (
     ("planner_domain", "python benchmarks/planner_domain.py"),
+    ("line_verdicts", "python benchmarks/line_verdicts.py"),
     ("planner_accuracy", "python benchmarks/planner_accuracy.py"),
     ("planner_reach", "python benchmarks/planner_reach.py"),
     ("planner_threads", "python benchmarks/planner_threads.py"),
@@ -162,6 +163,15 @@ def headline() -> str:
         for quantity, value, target, met in data["targets"]:
             if target:
                 rows.append((quantity, value, f"{target}: {met}"))
+    verdicts = _load("line_verdicts")
+    if verdicts is not None:
+        data, kind = verdicts
+        excluded = [r for r in data["rows"] if r["excluded"]]
+        wrong = sum(r["reference"]["planned"] for r in excluded)
+        rows.append(("the seed's line: requests refused in closed form that the exhaustive reference plans",
+                     f"{wrong} of {len(excluded)} (of {len(data['rows'])} requests)",
+                     "0: " + ("met" if not wrong else "NOT met")))
+        sources.append(f"the line: the {kind} of `benchmarks/line_verdicts.py`")
     reach = _load("planner_reach")
     if reach is not None:
         data, kind = reach
