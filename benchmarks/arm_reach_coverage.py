@@ -101,7 +101,11 @@ def main() -> None:
                   f"{1e3 * cover['plan_median_s']:.0f} ms.\n"]
         for request in cover["missed"]:
             lines.append(f"- missed: {request}")
-    json_path, md_path = write_results("arm_reach_coverage", args.quick, results, "\n".join(lines))
+        # Written after each arm, so that a run stopped early keeps the arms it measured (and says so).
+        left = args.robot[len(results["arms"]):]
+        note = [f"\n(The run was still to measure {', '.join(left)}: this file holds the arms before.)"] if left else []
+        json_path, md_path = write_results("arm_reach_coverage", args.quick, {**results, "left": left},
+                                           "\n".join(lines + note))
     print("\n".join(lines))
     print(f"wrote {json_path} and {md_path}")
 
