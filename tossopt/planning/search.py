@@ -1,20 +1,18 @@
 """The search for a throw, in one place: which starts the problem is solved from, in which order.
 
 0. A target beyond the reach map (:mod:`.reach`) around it, beyond the reach solved at its own
-   height and angle, and without a table throw inside the table's bounds, is refused at once;
-   so is, on a fixed stroke line, a request no point of the line can meet (:mod:`.line`: in
-   closed form, the evidence too).
+   height and angle, and without a table throw inside the table's bounds, is refused at once.
 1. The caller's warm start (a previous plan): the same table row's closed-form throw to the new
    target if the table gave it as it stood, then the plan turned to the new target's heading,
    with its multipliers (and its tighter release first, if it needed one).
-2. On a fixed line, the line's own throws to the target (:func:`.line.starts`); then the
-   release table's best throws for the request (:mod:`.table`), from distinct configurations
+2. On a fixed stroke line, a request no point of the line meets is refused here, its evidence
+   in closed form too (:mod:`.line`); else the line's own throws to the target come first. Then
+   the release table's best throws for the request (:mod:`.table`), from distinct configurations
    (the atlas's candidates around it first, :mod:`.atlas`), each polished by IPOPT under every
    constraint (or checked as it stands when it meets them); the first that passes the checks is
-   the plan.
-   For a throw robust to the release instant, then the plain throw of the same request (after
-   the table's, whose robust scoring meets the timing equations: the plain throw seldom lies
-   near a robust one, and it costs a whole plain plan first).
+   the plan. For a throw robust to the release instant, then the plain throw of the same request
+   (after the table's, whose robust scoring meets the timing equations: the plain throw seldom
+   lies near a robust one, and it costs a whole plain plan first).
 3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
    as a start in turn: the farthest throw at the target's heading and height (the reach
    problem), then throws to the target itself at any approach angle, pushed to the steepest
@@ -122,15 +120,16 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
     given = list(given)
     if not given and out_of_reach(planner, record):
         return None
+    plan = run(planner, record, iter(given))  # (the line and the table are scored only if these do not plan)
+    if plan is not None:
+        return plan
     if line.excludes(planner, record.target, record.request):  # a fixed line's verdict, without a solve
         if evidence:
             found = line.evidence(planner, record.target, record.request,
                                   lambda x: passes_checks(planner, record.target, x))
             record.reach, record.reach_any_angle, record.angles = found.reach, found.reach_any_angle, found.angles
         return None
-    # The table is scored only if the given starts do not plan.
-    along = (Start(x, "the line's throw") for x in line.starts(planner, record.target, record.request, STARTS))
-    plan = run(planner, record, itertools.chain(given, along, lazy_table_starts(planner, record),
+    plan = run(planner, record, itertools.chain(line_starts(planner, record), lazy_table_starts(planner, record),
                                                 plain_starts(planner, record)))
     if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
@@ -138,6 +137,11 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
     if plan is not None or not evidence:
         return plan
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
+
+
+def line_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
+    """On a fixed stroke line, the line's own throws to the target (:func:`.line.starts`)."""
+    yield from (Start(x, "the line's throw") for x in line.starts(planner, record.target, record.request, STARTS))
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
@@ -255,8 +259,7 @@ def passes_checks(planner: PlannerParts, target: np.ndarray, x: np.ndarray) -> b
 
 
 def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlier") -> Solution:
-    """A throw that satisfies every constraint of this request (solved earlier, or a feasible
-    start) as its solution, without multipliers."""
+    """A throw meeting every constraint of its request (solved earlier, a feasible start) as a solution."""
     zeros = np.zeros(planner.problem.size)
     return Solution(x=np.array(x), lam_x=zeros, lam_g=np.zeros(planner.problem.lbg.size), success=True,
                     status=status, iterations=0, violation=0.0)
@@ -268,9 +271,8 @@ def _tightened(planner: PlannerParts, record: Record, solution: Solution, start:
 
 
 def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw solved with its stroke's ramps at a share of the acceleration limits
-    (:data:`TORQUE_SHARES`, in turn): the torque check refused it, and torques are checked,
-    not constrained, in the problem. Stops at a failure that is not the torques'."""
+    """The same throw solved with its stroke's ramps at a share of the acceleration limits (each of
+    :data:`TORQUE_SHARES`; the problem does not bound torques): stops at a failure not the torques'."""
     return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed to",
                     stop_unless="torque")
 
