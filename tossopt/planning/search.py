@@ -61,11 +61,11 @@ __all__ = ["STARTS", "Record", "Start", "run", "scored_angles", "search", "start
 
 MAX_ITER = 150
 """IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
-RELEASE_TIGHTENING = (0.4, 0.12)
-"""Shares of the finger cone and drift bound tried, in turn, when the ball would graze a finger."""
+RELEASE_TIGHTENING = (0.4, 0.12, 0.03)
+"""Shares of the finger cone and drift bound tried in turn when the ball would graze a finger (0.03:
+the Panda's (−1.47, 1.15, 0.48) m at −72°…−48°, 0.0–0.3 mm short at 0.12)."""
 TORQUE_SHARES = (0.6, 0.3)
-"""Shares of the acceleration limits the stroke's ramps are solved again at, in turn, when a
-throw's torques exceed their limits (the new arms' refusals failed on torque most of all)."""
+"""Shares of the acceleration limits the ramps are solved again at, in turn, when a throw's torques exceed theirs."""
 MORE_STARTS = 8
 """Table throws tried after the first :data:`~.starts.STARTS` when each of those failed and some
 failed a check, not the solve (IPOPT found throws there: on the Panda and the xArm 7 whole batches
