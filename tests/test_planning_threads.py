@@ -2,8 +2,9 @@
 
 The requests (seeded) span the iiwa 7's datasheet domain: 0.4–3.3 m from the base axis, any
 heading, heights −1..1 m, exact angles, angle ranges and ``None``, so plans and refusals (with
-their diagnosis solves) both run concurrently. Each thread's answers are compared with a
-sequential run of the same requests: the same ``solution`` array bit for bit, or a refusal.
+their diagnosis solves) both run concurrently; on the free stroke and on the seed's line. Each
+thread's answers are compared with a sequential run of the same requests: the same ``solution``
+array bit for bit, or a refusal.
 About two minutes (the refusals' diagnosis solves dominate), hence ``slow``.
 """
 
@@ -17,7 +18,8 @@ import numpy as np
 import pytest
 
 from tossopt.errors import InfeasibleThrow
-from tossopt.planning.planner import get_planner
+from tossopt.planning.planner import Planner, get_planner
+from tossopt.robot import load_robot
 
 THREADS = 8
 PER_THREAD = 10
@@ -50,11 +52,16 @@ def _answer(planner, target, angle) -> tuple[str, object]:
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def runs():
-    planner = get_planner("iiwa7", "datasheet", "free")
+@pytest.fixture(scope="module", params=["free", "seed"])
+def runs(request):
+    """The free stroke's planner, answering one at a time first; the seed's line, a planner of its
+    own answering from the threads first (they build its line's family at once, :mod:`.line`)."""
+    if request.param == "free":
+        planner = get_planner("iiwa7", "datasheet", "free")
+    else:
+        planner = Planner(load_robot("iiwa7"), stroke="seed")
     requests = _requests()
-    sequential = [_answer(planner, target, angle) for target, angle in requests]
+    sequential = [_answer(planner, target, angle) for target, angle in requests] if request.param == "free" else []
     threaded: list[tuple[str, object] | None] = [None] * len(requests)
     crashes: list[str] = []
     barrier = threading.Barrier(THREADS)
@@ -72,6 +79,8 @@ def runs():
         w.start()
     for w in workers:
         w.join()
+    if not sequential:
+        sequential = [_answer(planner, target, angle) for target, angle in requests]
     return requests, sequential, threaded, crashes
 
 
