@@ -271,26 +271,25 @@ def _tightened(planner: PlannerParts, record: Record, solution: Solution, start:
 
 
 def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw solved with its stroke's ramps at a share of the acceleration limits (each of
-    :data:`TORQUE_SHARES`; the problem does not bound torques): stops at a failure not the torques'."""
+    """The same throw, its ramps at each of :data:`TORQUE_SHARES` of the acceleration limits, until not torques fail."""
     return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed to",
                     stop_unless="torque")
 
 
 def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw solved with the stroke's torques bounded (the planner's ``loaded_problem``), at
-    full ramps, then at each of :data:`TORQUE_SHARES`: slower ramps did not bring them within limits."""
+    """The same throw, the stroke's torques bounded (``loaded_problem``), ramps at 1, then each of TORQUE_SHARES."""
     return _retried(planner, record, solution, replace(start, loaded=True), "acceleration_share",
                     (1.0, *TORQUE_SHARES), "torques bounded, ramps at", stop_unless="torque")
 
 
 def _retried(planner: PlannerParts, record: Record, solution: Solution, start: Start, share_of: str,
              shares: tuple[float, ...], verb: str, *, stop_unless: str | None = None) -> Plan | None:
-    """A refused throw solved again from its solution with the start's ``share_of`` (``tightening``
-    or ``acceleration_share``) at each of ``shares`` in turn, each from the last one solved; the
-    first that passes the checks, or ``None`` (at once when a failure lacks ``stop_unless``)."""
+    """A refused throw solved again, from the last solution and its multipliers, with the start's ``share_of``
+    at each of ``shares`` in turn; the first that passes the checks, or ``None`` (at once when a failure lacks
+    ``stop_unless``). (Multipliers: a tightened solve took ~80 iterations cold, ~11 warm; the torque-bounded
+    problem has other constraints.)"""
     request, target = record.request, record.target
-    x = solution.x
+    x, multipliers = solution.x, solution.multipliers if np.any(solution.lam_g) else None
     for share in shares:
         varied = replace(start, x=x, source=f"{start.source}, {verb} {share:g}", multipliers=None, as_is=False)
         varied = replace(varied, tightening=share) if share_of == "tightening" else replace(
@@ -298,7 +297,8 @@ def _retried(planner: PlannerParts, record: Record, solution: Solution, start: S
         params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
                             tightening=varied.tightening, acceleration_share=varied.acceleration_share)
         problem = planner.loaded_problem if varied.loaded else planner.problem
-        solved = problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER)
+        solved = problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER,
+                               multipliers=None if varied.loaded else multipliers)
         record.iterations += solved.iterations
         if not solved.success:
             continue
@@ -313,7 +313,7 @@ def _retried(planner: PlannerParts, record: Record, solution: Solution, start: S
                 return plan
             if stop_unless is not None and stop_unless not in str(exc):
                 return None
-            x = solved.x
+            x, multipliers = solved.x, solved.multipliers if np.any(solved.lam_g) else None
     return None
 
 
