@@ -19,11 +19,9 @@
    and the shallowest. A refusal's figures are therefore throws that exist (the search has
    just tried them as starts); the searches are local, so they are lower bounds, not limits.
 
-A throw whose ball would graze a finger on its way out is solved again with a tighter finger
-cone and drift bound (:data:`RELEASE_TIGHTENING`); one whose torques exceed their limits, with
-slower ramps (:data:`TORQUE_SHARES`), then with the stroke's torques bounded in the problem
-(:mod:`.loads`); a retried throw refused for the other reason, both. The constants below are
-the whole of the search's tuning.
+A throw a check refuses is solved again for what refused it (:mod:`.retries`: a tighter release,
+slower ramps, the stroke's torques bounded). The constants below and there are the whole of the
+search's tuning.
 """
 
 from __future__ import annotations
@@ -32,7 +30,7 @@ import itertools
 import math
 import time
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,12 +38,14 @@ import numpy as np
 from ..errors import InfeasibleThrow, PlanCheckFailed
 from ..validation import AngleRequest, parse_approach_angle
 from . import line, reach
-from .problem import Solution, parameters
+from .problem import parameters
 from .reach import Reach
+from .retries import MAX_ITER, RELEASE_TIGHTENING, TORQUE_SHARES, recovered
 from .starts import (
     STARTS,
     PlannerParts,
     Start,
+    as_solved,
     candidate_starts,
     scored_angles,
     start_vector,
@@ -57,15 +57,9 @@ from .starts import (
 if TYPE_CHECKING:
     from ..plans import Plan
 
-__all__ = ["STARTS", "Record", "Start", "run", "scored_angles", "search", "start_vector", "turned"]
+__all__ = ["MAX_ITER", "RELEASE_TIGHTENING", "STARTS", "TORQUE_SHARES", "Record", "Start", "as_solved", "run",
+           "scored_angles", "search", "start_vector", "turned"]
 
-MAX_ITER = 150
-"""IPOPT's iteration cap of one polish (table starts that converge take 10–60)."""
-RELEASE_TIGHTENING = (0.4, 0.12, 0.03)
-"""Shares of the finger cone and drift bound tried in turn when the ball would graze a finger (0.03:
-the Panda's (−1.47, 1.15, 0.48) m at −72°…−48°, 0.0–0.3 mm short at 0.12)."""
-TORQUE_SHARES = (0.6, 0.3)
-"""Shares of the acceleration limits the ramps are solved again at, in turn, when a throw's torques exceed theirs."""
 MORE_STARTS = 8
 """Table throws tried after the first :data:`~.starts.STARTS` when each of those failed and some
 failed a check, not the solve (IPOPT found throws there: on the Panda and the xArm 7 whole batches
@@ -226,26 +220,9 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
             return planner.finish(record, solution, start)
         except PlanCheckFailed as exc:
             record.failures.append(f"{start.source}: check failed: {exc}")
-            plan = _recovered(planner, record, solution, start, str(exc))
+            plan = recovered(planner, record, solution, start, str(exc))
         if plan is not None:
             return plan
-    return None
-
-
-def _recovered(planner: PlannerParts, record: Record, solution: Solution, start: Start,
-               failure: str) -> Plan | None:
-    """The throw a check refused, solved again for what refused it, unless the start has been
-    already: slowed (:func:`_slowed`), then with the stroke's torques bounded (:func:`_loaded`)
-    for its torques; tightened (:func:`_tightened`) for a ball that grazes a finger. A slowed
-    throw may graze a finger and a tightened one exceed a torque: each retry recovers from the
-    other's failure in turn (so at most each, once)."""
-    if "torque" in failure and start.acceleration_share == 1.0 and not start.loaded:
-        plan = _slowed(planner, record, solution, start)
-        if plan is None and "torque" in record.failures[-1]:
-            plan = _loaded(planner, record, solution, start)
-        return plan
-    if "after release" in failure and start.tightening == 1.0:
-        return _tightened(planner, record, solution, start)
     return None
 
 
@@ -256,65 +233,6 @@ def passes_checks(planner: PlannerParts, target: np.ndarray, x: np.ndarray) -> b
     except PlanCheckFailed:
         return False
     return True
-
-
-def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlier") -> Solution:
-    """A throw meeting every constraint of its request (solved earlier, a feasible start) as a solution."""
-    zeros = np.zeros(planner.problem.size)
-    return Solution(x=np.array(x), lam_x=zeros, lam_g=np.zeros(planner.problem.lbg.size), success=True,
-                    status=status, iterations=0, violation=0.0)
-
-
-def _tightened(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw solved with a tighter finger cone and drift bound (the ball grazed a finger)."""
-    return _retried(planner, record, solution, start, "tightening", RELEASE_TIGHTENING, "tightened to")
-
-
-def _slowed(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw, its ramps at each of :data:`TORQUE_SHARES` of the acceleration limits, until not torques fail."""
-    return _retried(planner, record, solution, start, "acceleration_share", TORQUE_SHARES, "slowed to",
-                    stop_unless="torque")
-
-
-def _loaded(planner: PlannerParts, record: Record, solution: Solution, start: Start) -> Plan | None:
-    """The same throw, the stroke's torques bounded (``loaded_problem``), ramps at 1, then each of TORQUE_SHARES."""
-    return _retried(planner, record, solution, replace(start, loaded=True), "acceleration_share",
-                    (1.0, *TORQUE_SHARES), "torques bounded, ramps at", stop_unless="torque")
-
-
-def _retried(planner: PlannerParts, record: Record, solution: Solution, start: Start, share_of: str,
-             shares: tuple[float, ...], verb: str, *, stop_unless: str | None = None) -> Plan | None:
-    """A refused throw solved again, from the last solution and its multipliers, with the start's ``share_of``
-    at each of ``shares`` in turn; the first that passes the checks, or ``None`` (at once when a failure lacks
-    ``stop_unless``). (Multipliers: a tightened solve took ~80 iterations cold, ~11 warm; the torque-bounded
-    problem has other constraints.)"""
-    request, target = record.request, record.target
-    x, multipliers = solution.x, solution.multipliers if np.any(solution.lam_g) else None
-    for share in shares:
-        varied = replace(start, x=x, source=f"{start.source}, {verb} {share:g}", multipliers=None, as_is=False)
-        varied = replace(varied, tightening=share) if share_of == "tightening" else replace(
-            varied, acceleration_share=share)
-        params = parameters(target, request.tan_low, request.tan_high, settings=planner.problem.settings,
-                            tightening=varied.tightening, acceleration_share=varied.acceleration_share)
-        problem = planner.loaded_problem if varied.loaded else planner.problem
-        solved = problem.solve(x, params, exact_angle=request.exact, max_iter=MAX_ITER,
-                               multipliers=None if varied.loaded else multipliers)
-        record.iterations += solved.iterations
-        if not solved.success:
-            continue
-        if varied.loaded:  # the plain problem's solution, without the loaded one's multipliers
-            solved = replace(as_solved(planner, solved.x, solved.status), iterations=solved.iterations)
-        try:
-            return planner.finish(record, solved, varied)
-        except PlanCheckFailed as exc:
-            record.failures.append(f"{varied.source}: check failed: {exc}")
-            plan = _recovered(planner, record, solved, varied, str(exc))
-            if plan is not None:
-                return plan
-            if stop_unless is not None and stop_unless not in str(exc):
-                return None
-            x, multipliers = solved.x, solved.multipliers if np.any(solved.lam_g) else None
-    return None
 
 
 # -- evidence, tried as starts ----------------------------------------------------------------------

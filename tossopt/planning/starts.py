@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from ..validation import AngleRequest
+from .problem import Solution
 
 if TYPE_CHECKING:
     from ..kinematics import FrameKinematics
@@ -174,3 +175,10 @@ def retargeted(planner: PlannerParts, q: np.ndarray, target: np.ndarray, request
     found = table_starts(planner, target, request, 1, rows=np.array([row]), table=table)
     ok = found and found[0].source == "table" and found[0].row == row
     return replace(found[0], source="warm start") if ok else None
+
+
+def as_solved(planner: PlannerParts, x: np.ndarray, status: str = "Solved_Earlier") -> Solution:
+    """A throw meeting every constraint of its request (solved earlier, a feasible start) as a solution."""
+    zeros = np.zeros(planner.problem.size)
+    return Solution(x=np.array(x), lam_x=zeros, lam_g=np.zeros(planner.problem.lbg.size), success=True,
+                    status=status, iterations=0, violation=0.0)
