@@ -325,3 +325,17 @@ def test_an_xarm_throw_whose_table_throws_all_exceed_a_torque_is_planned_within_
     assert plan.checks.max_torque_ratio <= 1.0
     assert "torques bounded" in plan.solver.start
     assert np.all(planner.loaded_problem.torque_ratios(plan.solution) <= TORQUE_SHARE + 1e-6)
+
+
+def test_two_solutions_a_whole_turn_apart_in_a_joint_are_one_throw(planner):
+    from tossopt.planning.search import SAME, one_throw
+
+    layout = planner.problem.layout
+    x = np.random.default_rng(0).uniform(-1.0, 1.0, planner.problem.size)
+    turned = x.copy()
+    turned[layout["q"].start + 2] += 2 * np.pi
+    assert one_throw(planner, x, turned)
+    faster = turned.copy()
+    faster[layout["dq"].start] += 10 * SAME
+    assert not one_throw(planner, x, faster)
+    assert not one_throw(planner, x, x + np.r_[np.zeros(layout["q"].stop), np.full(x.size - layout["q"].stop, 0.1)])

@@ -70,6 +70,12 @@ AS_IS_VIOLATION = 1e-9
 does: the closed form is exact in the landing and the angle) is checked as it stands before
 IPOPT polishes it; IPOPT's own tolerance is 1e-10, the checks' landing tolerance 1 mm."""
 
+SAME = 1e-6
+"""Largest difference of any variable between two solutions that are one throw (IPOPT converges
+to 1e-10 in the constraints: starts that reach one optimum agree far closer; on the xArm 7, 5 of
+12 table starts of (3.1, 0, 0) m at −45° reached one throw, up to whole turns of its ±360°
+joints, each then retried four times)."""
+
 ANY_ANGLE = parse_approach_angle(None)
 STEEPEST = math.radians(-89.0)
 
@@ -93,6 +99,9 @@ class Record:
     angles: tuple[float, float] | None = None
     jitter: float = 0.0
     """The release jitter [s] the plan must bear (0: none)."""
+    refused: list[tuple[np.ndarray, float, float]] = field(default_factory=list)
+    """The solutions the checks refused, with the release and ramp shares they were solved at: a
+    start that IPOPT takes to one of them again is not checked, nor retried, again."""
 
     @property
     def heading(self) -> float:
@@ -216,14 +225,28 @@ def run(planner: PlannerParts, record: Record, starts: Iterator[Start], *, max_i
             if solution.iterations >= cap and cap < max_iter:
                 record.budget_spent = True
             continue
+        if any((tightening, share) == (start.tightening, start.acceleration_share) and one_throw(planner, x, solution.x)
+               for x, tightening, share in record.refused):
+            record.failures.append(f"{start.source}: the throw of an earlier start, refused by the checks")
+            continue
         try:
             return planner.finish(record, solution, start)
         except PlanCheckFailed as exc:
             record.failures.append(f"{start.source}: check failed: {exc}")
+            record.refused.append((solution.x, start.tightening, start.acceleration_share))
             plan = recovered(planner, record, solution, start, str(exc))
         if plan is not None:
             return plan
     return None
+
+
+def one_throw(planner: PlannerParts, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two solutions are one throw: within :data:`SAME` in every variable, the joint
+    positions up to whole turns (a joint whose range spans more than a turn reaches one pose twice)."""
+    difference = a - b
+    q = planner.problem.layout["q"]
+    difference[q] = (difference[q] + math.pi) % (2 * math.pi) - math.pi
+    return bool(np.max(np.abs(difference)) < SAME)
 
 
 def passes_checks(planner: PlannerParts, target: np.ndarray, x: np.ndarray) -> bool:
