@@ -42,6 +42,7 @@ from ..ballistics import GRAVITY
 from ..validation import AngleRequest, parse_approach_angle
 from .problem import SMOOTH_NORM, Stroke, parameters
 from .reach import Reach
+from .starts import scored_angles
 
 if TYPE_CHECKING:
     from ..kinematics import FrameKinematics
@@ -305,8 +306,6 @@ def farthest(planner: PlannerParts, line: LineFamily, heading: float, height: fl
              request: AngleRequest) -> Reach:
     """The farthest throw of the family at ``heading`` [rad] and ``height`` [m] at one of the
     request's scored angles (:func:`.starts.scored_angles`), verified; ``Reach(0)`` if none."""
-    from .starts import scored_angles
-
     tan_a = np.tan(scored_angles(request))[None, :]
     h, tan_g, drop = line.horizontal[:, None], line.slope[:, None], line.position[:, 2:3] - height
     # At a given arrival angle the throw's length is fixed: tan α = −tan γ − 2 drop / d.
