@@ -66,9 +66,9 @@ class Planner:
         settings: the problem's margins.
         table_size: configurations in the release table (default :data:`.table.TABLE_SIZE`).
 
-    Safe to call from many threads at once: the problem and the table are read-only once
-    built (the table is built on first use, once, under a lock), Pinocchio's workspaces are
-    per thread, and IPOPT's solves take turns (see :data:`.problem.IPOPT_LOCK`).
+    Safe to call from many threads at once: the problem, the table and a fixed line's family
+    (:mod:`.line`) are read-only once built (each on first use, once, under a lock), Pinocchio's
+    workspaces are per thread, and IPOPT's solves take turns (see :data:`.problem.IPOPT_LOCK`).
     """
 
     def __init__(self, robot: Robot | str, *, stroke: str = "free", settings: ProblemSettings | None = None,
