@@ -73,7 +73,7 @@ def job(item: tuple[int, Request]) -> dict[str, Any]:
     index, request = item
     planner, target = planner_for(request.robot, request.limits, request.stroke), np.array(request.target)
     began = time.perf_counter()
-    excluded = line.excludes(planner, target, parse_approach_angle(request.angle))
+    excluded = line.excludes(line.throws_to(planner, target, parse_approach_angle(request.angle)))
     verdict_time = time.perf_counter() - began
     results: dict[str, dict[str, Any]] = {}
     for variant in (("shipped", "search alone") if index % 2 == 0 else ("search alone", "shipped")):

@@ -38,7 +38,7 @@ def test_the_closed_form_bounds_agree_with_the_problem(seed_line):
                 continue  # (on a bound, or behind the release: either answer is right)
             heading = rng.uniform(-np.pi, np.pi)
             target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
-            x = line._solution(seed_line, family, int(k), float(d[k, b]), float(u[k, b]), target)
+            x = line.solution_vector(seed_line, family, int(k), float(d[k, b]), float(u[k, b]), target)
             if x is None:
                 continue
             params = parameters(target, request.tan_low, request.tan_high, settings=seed_line.problem.settings)
@@ -52,7 +52,7 @@ def test_a_request_the_line_cannot_meet_is_refused_without_a_solve(seed_line, mo
     """A steep throw to a near target on the seed's line: the verdict refuses it with no IPOPT
     solve, and the refusal's approach angles are thrown when asked for."""
     target, angle = np.array([-0.03, 0.53, -0.19]), math.radians(-73.7)
-    assert line.excludes(seed_line, target, parse_approach_angle(angle))
+    assert line.excludes(line.throws_to(seed_line, target, parse_approach_angle(angle)))
 
     def no_solve(*args, **kwargs):
         raise AssertionError("the verdict solved a problem")
@@ -77,7 +77,7 @@ def test_the_verdict_refuses_only_what_no_search_plans(seed_line, monkeypatch):
         target = np.array([distance * math.cos(heading), distance * math.sin(heading), height])
         angle = math.radians(rng.uniform(-80, -15))
         request = parse_approach_angle(angle)
-        excluded = line.excludes(seed_line, target, request)
+        excluded = line.excludes(line.throws_to(seed_line, target, request))
         with monkeypatch.context() as patch:
             patch.setattr(line, "excludes", lambda *args: False)
             try:

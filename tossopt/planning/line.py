@@ -15,12 +15,13 @@ end. :func:`excludes` decides that no release point meets those bounds: between 
 neighbouring points a bound that is violated at both by more than twice its largest change
 over the interval and its neighbours stays violated; where every interval has such a bound,
 no throw exists (the base joint's range, left out, could only exclude more). A refusal so
-decided needs no IPOPT solve, and its evidence comes from the same family (:func:`evidence`):
+decided needs no IPOPT solve, and its evidence comes from the same family (:mod:`.line_evidence`):
 the farthest throws at the target's height and the approach angles of the throws to the
 target, each a point of the family verified as a solution of the problem (its largest
 violation at most :data:`VERIFIED`) and, for the angles, by the checks. A request it does not
-refuse starts from the family's throws (:func:`starts`): for a range, throws as they stand;
-for an exact angle, the points next to the angle's roots along the line, for IPOPT to finish.
+refuse starts from the family's throws (:func:`starts`; both read one :class:`Throws`): for a
+range, throws as they stand; for an exact angle, the points next to the angle's roots along the
+line, for IPOPT to finish.
 
 ``benchmarks/line_verdicts.py`` measures the verdicts against the search without them and
 against the exhaustive multi-start reference.
@@ -31,7 +32,6 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -39,10 +39,8 @@ import casadi as ca
 import numpy as np
 
 from ..ballistics import GRAVITY
-from ..validation import AngleRequest, parse_approach_angle
+from ..validation import AngleRequest
 from .problem import SMOOTH_NORM, Stroke, parameters
-from .reach import Reach
-from .starts import scored_angles
 
 if TYPE_CHECKING:
     from ..kinematics import FrameKinematics
@@ -123,8 +121,8 @@ class LineFamily:
             np.abs(np.sum(normal * velocity, axis=1)) / speed - math.sin(st.clean_release_angle),
             -math.sin(st.palm_angle) - np.sum(palm * velocity, axis=1) / speed,
             st.min_height - heights])
-        return cls(stroke, fraction, position.copy(), velocity.copy(), np.hypot(velocity[:, 0], velocity[:, 1]) + 1e-12,
-                   velocity[:, 2] / (np.hypot(velocity[:, 0], velocity[:, 1]) + 1e-12),
+        horizontal = np.hypot(velocity[:, 0], velocity[:, 1]) + 1e-12
+        return cls(stroke, fraction, position.copy(), velocity.copy(), horizontal, velocity[:, 2] / horizontal,
                    -GRAVITY * normal[:, 2], np.sum(normal * curvature, axis=1),
                    -GRAVITY * palm[:, 2], np.sum(palm * curvature, axis=1),
                    -GRAVITY * curvature[:, 2], np.sum(curvature**2, axis=1), fixed, direction,
@@ -193,7 +191,7 @@ def crossings(line: LineFamily, distance: float) -> tuple[np.ndarray, np.ndarray
     ``distance`` about the base axis, far crossing then near (from the discriminant clipped at 0),
     and the discriminant (P,) (negative: the ball's path misses the circle)."""
     p, v = line.position, line.velocity
-    e = v[:, :2] / (np.hypot(v[:, 0], v[:, 1])[:, None] + 1e-12)
+    e = v[:, :2] / line.horizontal[:, None]
     pe = np.sum(p[:, :2] * e, axis=1)
     disc = pe**2 - np.sum(p[:, :2] ** 2, axis=1) + distance**2
     root = np.sqrt(np.maximum(disc, 0.0))
@@ -215,57 +213,52 @@ def _stays_violated(values: np.ndarray) -> np.ndarray:
     return (values[:-1] > 2.0 * near) & (values[1:] > 2.0 * near)
 
 
-def excludes(planner: PlannerParts, target: np.ndarray, request: AngleRequest) -> bool:
-    """Whether no release point of the planner's fixed line throws to ``target`` at ``request``
-    under the plain problem's bounds (see the module's docstring; ``False`` for a free stroke)."""
+@dataclass(frozen=True)
+class Throws:
+    """The family's throws to one target at one request's angles: each point's throw lengths
+    ``d`` (P, 2) to the target's circle and its discriminant (:func:`crossings`), their
+    :func:`bounds` and path speeds ``u``. Made once per search (:func:`throws_to`), read by
+    :func:`excludes` and :func:`starts`."""
+
+    line: LineFamily
+    target: np.ndarray
+    request: AngleRequest
+    d: np.ndarray
+    disc: np.ndarray
+    values: dict[str, np.ndarray]
+    u: np.ndarray
+
+
+def throws_to(planner: PlannerParts, target: np.ndarray, request: AngleRequest) -> Throws | None:
+    """The :class:`Throws` of the planner's fixed line to ``target`` at ``request`` (``None`` where
+    :func:`family` does not apply)."""
     line = family(planner)
     if line is None:
-        return False
+        return None
     d, disc = crossings(line, math.hypot(target[0], target[1]))
-    values, _ = bounds(planner.problem, line, d, float(target[2]), request.tan_low, request.tan_high)
-    clear = _stays_violated(np.broadcast_to(-disc[:, None], d.shape))
-    for value in values.values():
+    values, u = bounds(planner.problem, line, d, float(target[2]), request.tan_low, request.tan_high)
+    return Throws(line, np.asarray(target, float), request, d, disc, values, u)
+
+
+def excludes(throws: Throws | None) -> bool:
+    """Whether no release point of the line throws to the target at the request under the plain
+    problem's bounds (see the module's docstring; ``False`` for ``None``, a free stroke)."""
+    if throws is None:
+        return False
+    clear = _stays_violated(np.broadcast_to(-throws.disc[:, None], throws.d.shape))
+    for value in throws.values.values():
         clear |= _stays_violated(value)
     return bool(np.all(clear))
 
 
-# -- a refusal's evidence, from the family -----------------------------------------------------------
-ANY_ANGLE = parse_approach_angle(None)
-
-
-@dataclass(frozen=True)
-class Evidence:
-    """What a refusal reports (see :func:`.diagnosis.diagnose`): the farthest throw at the
-    target's heading and height at the requested angles, at any angle (if asked for: the first
-    is nearer than the target), and the approach angles [rad] of throws to the target itself."""
-
-    reach: Reach
-    reach_any_angle: Reach | None
-    angles: tuple[float, float] | None
-
-
-def evidence(planner: PlannerParts, target: np.ndarray, request: AngleRequest,
-             passes: Callable[[np.ndarray], bool]) -> Evidence:
-    """A refusal's :class:`Evidence` from the family; the approach angles are those of throws
-    that ``passes`` (a throw's vector to ``target``: whether it passes the checks)."""
-    line = family(planner)
-    assert line is not None
-    heading, distance, height = math.atan2(target[1], target[0]), math.hypot(target[0], target[1]), float(target[2])
-    reach = farthest(planner, line, heading, height, request)
-    any_angle = None
-    if distance > reach.distance and not (request.low <= ANY_ANGLE.low and request.high >= ANY_ANGLE.high):
-        any_angle = farthest(planner, line, heading, height, ANY_ANGLE)
-    return Evidence(reach, any_angle, angles_at(planner, line, target, request, passes))
-
-
-def _solution(planner: PlannerParts, line: LineFamily, k: int, d: float, u: float,
+def solution_vector(planner: PlannerParts, line: LineFamily, k: int, d: float, u: float,
               target: np.ndarray) -> np.ndarray | None:
     """The problem's variable vector of the family's ``k``-th point thrown ``d`` [m] horizontally
     at path speed ``u`` to ``target`` (the base joint turned so that the throw lands there), if
     the base joint's range allows that turn; else ``None``."""
     problem, layout = planner.problem, planner.problem.layout
     p, v = line.position[k], line.velocity[k]
-    landing = p[:2] + d * v[:2] / math.hypot(v[0], v[1])  # where the throw lands with the base at 0
+    landing = p[:2] + d * v[:2] / line.horizontal[k]  # where the throw lands with the base at 0
     turn = math.atan2(target[1], target[0]) - math.atan2(landing[1], landing[0])
     turn = (turn + math.pi) % (2 * math.pi) - math.pi
     low, high = problem.lbx[layout["q"].start], problem.ubx[layout["q"].start]
@@ -277,11 +270,11 @@ def _solution(planner: PlannerParts, line: LineFamily, k: int, d: float, u: floa
     q[0] = base
     x[layout["q"]], x[layout["dq"]] = q, u * line.direction
     x[layout["wind"]], x[layout["follow"]] = line.fraction[k] / u, (1.0 - line.fraction[k]) / u
-    x[layout["flight"]] = d / (u * math.hypot(v[0], v[1]))
+    x[layout["flight"]] = d / (u * line.horizontal[k])
     return x
 
 
-def _verified(planner: PlannerParts, x: np.ndarray | None, target: np.ndarray, request: AngleRequest) -> bool:
+def verified(planner: PlannerParts, x: np.ndarray | None, target: np.ndarray, request: AngleRequest) -> bool:
     """Whether ``x`` is a solution of the problem for ``target`` and ``request``."""
     if x is None:
         return False
@@ -289,7 +282,7 @@ def _verified(planner: PlannerParts, x: np.ndarray | None, target: np.ndarray, r
     return planner.problem.violation(x, params, exact_angle=request.exact) <= VERIFIED
 
 
-def _runs(ok: np.ndarray) -> list[tuple[int, np.ndarray]]:
+def runs_of(ok: np.ndarray) -> list[tuple[int, np.ndarray]]:
     """The runs of neighbouring points where ``ok`` (P, 2) holds: (crossing, their indices)."""
     runs = []
     for b in range(ok.shape[1]):
@@ -298,94 +291,32 @@ def _runs(ok: np.ndarray) -> list[tuple[int, np.ndarray]]:
     return runs
 
 
-def _met(values: dict[str, np.ndarray], ignore: tuple[str, ...] = ()) -> np.ndarray:
+def met(values: dict[str, np.ndarray], ignore: tuple[str, ...] = ()) -> np.ndarray:
+    """Where every bound of :func:`bounds` but those in ``ignore`` holds."""
     return np.all([value <= 0.0 for name, value in values.items() if name not in ignore], axis=0)
 
 
-def farthest(planner: PlannerParts, line: LineFamily, heading: float, height: float,
-             request: AngleRequest) -> Reach:
-    """The farthest throw of the family at ``heading`` [rad] and ``height`` [m] at one of the
-    request's scored angles (:func:`.starts.scored_angles`), verified; ``Reach(0)`` if none."""
-    tan_a = np.tan(scored_angles(request))[None, :]
-    h, tan_g, drop = line.horizontal[:, None], line.slope[:, None], line.position[:, 2:3] - height
-    # At a given arrival angle the throw's length is fixed: tan α = −tan γ − 2 drop / d.
-    denominator = tan_a + tan_g
-    d = np.where(np.abs(denominator) > 1e-9, -2.0 * drop / np.where(denominator == 0, 1.0, denominator), -1.0)
-    values, u = bounds(planner.problem, line, d, height, tan_a, tan_a)
-    ok = _met(values, ("approach_low", "approach_high"))  # (met by the length's construction)
-    e = line.velocity[:, :2] / h
-    landing = line.position[:, None, :2] + d[..., None] * e[:, None, :]
-    distance = np.where(ok, np.hypot(landing[..., 0], landing[..., 1]), -np.inf)
-    for flat in np.argsort(-distance, axis=None)[:TRIES]:
-        k, a = np.unravel_index(flat, distance.shape)
-        if not np.isfinite(distance[k, a]):
-            break
-        target = np.array([distance[k, a] * math.cos(heading), distance[k, a] * math.sin(heading), height])
-        x = _solution(planner, line, int(k), float(d[k, a]), float(u[k, a]), target)
-        if _verified(planner, x, target, request):
-            assert x is not None
-            x[planner.problem.layout["reach"]] = distance[k, a]  # (a reach solution's layout)
-            return Reach(float(distance[k, a]), x)
-    return Reach(0.0)
-
-
-def angles_at(planner: PlannerParts, line: LineFamily, target: np.ndarray, request: AngleRequest,
-              passes: Callable[[np.ndarray], bool]) -> tuple[float, float] | None:
-    """The approach angles [rad] of the family's throws to ``target`` that ``passes``: of the run
-    of neighbouring points meeting every bound whose angles lie nearest the request, its
-    steepest and shallowest verified throws (the points between meet the angles between);
-    ``None`` if no throw passes."""
-    d, disc = crossings(line, math.hypot(target[0], target[1]))
-    wide = ANY_ANGLE
-    values, u = bounds(planner.problem, line, d, float(target[2]), wide.tan_low, wide.tan_high)
-    ok = _met(values) & (disc >= 0.0)[:, None]
-    arrival = np.arctan(-line.slope[:, None] - 2.0 * (line.position[:, 2:3] - target[2]) / np.where(ok, d, 1.0))
-    runs = _runs(ok)
-
-    def gap(run: tuple[int, np.ndarray]) -> float:
-        a = arrival[run[1], run[0]]
-        return max(request.low - a.max(), a.min() - request.high, 0.0)
-
-    for b, points in sorted(runs, key=gap)[:TRIES]:
-        found = []
-        for order in (np.argsort(arrival[points, b]), np.argsort(-arrival[points, b])):
-            for k in points[order[:TRIES]]:
-                x = _solution(planner, line, int(k), float(d[k, b]), float(u[k, b]), target)
-                if not _verified(planner, x, target, wide):
-                    continue
-                assert x is not None
-                if not passes(x):
-                    continue
-                found.append(float(arrival[k, b]))
-                break
-        if found:
-            return (min(found), max(found))
-    return None
-
-
 # -- starts from the family ----------------------------------------------------------------------------
-def starts(planner: PlannerParts, target: np.ndarray, request: AngleRequest, count: int) -> list[np.ndarray]:
-    """Up to ``count`` start vectors from the family for the request, gentlest first (lowest path
-    speed): for an exact angle, the points next to each root of the approach angle along the line
-    where the other bounds hold (IPOPT moves them onto the root); for a range, points meeting
-    every bound (throws as they stand), one per run of neighbouring ones. Empty for a free stroke."""
-    line = family(planner)
-    if line is None:
+def starts(planner: PlannerParts, throws: Throws | None, count: int) -> list[np.ndarray]:
+    """Up to ``count`` start vectors from the family's throws, gentlest first (lowest path speed):
+    for an exact angle, the points next to each root of the approach angle along the line where
+    the other bounds hold (IPOPT moves them onto the root); for a range, points meeting every
+    bound (throws as they stand), one per run of neighbouring ones. Empty for ``None``."""
+    if throws is None:
         return []
-    d, disc = crossings(line, math.hypot(target[0], target[1]))
-    values, u = bounds(planner.problem, line, d, float(target[2]), request.tan_low, request.tan_high)
-    rest = _met(values, ("approach_low", "approach_high")) & (disc >= 0.0)[:, None]
-    if request.exact:
+    values, u, d = throws.values, throws.u, throws.d
+    rest = met(values, ("approach_low", "approach_high")) & (throws.disc >= 0.0)[:, None]
+    if throws.request.exact:
         angle = values["approach_low"]  # = −approach_high: its sign changes at the angle
         crossing = (np.sign(angle[:-1]) != np.sign(angle[1:])) & rest[:-1] & rest[1:]
         nearest = np.where(np.abs(angle[:-1]) <= np.abs(angle[1:]), 0, 1)
         picked = [(int(k + nearest[k, b]), int(b)) for k, b in np.argwhere(crossing)]
     else:
-        ok = rest & _met({name: values[name] for name in ("approach_low", "approach_high")})
-        picked = [(int(points[np.argmin(u[points, b])]), b) for b, points in _runs(ok)]  # each run's gentlest
+        ok = rest & met({name: values[name] for name in ("approach_low", "approach_high")})
+        picked = [(int(points[np.argmin(u[points, b])]), b) for b, points in runs_of(ok)]  # each run's gentlest
     out = []
     for k, b in sorted(picked, key=lambda kb: float(u[kb])):
-        x = _solution(planner, line, k, float(d[k, b]), float(u[k, b]), target)
+        x = solution_vector(planner, throws.line, k, float(d[k, b]), float(u[k, b]), throws.target)
         if x is not None:
             out.append(x)
         if len(out) == count:

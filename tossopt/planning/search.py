@@ -6,13 +6,13 @@
    target if the table gave it as it stood, then the plan turned to the new target's heading,
    with its multipliers (and its tighter release first, if it needed one).
 2. On a fixed stroke line, a request no point of the line meets is refused here, its evidence
-   in closed form too (:mod:`.line`); else the line's own throws to the target come first. Then
-   the release table's best throws for the request (:mod:`.table`), from distinct configurations
-   (the atlas's candidates around it first, :mod:`.atlas`), each polished by IPOPT under every
-   constraint (or checked as it stands when it meets them); the first that passes the checks is
-   the plan. For a throw robust to the release instant, then the plain throw of the same request
-   (after the table's, whose robust scoring meets the timing equations: the plain throw seldom
-   lies near a robust one, and it costs a whole plain plan first).
+   in closed form too (:mod:`.line`, :mod:`.line_evidence`); else the line's own throws to the
+   target come first. Then the release table's best throws for the request (:mod:`.table`),
+   from distinct configurations (the atlas's candidates around it first, :mod:`.atlas`), each
+   polished by IPOPT under every constraint (or checked as it stands when it meets them); the
+   first that passes the checks is the plan. For a throw robust to the release instant, then the
+   plain throw of the same request (after the table's, whose robust scoring meets the timing
+   equations: the plain throw seldom lies near a robust one, and it costs a whole plain plan first).
 3. Only if none does: the evidence a refusal would report, each a solved throw that is tried
    as a start in turn: the farthest throw at the target's heading and height (the reach
    problem), then throws to the target itself at any approach angle, pushed to the steepest
@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import InfeasibleThrow, PlanCheckFailed
 from ..validation import AngleRequest, parse_approach_angle
-from . import line, reach
+from . import line, line_evidence, reach
 from .problem import parameters
 from .reach import Reach
 from .retries import MAX_ITER, RELEASE_TIGHTENING, TORQUE_SHARES, recovered
@@ -126,13 +126,14 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
     plan = run(planner, record, iter(given))  # (the line and the table are scored only if these do not plan)
     if plan is not None:
         return plan
-    if line.excludes(planner, record.target, record.request):  # a fixed line's verdict, without a solve
+    along = line.throws_to(planner, record.target, record.request)  # (None but on a fixed stroke line)
+    if line.excludes(along):  # a fixed line's verdict, without a solve
         if evidence:
-            found = line.evidence(planner, record.target, record.request,
-                                  lambda x: passes_checks(planner, record.target, x))
+            found = line_evidence.evidence(planner, record.target, record.request,
+                                           lambda x: passes_checks(planner, record.target, x))
             record.reach, record.reach_any_angle, record.angles = found.reach, found.reach_any_angle, found.angles
         return None
-    plan = run(planner, record, itertools.chain(line_starts(planner, record), lazy_table_starts(planner, record),
+    plan = run(planner, record, itertools.chain(line_starts(planner, along), lazy_table_starts(planner, record),
                                                 plain_starts(planner, record)))
     if plan is not None:  # (a spent budget ends the table's throws, not the refusal's evidence)
         return plan
@@ -142,9 +143,9 @@ def search(planner: PlannerParts, record: Record, given: Iterable[Start], *, evi
     return run(planner, record, evidence_starts(planner, record), budgeted=False)
 
 
-def line_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
+def line_starts(planner: PlannerParts, along: line.Throws | None) -> Iterator[Start]:
     """On a fixed stroke line, the line's own throws to the target (:func:`.line.starts`)."""
-    yield from (Start(x, "the line's throw") for x in line.starts(planner, record.target, record.request, STARTS))
+    yield from (Start(x, "the line's throw") for x in line.starts(planner, along, STARTS))
 
 
 def lazy_table_starts(planner: PlannerParts, record: Record) -> Iterator[Start]:
