@@ -22,9 +22,9 @@ each configuration's throw follows in closed form (:meth:`ReleaseTable.score`):
   stroke ends stay inside the joint ranges (the base joint's turn included) and the ball above
   the floor along them (to second order).
 
-A throw the score finds inside every one of these bounds is a start of the full problem that
-often satisfies it outright; the best-scored ones (the gentlest, and the least sensitive to the
-release instant: :data:`TIMING_WEIGHT`) are what the search tries.
+A throw the score finds inside every one of these bounds often satisfies the full problem
+outright; the best-scored ones (the gentlest, and the least sensitive to the release instant:
+:data:`TIMING_WEIGHT`) are what the search tries.
 """
 
 from __future__ import annotations
@@ -70,10 +70,6 @@ the peak joint speed ratio (or the violation) in a throw's score: ``benchmarks/t
 FIXED_POINT_STEPS = 6
 """Steps of the fixed point between the launch heading and the throw's length (converged to
 well inside the clean-release cone; rows that are not count as violating it)."""
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)
@@ -219,8 +215,12 @@ class ReleaseTable:
                                                        FIXED_POINT_STEPS - 1, d[local, column][:, None])
         velocity, d, flight, ex, ey, ok = (a[:, 0] for a in (velocity, d, flight, ex, ey, ok))
         ratios = np.einsum("mj,mjn->mn", velocity, self.pinv_t[rows])
-        extra = np.zeros(rows.size)
-        if robust:  # the joint velocity and push robust to the release instant, for every throw
+        extra: np.ndarray | float = 0.0
+        if robust:  # the joint velocity and push robust to the release instant, for the gentlest throws
+            gentle = np.where(ok, np.max(np.abs(ratios), axis=-1), np.inf)
+            pick = np.argsort(gentle, kind="stable")[: timing.ROBUST_SELECT]
+            velocity, d, flight, ex, ey, ok, rows, tan_a, ratios = (
+                a[pick] for a in (velocity, d, flight, ex, ey, ok, rows, tan_a, ratios))
             ratios, acceleration, push, extra = timing.robust_release(
                 velocity, ratios, flight, self.jacobian[rows], self.pinv_t[rows], self.hessians[rows], self.limits)
         peak = np.max(np.abs(ratios), axis=-1)
@@ -230,7 +230,7 @@ class ReleaseTable:
         keep = np.argpartition(key, PRESELECT)[:PRESELECT] if key.size > PRESELECT else np.arange(key.size)
         velocity, d, chosen = velocity[keep], d[keep], rows[keep]
         target_xy = self.position[chosen, :2] + d[:, None] * np.stack([ex[keep], ey[keep]], axis=-1)
-        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
+        turn = np.remainder(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi, 2 * np.pi) - np.pi
         ratios = ratios[keep]
         if robust:
             acceleration = acceleration[keep]
@@ -318,14 +318,13 @@ class ReleaseTable:
         velocity = scale[:, None] * v_dir
         dq = scale[:, None] * self.direction
         acceleration = np.einsum("nj,nijk,nk->ni", dq, self.hessians, dq)
-        push = None
+        push: np.ndarray | None = None
+        timing_violation = np.zeros(N)
         if robust:  # the line fixes the joint velocity: only the push is free
             push, acceleration, timing_violation = timing.line_push(velocity, dq, acceleration, flight, self.limits)
             timing_violation = np.where(ok, timing_violation, 0.0)
-        release = self._release_violation(np.arange(N), velocity, acceleration) + self._torque_violation(
-            np.arange(N), dq)
-        if robust:
-            release = release + timing_violation
+        release = (self._release_violation(np.arange(N), velocity, acceleration)
+                   + self._torque_violation(np.arange(N), dq) + timing_violation)
         if angles.size > 1:  # a range, scored over the span of its angles: a throw inside it meets it
             low, high = float(angles.min()), float(angles.max())
             mismatch = (np.maximum(low - arrives, 0.0) + np.maximum(arrives - high, 0.0))[:, None]
@@ -335,7 +334,7 @@ class ReleaseTable:
             angles = np.broadcast_to(angles[None, :], mismatch.shape)
         violation = mismatch + (release + np.where(ok, 0.0, 10.0))[:, None]
         target_xy = p[:, :2] + d[:, None] * e
-        turn = _wrap(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]))
+        turn = np.remainder(heading - np.arctan2(target_xy[:, 1], target_xy[:, 0]) + np.pi, 2 * np.pi) - np.pi
         A = mismatch.shape[1]
         rows = np.arange(N).repeat(A)
         ends = (self.fraction / scale, (1.0 - self.fraction) / scale)  # the stroke runs the whole line

@@ -43,6 +43,10 @@ MAX_PUSH = 100.0
 PUSH_SHARE = 0.8
 """The largest share of the path's acceleration limit the push may use at release (the rest is
 Ruckig's room to blend into it)."""
+ROBUST_SELECT = 1024
+"""Throws of a robust request given the robust release (:func:`robust_release`) in the release
+table's score: the gentlest plain ones. ``benchmarks/robust_select.py`` compares the plans with
+all of them (4,096)."""
 
 
 def pushed_ramp(push: Any, by_acceleration: Any, by_jerk: Any) -> Any:
@@ -107,26 +111,30 @@ def robust_release(velocity: np.ndarray, ratios: np.ndarray, flight: np.ndarray,
         each is from the bounds (the sideways residual over g, the push and overshoot limits).
     """
     w = limits.velocity
-    n = w.size
+    m, n = ratios.shape
     weighted = jacobian * w
-    projector = np.eye(n) - np.einsum("mkn,mkj->mnj", pinv_t, weighted)
+
+    def along_null(v: np.ndarray) -> np.ndarray:  # v projected on the null space of J W (M, n)
+        return v - np.einsum("mkn,mk->mn", pinv_t, np.einsum("mkj,mj->mk", weighted, v))
+
     horizontal = np.hypot(velocity[:, 0], velocity[:, 1]) + 1e-12
-    across = np.stack([-velocity[:, 1], velocity[:, 0], np.zeros(len(velocity))], axis=1) / horizontal[:, None]
-    form = np.einsum("mi,minj->mnj", across, hessians) * np.outer(w, w)  # in ratio coordinates
+    across = np.stack([-velocity[:, 1], velocity[:, 0], np.zeros(m)], axis=1) / horizontal[:, None]
+    form = (across[:, None, :] @ hessians.reshape(m, 3, n * n)).reshape(m, n, n) * np.outer(w, w)  # in ratios
     r0 = ratios
-    c0 = np.einsum("mn,mnj,mj->m", r0, form, r0)
-    direction = np.einsum("mnj,mj->mn", projector, 2.0 * np.einsum("mnj,mj->mn", form, r0))
+    form_r0 = (form @ r0[:, :, None])[:, :, 0]
+    c0 = np.sum(r0 * form_r0, axis=1)
+    direction = along_null(2.0 * form_r0)
     b = np.linalg.norm(direction, axis=1)
     unit = direction / (b[:, None] + 1e-300)
-    m2 = np.einsum("mn,mnj,mj->m", unit, form, unit)
+    m2 = np.sum(unit * (form @ unit[:, :, None])[:, :, 0], axis=1)
     disc = b * b - 4.0 * m2 * c0
     root = -2.0 * c0 / (b + np.sqrt(np.maximum(disc, 0.0)) + 1e-300)  # the smaller root (b >= 0)
     t = np.where(disc >= 0.0, root, -b / (2.0 * m2 - 1e-300))
     r = r0 + t[:, None] * unit  # where the quadratic has no root, its vertex
     residual = np.abs(c0 + b * t + m2 * t * t)  # what is left of the sideways acceleration [m/s²]
     dq = r * w
-    push, acceleration, violation = line_push(velocity, dq, np.einsum("mn,minj,mj->mi", dq, hessians, dq), flight,
-                                              limits)
+    centripetal = np.sum((hessians.reshape(m, 3 * n, n) @ dq[:, :, None]).reshape(m, 3, n) * dq[:, None, :], axis=2)
+    push, acceleration, violation = line_push(velocity, dq, centripetal, flight, limits)
     # (line_push counts the sideways acceleration it finds too: what is left weighs twice in the order)
     return r, acceleration, push, violation + residual / GRAVITY
 
