@@ -327,6 +327,16 @@ def test_an_xarm_throw_whose_table_throws_all_exceed_a_torque_is_planned_within_
     assert np.all(planner.loaded_problem.torque_ratios(plan.solution) <= TORQUE_SHARE + 1e-6)
 
 
+def test_an_xarm_throw_whose_torque_peaks_just_before_the_release_is_planned_within_the_budget():
+    from tossopt.planning.planner import get_planner
+
+    # A2's torque peaked between the release and the ramp's next load (1.01-1.04x its limit in the
+    # checks with both loads at 0.95): the load at 0.1 of the ramp holds it.
+    plan = get_planner("xarm7").plan((1.39, -1.94, 0.35), None)
+    assert plan.checks.max_torque_ratio <= 1.0
+    assert "torques bounded" in plan.solver.start
+
+
 def test_two_solutions_a_whole_turn_apart_in_a_joint_are_one_throw(planner):
     from tossopt.planning.search import SAME, one_throw
 

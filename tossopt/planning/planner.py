@@ -138,7 +138,7 @@ class Planner:
     @property
     def loaded_problem(self) -> ThrowProblem:
         """The same problem with the stroke's torques bounded too (:mod:`.loads`), for the throws
-        the torque check refused: built and compiled on first use (its 27 inverse-dynamics
+        the torque check refused: built and compiled on first use (its 35 inverse-dynamics
         loads would double the plain problem's time, on arms whose torques seldom bind)."""
         if self._loaded is None:
             with self._lock:
