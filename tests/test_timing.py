@@ -87,3 +87,32 @@ def test_a_saved_robust_plan_replays_as_a_robust_plan(plans, tmp_path):
     again = tossopt.load_plan(path)
     assert again.checks.release_jitter == robust.checks.release_jitter
     np.testing.assert_allclose(again.solution, robust.solution, atol=1e-9)
+
+
+def test_the_table_s_robust_release_keeps_the_ball_velocity_and_stills_the_landing():
+    from tossopt.planning import timing
+
+    planner = get_planner(robust=True)
+    table = planner.table
+    rows = np.arange(0, len(table), 7)
+    rng = np.random.default_rng(3)
+    heading = rng.uniform(-math.pi, math.pi, rows.size)
+    speed, elevation = rng.uniform(2.0, 5.0, rows.size), rng.uniform(0.2, 0.9, rows.size)
+    velocity = speed[:, None] * np.stack([np.cos(elevation) * np.cos(heading), np.cos(elevation) * np.sin(heading),
+                                          np.sin(elevation)], axis=1)
+    flight = rng.uniform(0.4, 1.0, rows.size)
+    gentlest = np.einsum("mj,mjn->mn", velocity, table.pinv_t[rows])
+    limits = planner.robot.limits
+    ratios, acceleration, push, _ = timing.robust_release(
+        velocity, gentlest, flight, table.jacobian[rows], table.pinv_t[rows], table.hessians[rows], limits)
+    dq = ratios * limits.velocity
+    assert np.allclose(np.einsum("mij,mj->mi", table.jacobian[rows], dq), velocity, atol=1e-6)  # the same ball
+    centripetal = np.einsum("mn,minj,mj->mi", dq, table.hessians[rows], dq)
+    assert np.allclose(acceleration, centripetal + push[:, None] * velocity)
+    # Where the hand's sideways acceleration could be zeroed, the landing does not move with the release instant.
+    across = np.stack([-velocity[:, 1], velocity[:, 0], np.zeros(rows.size)], axis=1)
+    across /= np.linalg.norm(across, axis=1, keepdims=True)
+    still = np.abs(np.sum(across * acceleration, axis=1)) < 1e-6
+    assert still.sum() >= 10
+    rate = timing.landing_rate(velocity[still], acceleration[still], flight[still])
+    assert np.max(rate) < 1e-6
