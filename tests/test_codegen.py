@@ -149,3 +149,34 @@ def _alive(pid: int) -> bool:
     except (FileNotFoundError, ProcessLookupError):
         return False
     return state != "Z"
+
+
+@needs_gcc
+def test_a_keyed_library_loads_later_without_its_code_generated_and_a_bad_index_costs_only_a_rebuild(
+        tmp_path, monkeypatch):
+    from tossopt.codegen import CompiledLibrary
+
+    monkeypatch.setenv("TOSSOPT_CACHE", str(tmp_path))
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("tossopt_keyed_fn", [x], [ca.sin(x) * ca.exp(x[0]) + ca.dot(x, x)])
+    made = []
+
+    def functions():
+        made.append(1)
+        return [f]
+
+    first = CompiledLibrary(functions, "keyed", background=False, key="f of x", names=["tossopt_keyed_fn"])
+    assert first.compiled and made == [1]
+    again = CompiledLibrary(functions, "keyed", background=False, key="f of x", names=["tossopt_keyed_fn"])
+    assert again.compiled and made == [1] and again.library == first.library  # no code generated
+    value = np.array([0.3, -1.2, 2.0])
+    assert np.allclose(np.array(again.function("tossopt_keyed_fn")(value)), np.array(f(value)), atol=1e-14, rtol=0)
+    other = CompiledLibrary(functions, "keyed", background=False, key="g of x", names=["tossopt_keyed_fn"])
+    assert made == [1, 1] and other.library == first.library  # another key: generated (the same code here)
+    for index in tmp_path.glob("keyed-index-*"):  # an index naming what is not a library of this name
+        index.write_text("../elsewhere.so")
+    damaged = CompiledLibrary(functions, "keyed", background=False, key="f of x", names=["tossopt_keyed_fn"])
+    assert damaged.compiled and made == [1, 1, 1] and damaged.library == first.library
+    first.library.write_bytes(b"")  # a damaged library the index names: rebuilt
+    rebuilt = CompiledLibrary(functions, "keyed", background=False, key="f of x", names=["tossopt_keyed_fn"])
+    assert rebuilt.compiled and made == [1, 1, 1, 1] and _intact(rebuilt.library)

@@ -8,10 +8,14 @@ same either way); later processes load the cached shared library at once. The ca
 changed function never loads a stale library.
 
 A cache entry is ``<name>-<hash>.so`` and ``<name>-<hash>.so.sha256``, the library's checksum,
-written when it is compiled. Before a library is loaded its bytes are read and checked against
-the checksum; an entry that is truncated, empty, foreign or has no checksum is deleted and
-compiled again. The checked bytes are loaded from a private copy, so nothing done to the cache
-file later can reach a process that already loaded it.
+written when it is compiled. Generating the code takes seconds for the largest functions (the
+torque-bounded problem's derivatives: about 4 s), so a library made with a ``key`` (a cheap
+serialisation of what its functions are derived from) also leaves ``<name>-index-<hash>``, the
+name of its entry: a later process with the same key loads that entry without generating code.
+Before a library is loaded its bytes are read and checked against the checksum; an entry that is
+truncated, empty, foreign or has no checksum is deleted and compiled again. The checked bytes
+are loaded from a private copy, so nothing done to the cache file later can reach a process that
+already loaded it.
 
 ``TOSSOPT_COMPILE=sync`` compiles in the constructor instead of a thread (``TOSSOPT_NO_COMPILE=1``:
 never), and :func:`compile_all` waits for every library made so far: a command-line run ends
@@ -31,6 +35,7 @@ import subprocess
 import tempfile
 import threading
 import weakref
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import casadi as ca
@@ -118,19 +123,29 @@ class CompiledLibrary:
             about a minute; small, hot functions gain from ``-O3``.
     """
 
-    def __init__(self, functions: list[ca.Function], name: str, *, background: bool = True,
-                 optimisation: str = "-O1") -> None:
-        self._names = [f.name() for f in functions]
+    def __init__(self, functions: list[ca.Function] | Callable[[], list[ca.Function]], name: str, *,
+                 background: bool = True, optimisation: str = "-O1", key: str | None = None,
+                 names: Sequence[str] | None = None) -> None:
         self._compiled: dict[str, ca.Function] = {}
         self._loaded = False
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._optimisation = optimisation
+        with _LIBRARIES_LOCK:
+            _LIBRARIES.add(self)
+        index = None
+        if key is not None and names is not None:
+            stamp = hashlib.sha256(f"{optimisation} {ca.CasadiMeta.version()} {key}".encode()).hexdigest()[:16]
+            index = cache_dir() / f"{name}-index-{stamp}"
+            if self._load_indexed(index, name, names):
+                return
+        functions = functions() if callable(functions) else functions
+        self._names = [f.name() for f in functions]
         self._source = self._generate(functions)
         digest = hashlib.sha256((optimisation + self._source).encode()).hexdigest()[:16]
         self.library = cache_dir() / f"{name}-{digest}.so"
-        with _LIBRARIES_LOCK:
-            _LIBRARIES.add(self)
+        if index is not None:
+            _write_atomically(index, self.library.name.encode())
         if self._load_cached() or not self._can_compile():
             return
         if background and os.environ.get("TOSSOPT_COMPILE") != "sync":
@@ -156,6 +171,19 @@ class CompiledLibrary:
             finally:
                 os.chdir(cwd)
             return (Path(tmp) / "f.c").read_text()
+
+    def _load_indexed(self, index: Path, name: str, names: Sequence[str]) -> bool:
+        """Load the library the ``index`` entry names, without generating its code; False if there is
+        none, or it names no sound library of this ``name`` (then the code is generated as without
+        a key)."""
+        try:
+            entry = index.read_text().strip()
+        except OSError:
+            return False
+        if not (entry.startswith(f"{name}-") and entry.endswith(".so") and Path(entry).name == entry):
+            return False
+        self.library, self._names = cache_dir() / entry, list(names)
+        return self.library.exists() and self._load_cached()
 
     def _load_cached(self) -> bool:
         """Load the cached library if its bytes match its checksum; otherwise delete the entry."""
@@ -191,13 +219,9 @@ class CompiledLibrary:
                 return
             # The checksum first, then the library, each by an atomic rename: a reader sees a
             # library only with a checksum (a mismatch from a concurrent writer costs a rebuild).
-            self.library.parent.mkdir(parents=True, exist_ok=True)
-            part = f".{os.getpid()}.{threading.get_ident()}.part"
             for path, content in ((checksum_path(self.library), hashlib.sha256(data).hexdigest().encode()),
                                   (self.library, data)):
-                temporary = path.with_name(path.name + part)
-                temporary.write_bytes(content)
-                os.replace(temporary, path)
+                _write_atomically(path, content)
         except OSError:
             return  # no work folder, or an unwritable cache (then the library is in use here all the same)
         finally:
@@ -231,6 +255,15 @@ class CompiledLibrary:
         if self._thread is not None:
             self._thread.join(timeout)
         return self.compiled
+
+
+def _write_atomically(path: Path, content: bytes) -> None:
+    """Write ``content`` to ``path`` by a rename (a reader sees the old file or the new, whole);
+    raises ``OSError`` if the cache cannot be written."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.part")
+    temporary.write_bytes(content)
+    os.replace(temporary, path)
 
 
 class CompiledFunction:

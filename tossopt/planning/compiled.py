@@ -20,9 +20,15 @@ class CompiledNLP:
     NAMES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
     def __init__(self, nlp: dict[str, ca.SX], options: dict[str, Any], *, background: bool) -> None:
-        solver = ca.nlpsol("throw", "ipopt", nlp, dict(options))
-        functions = [solver.oracle()] + [solver.get_function(name) for name in self.NAMES]
-        self._library = CompiledLibrary(functions, f"throw_nlp_{nlp['x'].numel()}", background=background)
+        def functions() -> list[ca.Function]:  # (IPOPT's derivatives: generated only to be compiled)
+            solver = ca.nlpsol("throw", "ipopt", nlp, dict(options))
+            return [solver.oracle()] + [solver.get_function(name) for name in self.NAMES]
+
+        # What the derivatives are made from: the problem's expressions and the solver's options.
+        oracle = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+        key = oracle.serialize() + repr(sorted(options.items()))
+        self._library = CompiledLibrary(functions, f"throw_nlp_{nlp['x'].numel()}", background=background,
+                                        key=key, names=("nlp", *self.NAMES))
         self._folder: tempfile.TemporaryDirectory[str] | None = None
         self._path: Path | None = None
         self._lock = threading.Lock()
