@@ -9,7 +9,7 @@ changed function never loads a stale library.
 
 A cache entry is ``<name>-<hash>.so`` and ``<name>-<hash>.so.sha256``, the library's checksum,
 written when it is compiled. Generating the code takes seconds for the largest functions (the
-torque-bounded problem's derivatives: about 4 s), so a library made with a ``key`` (a cheap
+torque-bounded problem's derivatives), so a library made with a ``key`` (a cheap
 serialisation of what its functions are derived from) also leaves ``<name>-index-<hash>``, the
 name of its entry: a later process with the same key loads that entry without generating code.
 Before a library is loaded its bytes are read and checked against the checksum; an entry that is
