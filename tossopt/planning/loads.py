@@ -25,8 +25,9 @@ from ..checks.dynamics import rnea_expression
 
 SHARES = (0.1, 0.25, 0.5, 0.75)
 """Where along the ramp and the stop (shares of their length from the release) the loads lie.
-Without 0.1, an xArm 7 throw to (1.39, −1.94, 0.35) m (any angle) had A2's torque at 0.95 of its
-limit at the release and at 0.25, and 1.01–1.04 between them, in the checks, from every start."""
+Without 0.1, an xArm 7 throw to (1.39, −1.94, 0.35) m (any angle) held A2's torque within
+:data:`TORQUE_SHARE` at the release and at 0.25 and exceeded the limit between them, in the
+checks, from every start (``tests/test_planner.py`` plans it now)."""
 LOADS = 3 + 8 * len(SHARES)
 """How many loads :func:`stroke_loads` gives."""
 TORQUE_SHARE = 0.95
