@@ -344,7 +344,9 @@ def test_ctrl_c_during_a_real_compile_exits_130_and_leaves_only_whole_cache_entr
     for library in (p for p in entries if p.suffix == ".so"):  # an interrupted compile leaves nothing
         checksum = library.with_name(library.name + ".sha256")
         assert checksum.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest()
-    assert not [p for p in entries if p.suffix not in (".so", ".sha256")]
+    indexes = [p for p in entries if "-index-" in p.name]  # each names a library, written whole
+    assert all(p.read_text().endswith(".so") and "/" not in p.read_text() for p in indexes)
+    assert not [p for p in entries if p.suffix not in (".so", ".sha256") and p not in indexes]
 
 
 # --- reach -------------------------------------------------------------------------------------
