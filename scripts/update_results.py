@@ -218,6 +218,11 @@ def headline() -> str:
         rows.append(("reach robust plans keep at z = 0, −45°",
                      f"{reach_row['robust']:.2f} of {reach_row['plain']:.2f} m = {reach_row['share']:.0%}",
                      "≥ 80 %: " + ("met" if reach_row["met"] else "NOT met")))
+        if "plan_time_ratio" in summary:
+            times, ratio = summary["plan_time_median"], summary["plan_time_ratio"]
+            rows.append(("plan time of robust plans over plain ones (medians over the targets both planned)",
+                         f"{ratio:.2f}× ({times['robust'] * 1e3:.0f} / {times['plain'] * 1e3:.0f} ms)",
+                         "≤ 2×: " + ("met" if ratio <= 2 else "NOT met")))
         sources.append(f"the robust plans: the {kind} of `benchmarks/robust_plans.py`")
     threads = _load("planner_threads")
     if threads is not None:
