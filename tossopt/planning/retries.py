@@ -2,10 +2,9 @@
 
 A throw whose ball would graze a finger on its way out is solved again with a tighter finger
 cone and drift bound (:data:`RELEASE_TIGHTENING`); one whose torques exceed their limits, with
-slower ramps (:data:`TORQUE_SHARES`; not where they peak at the release speed, which the ramps
-do not change), then with the stroke's torques bounded in the problem (:mod:`.loads`); a
-retried throw refused for the other reason, both. Each solve starts from the last one's
-solution and multipliers.
+slower ramps (:data:`TORQUE_SHARES`), then with the stroke's torques bounded in the problem
+(:mod:`.loads`); a retried throw refused for the other reason, both. Each solve starts from the
+last one's solution and multipliers.
 """
 
 from __future__ import annotations
@@ -47,13 +46,10 @@ def recovered(planner: PlannerParts, record: Tried, solution: Solution, start: S
               failure: str) -> Plan | None:
     """The throw a check refused, solved again for what refused it, unless the start has been
     already: slowed (:func:`_slowed`), then with the stroke's torques bounded (:func:`_loaded`)
-    for its torques (bounded at once where the torque peaks at the release speed); tightened
-    (:func:`_tightened`) for a ball that grazes a finger. A slowed throw may graze a finger and a
-    tightened one exceed a torque: each retry recovers from the other's failure in turn (so at
-    most each, once)."""
+    for its torques; tightened (:func:`_tightened`) for a ball that grazes a finger. A slowed
+    throw may graze a finger and a tightened one exceed a torque: each retry recovers from the
+    other's failure in turn (so at most each, once)."""
     if "torque" in failure and start.acceleration_share == 1.0 and not start.loaded:
-        if "at full speed" in failure:  # the ramps' acceleration is not what exceeds it
-            return _loaded(planner, record, solution, start)
         plan = _slowed(planner, record, solution, start)
         if plan is None and "torque" in record.failures[-1]:
             plan = _loaded(planner, record, solution, start)
