@@ -54,8 +54,9 @@ def check_torques(robot: Robot, trajectory: ThrowTrajectory, samples: LineSample
     torque_ratio = pinocchio_torque_ratio(robot, trajectory, samples)
     if torque_ratio > 1 + 1e-9:
         joint = int(np.argmax(samples.peaks[:, 0]))
-        # Where: at the release speed (the path's acceleration zero: slower ramps do not lower it), or not.
-        where = "at full speed" if abs(samples.peaks[joint, 4]) <= 1e-9 else "while the stroke speeds up or slows"
+        speed, acceleration = samples.peaks[joint, 3], samples.peaks[joint, 4]  # the path's, at the worst sample
+        where = ("at rest" if abs(speed) <= 1e-9 else "at full speed" if abs(acceleration) <= 1e-9
+                 else "while the stroke speeds up or slows")
         raise PlanCheckFailed(f"torque of A{joint + 1} exceeds its limit ({torque_ratio:.2f}x) {where}")
     return torque_ratio
 
